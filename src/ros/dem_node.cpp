@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include <boost/make_shared.hpp>
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <geometry_msgs/WrenchStamped.h>
 #include <visualization_msgs/MarkerArray.h>
@@ -17,6 +18,14 @@
 namespace loader_dem {
 
 namespace {
+
+// bucket_trajectory subscriber queue [messages]. A command replaces the rest
+// of the plan, so only the newest matters for control; 100 lets a 1 kHz
+// flood ride out a stepping batch (up to step_budget, 10 ms) and most
+// scheduling delays (docs/stability.md), and bounds what queued messages hold:
+// each is kept serialized until its callback runs, 100 x 320 kB for commands
+// within limits/max_waypoints. Drops beyond that are counted (dropped_commands).
+constexpr uint32_t kTrajectoryQueue = 100;
 
 std::string hex(uint64_t h) {
   std::ostringstream o;
@@ -76,7 +85,19 @@ DemNode::DemNode(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
     ROS_INFO("loader_dem: following tf %s -> %s", params_.pile_frame.c_str(),
              params_.bucket_frame.c_str());
   } else {
-    trajectory_sub_ = nh_.subscribe(n::kTrajectoryTopic, 10, &DemNode::on_trajectory, this);
+    // Each message is created knowing the length limit, so an oversized one is
+    // never deserialized past its waypoint count (received_trajectory.h).
+    const std::size_t max_waypoints = params_.limits.max_waypoints;
+    ros::SubscribeOptions ops;
+    ops.initByFullCallbackType<const ros::MessageEvent<const ReceivedTrajectory>&>(
+        n::kTrajectoryTopic, kTrajectoryQueue,
+        [this](const ros::MessageEvent<const ReceivedTrajectory>& e) { on_trajectory(e); },
+        [max_waypoints]() {
+          auto m = boost::make_shared<ReceivedTrajectory>();
+          m->max_waypoints = max_waypoints;
+          return m;
+        });
+    trajectory_sub_ = nh_.subscribe(ops);
   }
   // Wall timers: the picture and the health report go on while /clock is paused.
   marker_timer_ = nh_.createWallTimer(ros::WallDuration(1.0 / params_.marker_rate), &DemNode::on_markers, this);
@@ -258,18 +279,29 @@ void DemNode::reject(const std::string& why) {
                     names::kTrajectoryTopic, rejected_, why.c_str());
 }
 
-void DemNode::on_trajectory(const loader_dem::BucketTrajectory::ConstPtr& msg) {
+void DemNode::on_trajectory(const ros::MessageEvent<const ReceivedTrajectory>& event) {
+  const ReceivedTrajectory& in = *event.getConstMessage();
+  const loader_dem::BucketTrajectory& msg = in.msg;
+  // The length first, from the count alone: an oversized message is rejected
+  // without any per-waypoint work or copy (its waypoints were never
+  // deserialized).
+  std::string early = check_size(in.waypoint_count, params_.limits);
+  if (early.empty() && in.truncated)
+    early = "malformed message: shorter than its header and " + std::to_string(in.waypoint_count) +
+            " waypoints need";
   const auto lock = callback_lock();
+  dropped_ += trajectory_seq_.observe(event.getPublisherName(), msg.header.seq);
+  if (!early.empty()) return reject(early);
   if (!epoch_set_) return reject("the simulation clock has not started (no /clock yet?)");
   BucketCommand cmd;
   std::string why;
-  if (!conv::command_from_msg(*msg, epoch_, params_.pile_frame, &cmd, &why)) return reject(why);
+  if (!conv::command_from_msg(msg, epoch_, params_.pile_frame, &cmd, &why)) return reject(why);
   Trajectory merged;
   why = merge_command(session_.plan(), session_.time(), cmd, params_.limits, &merged);
   if (!why.empty()) return reject(why);
   session_.set_plan(std::move(merged));
   ++accepted_;
-  ROS_DEBUG("loader_dem: accepted a trajectory of %zu waypoints", msg->waypoints.size());
+  ROS_DEBUG("loader_dem: accepted a trajectory of %zu waypoints", msg.waypoints.size());
 }
 
 bool DemNode::on_reset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
@@ -344,6 +376,12 @@ bool DemNode::on_load(loader_dem::LoadState::Request& req, loader_dem::LoadState
 }
 
 bool DemNode::on_predict(loader_dem::Predict::Request& req, loader_dem::Predict::Response& res) {
+  res.success = false;
+  const std::string too_long = check_size(req.trajectory.waypoints.size(), params_.limits);
+  if (!too_long.empty()) {  // before copying the session or any waypoint
+    res.message = "rejected: " + too_long;
+    return true;
+  }
   Session copy;
   ros::Time epoch;
   {
@@ -486,6 +524,7 @@ void DemNode::on_diagnostics(const ros::WallTimerEvent&) {
     st.values.push_back(kv("markers_built", markers_built_));
     st.values.push_back(kv("accepted_commands", accepted_));
     st.values.push_back(kv("rejected_commands", rejected_));
+    st.values.push_back(kv("dropped_commands", dropped_));
     st.values.push_back(kv("last_rejection", last_rejection_));
     st.values.push_back(kv("tf_problems", tf_follower_.problems()));
     st.values.push_back(kv("time_jumps", time_jumps_));

@@ -36,6 +36,8 @@
 #include "loader_dem/Predict.h"
 #include "loader_dem/SaveState.h"
 #include "params.h"
+#include "received_trajectory.h"
+#include "seq_gaps.h"
 #include "session.h"
 #include "tf_follow.h"
 
@@ -66,7 +68,7 @@ class DemNode {
   // between batches.
   std::unique_lock<std::mutex> callback_lock();
 
-  void on_trajectory(const loader_dem::BucketTrajectory::ConstPtr& msg);
+  void on_trajectory(const ros::MessageEvent<const ReceivedTrajectory>& event);
   bool on_reset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response&);
   bool on_save(loader_dem::SaveState::Request&, loader_dem::SaveState::Response&);
   bool on_load(loader_dem::LoadState::Request&, loader_dem::LoadState::Response&);
@@ -98,6 +100,8 @@ class DemNode {
   ros::WallTime window_start_;
   double window_overlap_ = 0;   // largest overlap ratio since the last diagnostics
   uint32_t accepted_ = 0, rejected_ = 0, time_jumps_ = 0, markers_built_ = 0;
+  uint64_t dropped_ = 0;  // bucket_trajectory messages that never reached on_trajectory
+  SeqGaps trajectory_seq_;
   int64_t recoveries_seen_ = 0;  // guard recoveries already reported
   std::string last_rejection_;
   double last_lookahead_ = 0;   // predict: sim seconds per wall second [-]

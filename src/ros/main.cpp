@@ -1,9 +1,19 @@
 // dem_node: the loader_dem ROS node (see dem_node.h and config/node.yaml).
+#include <malloc.h>
+
 #include <ros/ros.h>
 
 #include "dem_node.h"
 
 int main(int argc, char** argv) {
+  // Blocks of 4 MiB and more come from the kernel and go back to it when
+  // freed. By default glibc raises this threshold (up to 32 MiB) after the
+  // first large block is freed, and the buffers of an oversized message (a
+  // 1e6-waypoint bucket_trajectory is 32 MB, serialized and again
+  // deserialized) would then stay in the heap after it is rejected. Setting
+  // it turns the adjustment off. Valid commands (limits/max_waypoints: 10000
+  // waypoints, 320 kB) stay far below it.
+  mallopt(M_MMAP_THRESHOLD, 4 << 20);
   ros::init(argc, argv, "loader_dem");
   try {
     loader_dem::DemNode node(ros::NodeHandle(), ros::NodeHandle("~"));

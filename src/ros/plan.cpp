@@ -39,6 +39,14 @@ Trajectory hold_plan(double t, const BucketPose& pose) {
   return Trajectory(std::vector<Waypoint>{{t, pose}});
 }
 
+std::string check_size(std::size_t n, const CommandLimits& lim) {
+  if (n == 0) return "empty trajectory";
+  if (n > lim.max_waypoints)
+    return "too many waypoints: " + std::to_string(n) + " > " + std::to_string(lim.max_waypoints) +
+           " (limits/max_waypoints)";
+  return {};
+}
+
 std::string check_pose(const BucketPose& p, const CommandLimits& lim) {
   if (p.x < lim.x_min || p.x > lim.x_max) return fmt("x outside the workspace: ", p.x);
   if (p.y < lim.y_min || p.y > lim.y_max) return fmt("height outside the workspace: ", p.y);
@@ -50,10 +58,8 @@ std::string check_pose(const BucketPose& p, const CommandLimits& lim) {
 std::string merge_command(const Trajectory& current, double now, const BucketCommand& cmd,
                           const CommandLimits& lim, Trajectory* merged) {
   const auto& w = cmd.waypoints;
-  if (w.empty()) return "empty trajectory";
-  if (w.size() > lim.max_waypoints)
-    return "too many waypoints: " + std::to_string(w.size()) + " > " +
-           std::to_string(lim.max_waypoints);
+  const std::string size = check_size(w.size(), lim);
+  if (!size.empty()) return size;
   if (!cmd.start_now && !std::isfinite(cmd.start)) return "non-finite start time";
   for (std::size_t k = 0; k < w.size(); ++k) {
     const auto& p = w[k];

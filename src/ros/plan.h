@@ -49,6 +49,11 @@ Trajectory hold_plan(double t, const BucketPose& pose);
 std::string merge_command(const Trajectory& current, double now, const BucketCommand& cmd,
                           const CommandLimits& limits, Trajectory* merged);
 
+// Checks a command's length alone, from its waypoint count: empty when
+// acceptable, else the reason, which names limits/max_waypoints. O(1), so a
+// caller can run it on a message before converting or copying anything.
+std::string check_size(std::size_t waypoints, const CommandLimits& limits);
+
 // Checks one pose against the workspace; empty when inside.
 std::string check_pose(const BucketPose& pose, const CommandLimits& limits);
 

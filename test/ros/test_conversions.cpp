@@ -1,6 +1,9 @@
-// Conversions between ROS messages and the core (src/ros/conversions.h),
+// Conversions between ROS messages and the core (src/ros/conversions.h) and
+// the bounded bucket_trajectory deserializer (src/ros/received_trajectory.h),
 // with no master.
 #include <cmath>
+#include <cstring>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <tf2/LinearMath/Matrix3x3.h>
@@ -9,6 +12,7 @@
 
 #include "conversions.h"
 #include "markers.h"
+#include "received_trajectory.h"
 
 namespace loader_dem {
 namespace {
@@ -124,6 +128,74 @@ TEST(Conversions, CommandFromMessage) {
   EXPECT_NE(why.find("map"), std::string::npos);
   msg.header.frame_id = "";
   EXPECT_FALSE(conv::command_from_msg(msg, ros::Time(100), "pile", &cmd, &why));
+}
+
+std::vector<uint8_t> serialized(const loader_dem::BucketTrajectory& msg) {
+  namespace ser = ros::serialization;
+  std::vector<uint8_t> buf(ser::serializationLength(msg));
+  ser::OStream out(buf.data(), uint32_t(buf.size()));
+  ser::serialize(out, msg);
+  return buf;
+}
+
+ReceivedTrajectory received(std::vector<uint8_t> buf, std::size_t max_waypoints) {
+  namespace ser = ros::serialization;
+  ReceivedTrajectory r;
+  r.max_waypoints = max_waypoints;
+  ser::IStream in(buf.data(), uint32_t(buf.size()));
+  ser::deserialize(in, r);
+  return r;
+}
+
+TEST(ReceivedTrajectory, SameTypeOnTheWire) {
+  namespace mt = ros::message_traits;
+  EXPECT_STREQ(mt::md5sum<ReceivedTrajectory>(), mt::md5sum<loader_dem::BucketTrajectory>());
+  EXPECT_STREQ(mt::datatype<ReceivedTrajectory>(), mt::datatype<loader_dem::BucketTrajectory>());
+  EXPECT_STREQ(mt::definition<ReceivedTrajectory>(), mt::definition<loader_dem::BucketTrajectory>());
+}
+
+TEST(ReceivedTrajectory, ReadsWaypointsOnlyWithinTheLimit) {
+  loader_dem::BucketTrajectory msg;
+  msg.header.seq = 42;
+  msg.header.stamp = ros::Time(3, 4);
+  msg.header.frame_id = "pile";
+  for (int k = 0; k < 6; ++k) {
+    loader_dem::BucketWaypoint w;
+    w.time_from_start = ros::Duration(0.1 * (k + 1));
+    w.x = 0.01 * k;
+    w.z = -0.02 * k;
+    w.pitch = 0.03 * k;
+    msg.waypoints.push_back(w);
+  }
+  const auto buf = serialized(msg);
+
+  const ReceivedTrajectory all = received(buf, 6);
+  EXPECT_FALSE(all.truncated);
+  EXPECT_EQ(all.waypoint_count, 6u);
+  EXPECT_EQ(all.msg, msg);
+
+  const ReceivedTrajectory over = received(buf, 5);
+  EXPECT_FALSE(over.truncated);
+  EXPECT_EQ(over.waypoint_count, 6u);
+  EXPECT_TRUE(over.msg.waypoints.empty());
+  EXPECT_EQ(over.msg.header, msg.header);
+
+  // A count that announces more than was sent is never allocated.
+  auto lying = buf;
+  const std::size_t count_at = buf.size() - 6 * 32 - 4;
+  const uint32_t huge = 100000000u;
+  std::memcpy(&lying[count_at], &huge, 4);
+  const ReceivedTrajectory big = received(lying, 10000);
+  EXPECT_EQ(big.waypoint_count, huge);
+  EXPECT_FALSE(big.truncated);  // over the limit: the rest is not even looked at
+  EXPECT_TRUE(big.msg.waypoints.empty());
+  const ReceivedTrajectory short_one = received(lying, huge);
+  EXPECT_TRUE(short_one.truncated);
+  EXPECT_TRUE(short_one.msg.waypoints.empty());
+
+  // Cut inside the header or the waypoints.
+  EXPECT_TRUE(received(std::vector<uint8_t>(buf.begin(), buf.begin() + 10), 10).truncated);
+  EXPECT_TRUE(received(std::vector<uint8_t>(buf.begin(), buf.end() - 1), 10).truncated);
 }
 
 TEST(Conversions, PlanToMessageAndBack) {

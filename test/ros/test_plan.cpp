@@ -1,5 +1,6 @@
 // Command validation and merging (src/ros/plan.h), the stepping session
-// (src/ros/session.h) and the tf follower, with no master.
+// (src/ros/session.h), the tf follower and the header.seq gap count
+// (src/ros/seq_gaps.h), with no master.
 #include <algorithm>
 #include <cmath>
 
@@ -9,6 +10,7 @@
 #include "conversions.h"
 #include "loader_dem/scene_file.h"
 #include "plan.h"
+#include "seq_gaps.h"
 #include "session.h"
 #include "tf_follow.h"
 
@@ -107,6 +109,39 @@ TEST(Plan, RejectsBadCommandsAndLeavesThePlan) {
   // A first waypoint exactly at the switch and at the current pose is fine.
   Trajectory out;
   EXPECT_EQ(merge_command(cur, 1.0, command({{0.0, kHome}, {1.0, {0.0, 0.0, 0.0}}}), lim, &out), "");
+}
+
+TEST(Plan, SizeCheckNamesTheLimit) {
+  CommandLimits lim;
+  lim.max_waypoints = 5;
+  EXPECT_EQ(check_size(1, lim), "");
+  EXPECT_EQ(check_size(5, lim), "");
+  EXPECT_EQ(check_size(0, lim), "empty trajectory");
+  EXPECT_EQ(check_size(1000000, lim), "too many waypoints: 1000000 > 5 (limits/max_waypoints)");
+  // merge_command gives the same reason.
+  Trajectory out;
+  EXPECT_EQ(merge_command(hold_plan(0.0, kHome), 0.0,
+                          command({{1, kHome}, {2, kHome}, {3, kHome}, {4, kHome}, {5, kHome}, {6, kHome}}),
+                          lim, &out),
+            check_size(6, lim));
+}
+
+TEST(SeqGaps, CountsMissingNumbersPerPublisher) {
+  SeqGaps g;
+  EXPECT_EQ(g.observe("/a", 7), 0u);  // the first one only sets the baseline
+  EXPECT_EQ(g.observe("/a", 8), 0u);
+  EXPECT_EQ(g.observe("/a", 11), 2u);  // 9 and 10 missing
+  EXPECT_EQ(g.observe("/b", 100), 0u);  // another publisher, its own numbers
+  EXPECT_EQ(g.observe("/b", 101), 0u);
+  EXPECT_EQ(g.observe("/a", 12), 0u);
+  EXPECT_EQ(g.observe("/a", 12), 0u);  // repeated (latched re-send): a new baseline
+  EXPECT_EQ(g.observe("/a", 3), 0u);   // restarted publisher: a new baseline
+  EXPECT_EQ(g.observe("/a", 5), 1u);
+  EXPECT_EQ(g.observe("/w", 0xfffffffeu), 0u);
+  EXPECT_EQ(g.observe("/w", 1), 2u);   // wraps around: 0xffffffff and 0 missing
+  // Publishers that come and go do not grow it without bound.
+  for (uint32_t k = 0; k < 3 * SeqGaps::kMaxPublishers; ++k)
+    EXPECT_EQ(g.observe("/anon_" + std::to_string(k), 1), 0u);
 }
 
 Session small_session(int count = 30, double cutoff = 10.0) {
