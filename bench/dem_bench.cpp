@@ -2,6 +2,10 @@
 // and the scaling table. A program that measures; nothing here asserts.
 //
 //   dem_bench [--quick | --smoke] [--scene FILE] [--seeds N] [--out DIR]
+//             [--only TEXT] [--sizes N,N,... | --sizes none]
+//
+// --only keeps the settings whose name contains TEXT (errors need the
+// reference among them); --sizes replaces the scaling table's pile sizes.
 //
 // Error of a setting (see bench/README.md): the mean horizontal and vertical
 // force on the bucket in bins (X/L, 0.1 wide, during penetration; lift
@@ -156,6 +160,7 @@ int main(int argc, char** argv) {
   std::string out_dir = LOADER_DEM_SOURCE_DIR "/bench/results";
   std::string mode = "full";
   int seeds = 5;
+  std::string only, sizes_arg;
   std::string cmdline = "dem_bench";
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
@@ -163,14 +168,18 @@ int main(int argc, char** argv) {
     cmdline += " " + a;
     if (a == "--quick" || a == "--smoke") {
       mode = a.substr(2);
-    } else if ((a == "--scene" || a == "--out" || a == "--seeds") && has_value) {
+    } else if ((a == "--scene" || a == "--out" || a == "--seeds" || a == "--only" || a == "--sizes") &&
+               has_value) {
       const std::string v = argv[++k];
       cmdline += " " + v;
+      if (a == "--only") only = v;
+      if (a == "--sizes") sizes_arg = v;
       if (a == "--scene") scene_path = v;
       if (a == "--out") out_dir = v;
       if (a == "--seeds") seeds = std::max(2, std::atoi(v.c_str()));
     } else {
-      std::cerr << "usage: dem_bench [--quick|--smoke] [--scene FILE] [--seeds N] [--out DIR]\n";
+      std::cerr << "usage: dem_bench [--quick|--smoke] [--scene FILE] [--seeds N] [--out DIR] [--only TEXT] "
+                   "[--sizes N,N,...|none]\n";
       return 2;
     }
   }
@@ -191,6 +200,7 @@ int main(int argc, char** argv) {
       {"dt=2e-5", "dt", {"time.dt=2e-5", "time.allow_unsafe_dt=true", "sleep.enabled=false"}},
       {"dt=3e-5", "dt", {"time.dt=3e-5", "time.allow_unsafe_dt=true", "sleep.enabled=false"}},
       {"dt=4e-5", "dt", {"time.dt=4e-5", "time.allow_unsafe_dt=true", "sleep.enabled=false"}},
+      {"dt=1e-5 float", "float vs double", {"time.dt=1e-5", "numerics.contact_precision=float", "sleep.enabled=false"}},
       {"dt=1e-5 skin=0.5mm", "skin", {"time.dt=1e-5", "neighbour.skin=0.0005", "sleep.enabled=false"}},
       {"dt=1e-5 skin=4mm", "skin", {"time.dt=1e-5", "neighbour.skin=0.004", "sleep.enabled=false"}},
       {"dt=1e-5 sleep (default)", "sleep", {"time.dt=1e-5", "sleep.enabled=true"}},
@@ -198,10 +208,16 @@ int main(int argc, char** argv) {
       {"dt=1e-5 sleep v<0.5mm/s", "sleep", {"time.dt=1e-5", "sleep.enabled=true", "sleep.speed=5e-4"}},
       {"dt=1e-5 sleep zone=1cm", "active zone", {"time.dt=1e-5", "sleep.enabled=true", "sleep.bucket_margin=0.01"}},
       {"dt=1e-5 sleep zone=6cm", "active zone", {"time.dt=1e-5", "sleep.enabled=true", "sleep.bucket_margin=0.06"}},
+      {"dt=1e-5 sleep v<5mm/s float", "combined", {"time.dt=1e-5", "sleep.enabled=true", "sleep.speed=5e-3", "numerics.contact_precision=float"}},
+      {"dt=2e-5 sleep v<5mm/s", "combined", {"time.dt=2e-5", "time.allow_unsafe_dt=true", "sleep.enabled=true", "sleep.speed=5e-3"}},
       {"dt=2e-5 sleep", "combined", {"time.dt=2e-5", "time.allow_unsafe_dt=true", "sleep.enabled=true"}},
       {"dt=3e-5 sleep", "combined", {"time.dt=3e-5", "time.allow_unsafe_dt=true", "sleep.enabled=true"}},
   };
   if (smoke) settings.resize(3);
+  if (!only.empty())
+    settings.erase(std::remove_if(settings.begin(), settings.end(),
+                                  [&](const Setting& x) { return x.name.find(only) == std::string::npos; }),
+                   settings.end());
 
   // One settled pile per seed, shared by every setting.
   std::vector<PreparedScene> piles;
@@ -237,6 +253,7 @@ int main(int argc, char** argv) {
       m.dt = sc.model.dt;
       m.neighbour = sc.model.neighbour;
       m.sleep = sc.model.sleep;
+      m.numerics = sc.model.numerics;
       row.dt = m.dt;
       const RunResult r = run_one(m, p.state, p, set.knob == "sleep" && set.sets.size() == 2);
       wall += r.wall; sim += r.sim; steps += r.steps; awake += r.mean_awake;
@@ -245,7 +262,7 @@ int main(int argc, char** argv) {
       for (int k = 0; k < kStageCount; ++k) row.stages[k] += r.stages[k];
       e.runs.push_back(bin_means(r.bins));
     }
-    if (&set == &settings[0]) ref = e;
+    if (set.knob == "reference") ref = e;
     row.wall = wall / piles.size();
     row.us_per_step = 1e6 * wall / std::max<int64_t>(1, steps);
     row.rtf = sim / wall;
@@ -261,8 +278,14 @@ int main(int argc, char** argv) {
   // and 2 threads from the same start; the state hashes must agree.
   struct Scale { int n, threads; double us_per_step, psps; bool same_hash; };
   std::vector<Scale> scaling;
-  const std::vector<int> sizes = smoke ? std::vector<int>{500} : quick ? std::vector<int>{3000, 30000}
-                                                                       : std::vector<int>{3000, 30000, 100000};
+  std::vector<int> sizes = smoke ? std::vector<int>{500} : quick ? std::vector<int>{3000, 30000}
+                                                                 : std::vector<int>{3000, 30000, 100000};
+  if (!sizes_arg.empty()) {
+    sizes.clear();
+    std::stringstream list(sizes_arg);
+    for (std::string item; std::getline(list, item, ',');)
+      if (item != "none") sizes.push_back(std::max(1, std::atoi(item.c_str())));
+  }
   for (int n : sizes) {
     Scene sc = load_scene_file(scene_path, {"pile.count=" + std::to_string(n), "pile.settle_time=0",
                                             "bucket.enabled=false", "motion.plan=none", "sleep.enabled=false",

@@ -1,9 +1,15 @@
 // A small persistent worker pool for the step's data-parallel loops.
 // Work is split into fixed contiguous chunks, one per thread, so a loop that
 // writes per-item results gives the same bytes for any thread count; the
-// order-dependent sums stay serial.
+// order-dependent sums stay in a fixed order.
+//
+// A step runs a few short loops, so waking sleeping threads through a
+// condition variable for each (tens of microseconds) would cost more than
+// the loop. Workers spin on the job counter for a while after each job and
+// only then block.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <functional>
@@ -29,12 +35,12 @@ class WorkerPool {
   int threads_;
   std::vector<std::thread> pool_;
   std::mutex m_;
-  std::condition_variable go_, done_;
+  std::condition_variable go_;
   const std::function<void(int, int64_t, int64_t)>* job_ = nullptr;
   int64_t n_ = 0;
-  uint64_t generation_ = 0;
-  int pending_ = 0;
-  bool stop_ = false;
+  std::atomic<uint64_t> generation_{0};
+  std::atomic<int> pending_{0};
+  std::atomic<bool> stop_{false};
 };
 
 }  // namespace loader_dem

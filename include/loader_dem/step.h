@@ -3,8 +3,11 @@
 //
 //   bucket     -> move the prescribed bucket to its pose at t + dt
 //   neighbours -> Verlet pair list from a cell grid, rebuilt on skin crossing
-//   contacts   -> overlapping pairs and disc-wall contacts, history carried over
-//   forces     -> contact law, gravity, air drag; reaction on the bucket
+//   contacts   -> overlapping pairs and disc-wall contacts, history carried over;
+//                 pairs evaluate their contact law where they are found (one
+//                 pass over the candidates), into one slot per active pair
+//   forces     -> per-disc sums of the pair slots, wall and bucket contact
+//                 laws, gravity, air drag; reaction on the bucket
 //   integrate  -> semi-implicit (symplectic) Euler
 //   sleep      -> resting discs far from the bucket stop being integrated
 //
@@ -17,6 +20,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -54,20 +58,39 @@ struct Scratch {
   std::vector<int32_t> awake;          // awake particles
   std::vector<int32_t> active_pairs;   // State::pairs with an awake member
   std::vector<int32_t> active_walls;   // State::wall_pairs with an awake particle
+  // For each awake disc (in `awake` order) its active pairs: entries
+  // 2 q + (disc is the pair's j) for slot q, from awake_pair_start[a] to
+  // awake_pair_start[a + 1]. The forces stage sums a disc's slots in this
+  // fixed order, so the sums are the same for any thread count.
+  std::vector<int32_t> awake_pair_start, awake_pair_entry;
+  std::vector<int32_t> awake_index;    // particle -> position in `awake`, -1 asleep
   // Narrow phase output.
-  std::vector<Touch> touch_pairs, touch_walls, touch_bucket;
+  // Pair slot q belongs to active_pairs[q]: the law's force on i (j gets
+  // the opposite), the torques on i and j, and the overlap (0 = not
+  // touching). Float slots under numerics.contact_precision = float.
+  template <class Real>
+  struct PairSlot {
+    Real fx, fy;   // [N]
+    Real ti, tj;   // [N*m]
+    Real overlap;  // [m]
+    int32_t wake;  // sleeper this contact wakes, or -1
+  };
+  using PairForce = PairSlot<double>;
+  std::vector<PairSlot<double>> pair_force;
+  std::vector<PairSlot<float>> pair_force_f;
+  std::vector<Touch> touch_walls, touch_bucket;
   std::vector<WallContact> next_bucket;
   std::vector<int32_t> near_bucket;    // particles near the bucket this step
   std::vector<double> fx, fy, torque;  // accumulated per particle [N], [N*m]
   std::vector<int32_t> wake;           // sleepers to wake at the end of the step
   std::vector<Vec2> bucket_now;  // bucket outline this step [m]
   std::vector<std::pair<int32_t, int32_t>> segment_of;  // static segment -> (wall, local segment)
-  // Threads: the pool, per-chunk narrow-phase output, per-contact forces.
+  // Threads: the pool and per-chunk results (chunk c always covers the same range).
   std::unique_ptr<WorkerPool> pool;
-  std::vector<std::vector<Touch>> chunk_touch;
-  struct PairForce { double fx, fy, ti, tj; int32_t wake; };
-  std::vector<PairForce> pair_force;
-  std::vector<double> chunk_overlap;
+  int pair_chunks = 0;                   // chunks of the last pair pass
+  std::vector<double> chunk_overlap;     // largest pair overlap / smaller radius [-]
+  std::vector<int32_t> chunk_touching;   // touching pairs
+  std::vector<std::vector<int32_t>> chunk_wake;
   int64_t rebuilds = 0;
   bool profile = false;
   std::array<double, kStageCount> stage_seconds{};  // filled when profiling [s]
@@ -76,6 +99,12 @@ struct Scratch {
 // The scratch's pool when `model` asks for threads and `work` items justify
 // them, else nullptr (run serially).
 WorkerPool* pool_for(const Model& model, Scratch& scratch, size_t work);
+
+// Runs fn(chunk, begin, end) over [0, n): in parallel chunks on the pool
+// when pool_for gives one, else as chunk 0 alone. Returns the chunk count;
+// the per-chunk vectors of the scratch hold at least that many entries.
+int for_chunks(const Model& model, Scratch& scratch, int64_t n,
+               const std::function<void(int, int64_t, int64_t)>& fn);
 
 // What one step reports.
 struct StepReport {

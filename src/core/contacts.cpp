@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "loader_dem/contact_law.h"
 #include "loader_dem/geometry.h"
 #include "loader_dem/step.h"
 
@@ -24,42 +25,94 @@ std::vector<Vec2> bucket_world(const BucketShape& shape, const BucketPose& pose)
   return out;
 }
 
+namespace {
+
+// Narrow phase and contact law of active pairs [b, e) into their slots, in
+// Real arithmetic (positions are differenced in double first, so float
+// loses nothing to the pile's absolute coordinates).
+template <class Real>
+void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairSlot<Real>* __restrict out, int chunk,
+               int64_t b, int64_t e) {
+  const double* __restrict x = s.x.data();
+  const double* __restrict y = s.y.data();
+  const double* __restrict vx = s.vx.data();
+  const double* __restrict vy = s.vy.data();
+  const double* __restrict om = s.omega.data();
+  const double* __restrict rad = s.radius.data();
+  const double* __restrict im = s.inv_mass.data();
+  const uint8_t* __restrict asleep = s.asleep.data();
+  const int32_t* __restrict act = sc.active_pairs.data();
+  PairContact* __restrict pairs = s.pairs.data();
+  const ContactParamsT<Real> par = contact_params<Real>(model.material, model.material.friction_particle);
+  const Real dt = Real(model.dt);
+  const double wake_v2 = model.sleep.speed * model.sleep.speed, wake_f = model.sleep.wake_force;
+  double worst = 0.0;
+  int32_t touching = 0;
+  for (int64_t q = b; q < e; ++q) {
+    PairContact& c = pairs[act[q]];
+    const int i = c.i, j = c.j;
+    const double dxd = x[i] - x[j], dyd = y[i] - y[j], rsumd = rad[i] + rad[j];
+    const double d2d = dxd * dxd + dyd * dyd;
+    Scratch::PairSlot<Real>& f = out[q];
+    if (d2d >= rsumd * rsumd || d2d == 0.0) {
+      c.spring_t = c.rolling_m = 0.0;
+      f = {Real(0), Real(0), Real(0), Real(0), Real(0), -1};
+      continue;
+    }
+    ++touching;
+    const Real dx = Real(dxd), dy = Real(dyd), ri = Real(rad[i]), rj = Real(rad[j]), rsum = ri + rj;
+    const Real d = std::sqrt(Real(d2d)), inv = Real(1) / d;
+    const Real nx = dx * inv, ny = dy * inv, tx = -ny, ty = nx, overlap = rsum - d;
+    const Real w = Real(om[i]) * ri + Real(om[j]) * rj;
+    const Real vrx = Real(vx[i] - vx[j]) - w * tx, vry = Real(vy[i] - vy[j]) - w * ty;
+    // The rolling terms (two divisions) only when rolling resistance is on.
+    const bool roll = par.mu_r > Real(0);
+    const ContactKinematicsT<Real> k{overlap, vrx * nx + vry * ny, vrx * tx + vry * ty, Real(om[i] - om[j]),
+                                     roll ? ri * rj / rsum : Real(0), roll ? Real(1.0 / (im[i] + im[j])) : Real(0)};
+    Real spring = Real(c.spring_t), rolling = Real(c.rolling_m);
+    const ContactForceT<Real> law = evaluate_contact(par, k, dt, spring, rolling);
+    c.spring_t = spring;
+    c.rolling_m = rolling;
+    f.fx = law.f_n * nx - law.f_t * tx;
+    f.fy = law.f_n * ny - law.f_t * ty;
+    f.ti = ri * law.f_t - law.m_roll;
+    f.tj = rj * law.f_t + law.m_roll;
+    f.overlap = overlap;
+    f.wake = -1;
+    if (asleep[i] != asleep[j]) {
+      // A moving (or, with wake_force, pushing) disc pressing on a sleeper wakes it.
+      const int a = asleep[i] ? j : i;
+      const double v2 = vx[a] * vx[a] + vy[a] * vy[a];
+      if (v2 > wake_v2 || (wake_f > 0 && double(law.f_n) > wake_f)) f.wake = asleep[i] ? i : j;
+    }
+    const double r_min = std::min(rad[i], rad[j]);
+    if (double(overlap) > worst * r_min) worst = double(overlap) / r_min;  // divides only on a new maximum
+  }
+  sc.chunk_overlap[chunk] = worst;
+  sc.chunk_touching[chunk] = touching;
+}
+
+}  // namespace
+
 void stage_contacts(const Model& model, State& s, Scratch& sc) {
-  sc.touch_pairs.clear();
   sc.touch_walls.clear();
   sc.touch_bucket.clear();
 
-  // Pairs: contiguous chunks, concatenated in order, so the touch list is
-  // the same for any thread count.
-  // Raw pointers: the hot loop should not reload vector bases after each store.
-  const double* __restrict x = s.x.data();
-  const double* __restrict y = s.y.data();
-  const double* __restrict rad = s.radius.data();
-  const int32_t* __restrict act = sc.active_pairs.data();
-  PairContact* __restrict pairs = s.pairs.data();
-  auto narrow = [&](std::vector<Touch>& out, int64_t b, int64_t e) {
-    for (int64_t q = b; q < e; ++q) {
-      const int k = act[q];
-      PairContact& c = pairs[k];
-      const double dx = x[c.i] - x[c.j], dy = y[c.i] - y[c.j];
-      const double rsum = rad[c.i] + rad[c.j];
-      const double d2 = dx * dx + dy * dy;
-      if (d2 >= rsum * rsum || d2 == 0.0) {
-        c.spring_t = c.rolling_m = 0.0;
-        continue;
-      }
-      const double d = std::sqrt(d2), inv = 1.0 / d;
-      out.push_back({k, dx * inv, dy * inv, rsum - d, 0.0, 0.0});
-    }
-  };
-  if (WorkerPool* pool = pool_for(model, sc, sc.active_pairs.size())) {
-    pool->run(int64_t(sc.active_pairs.size()), [&](int c, int64_t b, int64_t e) {
-      sc.chunk_touch[c].clear();
-      narrow(sc.chunk_touch[c], b, e);
+  // Pairs: narrow phase and contact law in one pass, one slot per active
+  // pair (parallel chunks; each slot depends only on its own pair).
+  const int64_t n_pairs = int64_t(sc.active_pairs.size());
+  if (model.numerics.contact_precision == Precision::kFloat) {
+    sc.pair_force.clear();
+    sc.pair_force_f.resize(n_pairs);
+    sc.pair_chunks = for_chunks(model, sc, n_pairs, [&](int c, int64_t b, int64_t e) {
+      pair_pass<float>(model, s, sc, sc.pair_force_f.data(), c, b, e);
     });
-    for (const auto& part : sc.chunk_touch) sc.touch_pairs.insert(sc.touch_pairs.end(), part.begin(), part.end());
   } else {
-    narrow(sc.touch_pairs, 0, int64_t(sc.active_pairs.size()));
+    sc.pair_force_f.clear();
+    sc.pair_force.resize(n_pairs);
+    sc.pair_chunks = for_chunks(model, sc, n_pairs, [&](int c, int64_t b, int64_t e) {
+      pair_pass<double>(model, s, sc, sc.pair_force.data(), c, b, e);
+    });
   }
 
   if (sc.segment_of.size() != size_t(model.static_segments())) {

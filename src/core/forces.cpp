@@ -1,5 +1,5 @@
-// Forces stage: the contact law for every touching contact, then gravity
-// and air drag. The frame of a contact is n (from j or the wall towards i)
+// Forces stage: per-disc sums of the pair slots (the pair law ran in the
+// contacts stage), gravity and air drag, then the wall and bucket contact laws. The frame of a contact is n (from j or the wall towards i)
 // and t = perp(n); the tangential spring is a scalar along t, so it turns
 // with the contact as the paper's incremental law implies in 2D.
 #include <algorithm>
@@ -38,6 +38,47 @@ struct Accumulate {
   }
 };
 
+// Sums for awake discs [b, e) of `awake`: gravity, air drag and the pair
+// slots in the disc's fixed entry order; collects the sleepers they wake.
+template <class Real>
+void gather(const Model& model, State& s, Scratch& sc, const Scratch::PairSlot<Real>* __restrict slot, int chunk,
+            int64_t b, int64_t e) {
+  const double gx = model.gravity.x(), gy = model.gravity.y(), cd = model.material.air_drag;
+  const double* __restrict vx = s.vx.data();
+  const double* __restrict vy = s.vy.data();
+  const double* __restrict im = s.inv_mass.data();
+  const int32_t* __restrict awake = sc.awake.data();
+  const int32_t* __restrict start_of = sc.awake_pair_start.data();
+  const int32_t* __restrict entry = sc.awake_pair_entry.data();
+  double* __restrict fxs = sc.fx.data();
+  double* __restrict fys = sc.fy.data();
+  double* __restrict tqs = sc.torque.data();
+  std::vector<int32_t>& wake = sc.chunk_wake[chunk];
+  wake.clear();
+  for (int64_t a = b; a < e; ++a) {
+    const int i = awake[a];
+    const double m = 1.0 / im[i];
+    double fx = m * gx - cd * vx[i], fy = m * gy - cd * vy[i], tq = 0.0;
+    bool wakes = false;
+    const int32_t q1 = start_of[a + 1];
+    for (int32_t q = start_of[a]; q < q1; ++q) {
+      const int32_t en = entry[q];
+      const Scratch::PairSlot<Real>& f = slot[en >> 1];
+      const double sign = (en & 1) ? -1.0 : 1.0;
+      fx += sign * double(f.fx);
+      fy += sign * double(f.fy);
+      tq += double((en & 1) ? f.tj : f.ti);
+      wakes |= f.wake >= 0;
+    }
+    fxs[i] = fx;
+    fys[i] = fy;
+    tqs[i] = tq;
+    if (wakes)  // rare: only the awake member of a pair sees its wake
+      for (int32_t q = start_of[a]; q < q1; ++q)
+        if (slot[entry[q] >> 1].wake >= 0) wake.push_back(slot[entry[q] >> 1].wake);
+  }
+}
+
 }  // namespace
 
 void stage_forces(const Model& model, State& s, Scratch& sc, StepReport& rep) {
@@ -49,73 +90,25 @@ void stage_forces(const Model& model, State& s, Scratch& sc, StepReport& rep) {
     sc.fy.assign(n, 0.0);
     sc.torque.assign(n, 0.0);
   }
-  // Only awake discs are integrated, so only their sums need to be exact.
-  for (int i : sc.awake) sc.fx[i] = sc.fy[i] = sc.torque[i] = 0.0;
-  const ContactParams pp = contact_params(mat, mat.friction_particle);
   const ContactParams pb = contact_params(mat, mat.friction_bucket);
   const ContactParams pw = contact_params(mat, mat.friction_wall);
-  const double wake_speed2 = model.sleep.speed * model.sleep.speed;
-  const double wake_force = model.sleep.wake_force;
   Accumulate acc{s, sc, rep, dt};
 
-  // Pairs: the contact law per touch (parallel when large), then the sums
-  // in touch order (serial), so results do not depend on the thread count.
-  const double* __restrict vx = s.vx.data();
-  const double* __restrict vy = s.vy.data();
-  const double* __restrict om = s.omega.data();
-  const double* __restrict rad = s.radius.data();
-  const double* __restrict im = s.inv_mass.data();
-  const uint8_t* __restrict asleep = s.asleep.data();
-  PairContact* __restrict pairs = s.pairs.data();
-  double* __restrict fxs = sc.fx.data();
-  double* __restrict fys = sc.fy.data();
-  double* __restrict tqs = sc.torque.data();
-  auto law = [&](const Touch& t, Scratch::PairForce& out) -> double {
-    PairContact& h = pairs[t.k];
-    const int i = h.i, j = h.j;
-    const double nx = t.nx, ny = t.ny, tx = -ny, ty = nx;
-    const double ri = rad[i], rj = rad[j];
-    const double w = om[i] * ri + om[j] * rj;
-    const double vrx = vx[i] - vx[j] - w * tx, vry = vy[i] - vy[j] - w * ty;
-    ContactKinematics k{t.overlap, vrx * nx + vry * ny, vrx * tx + vry * ty, om[i] - om[j],
-                        ri * rj / (ri + rj), 1.0 / (im[i] + im[j])};
-    const ContactForce f = evaluate_contact(pp, k, dt, h.spring_t, h.rolling_m);
-    out = {f.f_n * nx - f.f_t * tx, f.f_n * ny - f.f_t * ty, ri * f.f_t - f.m_roll, rj * f.f_t + f.m_roll, -1};
-    if (asleep[i] != asleep[j]) {
-      // A moving disc pressing on a sleeper wakes it.
-      const int a = asleep[i] ? j : i;
-      const double v2 = vx[a] * vx[a] + vy[a] * vy[a];
-      if (v2 > wake_speed2 || (wake_force > 0 && f.f_n > wake_force)) out.wake = asleep[i] ? i : j;
-    }
-    return t.overlap / std::min(ri, rj);
-  };
-  auto apply = [&](const Touch& t, const Scratch::PairForce& f) {
-    const PairContact& h = pairs[t.k];
-    fxs[h.i] += f.fx;
-    fys[h.i] += f.fy;
-    tqs[h.i] += f.ti;
-    fxs[h.j] -= f.fx;
-    fys[h.j] -= f.fy;
-    tqs[h.j] += f.tj;
-    if (f.wake >= 0) sc.wake.push_back(f.wake);
-  };
-  const size_t nt = sc.touch_pairs.size();
-  if (WorkerPool* pool = pool_for(model, sc, nt)) {
-    sc.pair_force.resize(nt);
-    pool->run(int64_t(nt), [&](int c, int64_t b, int64_t e) {
-      double mx = 0;
-      for (int64_t q = b; q < e; ++q) mx = std::max(mx, law(sc.touch_pairs[q], sc.pair_force[q]));
-      sc.chunk_overlap[c] = mx;
-    });
-    for (double mx : sc.chunk_overlap) rep.max_overlap_ratio = std::max(rep.max_overlap_ratio, mx);
-    for (size_t q = 0; q < nt; ++q) apply(sc.touch_pairs[q], sc.pair_force[q]);
-  } else {
-    Scratch::PairForce f;
-    for (const Touch& t : sc.touch_pairs) {
-      rep.max_overlap_ratio = std::max(rep.max_overlap_ratio, law(t, f));
-      apply(t, f);
-    }
+  // Pairs: each awake disc sums its slots in its fixed entry order (so the
+  // sums do not depend on the thread count), plus gravity and air drag.
+  // Only awake discs are integrated, so only their sums are formed.
+  int touching = 0;
+  for (int c = 0; c < sc.pair_chunks; ++c) {
+    rep.max_overlap_ratio = std::max(rep.max_overlap_ratio, sc.chunk_overlap[c]);
+    touching += sc.chunk_touching[c];
   }
+  const int chunks =
+      model.numerics.contact_precision == Precision::kFloat
+          ? for_chunks(model, sc, int64_t(sc.awake.size()),
+                       [&](int c, int64_t b, int64_t e) { gather(model, s, sc, sc.pair_force_f.data(), c, b, e); })
+          : for_chunks(model, sc, int64_t(sc.awake.size()),
+                       [&](int c, int64_t b, int64_t e) { gather(model, s, sc, sc.pair_force.data(), c, b, e); });
+  for (int c = 0; c < chunks; ++c) sc.wake.insert(sc.wake.end(), sc.chunk_wake[c].begin(), sc.chunk_wake[c].end());
 
   for (const Touch& t : sc.touch_walls) acc.wall(pw, t, s.wall_pairs[t.k], 0.0, 0.0, 0.0);
 
@@ -136,14 +129,8 @@ void stage_forces(const Model& model, State& s, Scratch& sc, StepReport& rep) {
     rep.torque -= qx * fy - qy * fx;
   }
   rep.bucket_contacts = int(sc.touch_bucket.size());
-  rep.contacts = int(sc.touch_pairs.size() + sc.touch_walls.size() + sc.touch_bucket.size());
+  rep.contacts = int(touching + sc.touch_walls.size() + sc.touch_bucket.size());
 
-  const double gx = model.gravity.x(), gy = model.gravity.y(), cd = mat.air_drag;
-  for (int i : sc.awake) {
-    const double m = 1.0 / im[i];
-    fxs[i] += m * gx - cd * vx[i];
-    fys[i] += m * gy - cd * vy[i];
-  }
 }
 
 }  // namespace loader_dem

@@ -248,9 +248,9 @@ double max_overlap_ratio(const Model& model, const State& state) {
   stage_neighbours(model, s, sc);
   stage_contacts(model, s, sc);
   double worst = 0;
-  for (const Touch& t : sc.touch_pairs) {
-    const PairContact& c = s.pairs[t.k];
-    worst = std::max(worst, t.overlap / std::min(s.radius[c.i], s.radius[c.j]));
+  for (const PairContact& c : s.pairs) {  // every candidate, asleep or not, in double
+    const double overlap = s.radius[c.i] + s.radius[c.j] - std::hypot(s.x[c.i] - s.x[c.j], s.y[c.i] - s.y[c.j]);
+    if (overlap > 0) worst = std::max(worst, overlap / std::min(s.radius[c.i], s.radius[c.j]));
   }
   for (const Touch& t : sc.touch_walls) worst = std::max(worst, t.overlap / s.radius[s.wall_pairs[t.k].i]);
   for (const Touch& t : sc.touch_bucket) worst = std::max(worst, t.overlap / s.radius[s.bucket_contacts[t.k].i]);

@@ -158,6 +158,26 @@ void rebuild_active(const State& s, Scratch& sc) {
   sc.active_walls.clear();
   for (int k = 0; k < int(s.wall_pairs.size()); ++k)
     if (!s.asleep[s.wall_pairs[k].i]) sc.active_walls.push_back(k);
+
+  // Each awake disc's pair slots, in slot order (a counting sort).
+  std::vector<int32_t>& pos = sc.awake_index;
+  pos.assign(n, -1);
+  for (int a = 0; a < int(sc.awake.size()); ++a) pos[sc.awake[a]] = a;
+  std::vector<int32_t>& start = sc.awake_pair_start;
+  start.assign(sc.awake.size() + 1, 0);
+  for (int k : sc.active_pairs) {
+    const PairContact& c = s.pairs[k];
+    if (pos[c.i] >= 0) ++start[pos[c.i] + 1];
+    if (pos[c.j] >= 0) ++start[pos[c.j] + 1];
+  }
+  for (size_t a = 0; a < sc.awake.size(); ++a) start[a + 1] += start[a];
+  sc.awake_pair_entry.resize(start.back());
+  std::vector<int32_t> fill(start.begin(), start.end() - 1);
+  for (int q = 0; q < int(sc.active_pairs.size()); ++q) {
+    const PairContact& c = s.pairs[sc.active_pairs[q]];
+    if (pos[c.i] >= 0) sc.awake_pair_entry[fill[pos[c.i]]++] = 2 * q;
+    if (pos[c.j] >= 0) sc.awake_pair_entry[fill[pos[c.j]]++] = 2 * q + 1;
+  }
   sc.lists_valid = true;
 }
 

@@ -1,6 +1,27 @@
 #include "loader_dem/parallel.h"
 
+#include <chrono>
+
 namespace loader_dem {
+
+namespace {
+
+// How long an idle worker spins before it blocks: longer than the gap
+// between two loops of one step, short enough not to hold a core between steps.
+constexpr auto kSpin = std::chrono::microseconds(200);
+
+inline void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
+}
+
+void chunk_range(int64_t n, int chunks, int c, int64_t* b, int64_t* e) {
+  *b = n * c / chunks;
+  *e = n * (c + 1) / chunks;
+}
+
+}  // namespace
 
 WorkerPool::WorkerPool(int threads) : threads_(threads < 1 ? 1 : threads) {
   for (int k = 1; k < threads_; ++k) pool_.emplace_back(&WorkerPool::worker, this, k);
@@ -15,11 +36,6 @@ WorkerPool::~WorkerPool() {
   for (auto& t : pool_) t.join();
 }
 
-static void chunk_range(int64_t n, int chunks, int c, int64_t* b, int64_t* e) {
-  *b = n * c / chunks;
-  *e = n * (c + 1) / chunks;
-}
-
 void WorkerPool::run(int64_t n, const std::function<void(int, int64_t, int64_t)>& fn) {
   if (threads_ == 1) {
     fn(0, 0, n);
@@ -29,38 +45,51 @@ void WorkerPool::run(int64_t n, const std::function<void(int, int64_t, int64_t)>
     std::lock_guard<std::mutex> lock(m_);
     job_ = &fn;
     n_ = n;
-    pending_ = threads_ - 1;
-    ++generation_;
+    pending_.store(threads_ - 1, std::memory_order_relaxed);
+    generation_.fetch_add(1, std::memory_order_release);
   }
   go_.notify_all();
   int64_t b, e;
   chunk_range(n, threads_, 0, &b, &e);
   fn(0, b, e);
-  std::unique_lock<std::mutex> lock(m_);
-  done_.wait(lock, [this] { return pending_ == 0; });
-  job_ = nullptr;
+  // A worker that the OS has descheduled (more runnable threads than cores)
+  // must get the core back: yield after a short spin.
+  for (int polls = 0; pending_.load(std::memory_order_acquire) != 0; ++polls) {
+    if (polls < 4096)
+      cpu_relax();
+    else
+      std::this_thread::yield();
+  }
 }
 
 void WorkerPool::worker(int id) {
   uint64_t seen = 0;
   for (;;) {
+    // Spin for the next job, then block.
+    const auto until = std::chrono::steady_clock::now() + kSpin;
+    int polls = 0;
+    while (generation_.load(std::memory_order_acquire) == seen && !stop_.load(std::memory_order_acquire)) {
+      if (++polls < 4096) {
+        cpu_relax();
+      } else {
+        std::this_thread::yield();
+        if (std::chrono::steady_clock::now() > until) break;
+      }
+    }
     const std::function<void(int, int64_t, int64_t)>* job;
     int64_t n;
     {
       std::unique_lock<std::mutex> lock(m_);
-      go_.wait(lock, [&] { return stop_ || generation_ != seen; });
+      go_.wait(lock, [&] { return stop_ || generation_.load() != seen; });
       if (stop_) return;
-      seen = generation_;
+      seen = generation_.load();
       job = job_;
       n = n_;
     }
     int64_t b, e;
     chunk_range(n, threads_, id, &b, &e);
     (*job)(id, b, e);
-    {
-      std::lock_guard<std::mutex> lock(m_);
-      if (--pending_ == 0) done_.notify_one();
-    }
+    pending_.fetch_sub(1, std::memory_order_acq_rel);
   }
 }
 

@@ -15,9 +15,23 @@ WorkerPool* pool_for(const Model& model, Scratch& sc, size_t work) {
   const int t = model.parallel.threads;
   if (t <= 1 || work < size_t(model.parallel.min_contacts)) return nullptr;
   if (!sc.pool || sc.pool->threads() != t) sc.pool = std::make_unique<WorkerPool>(t);
-  sc.chunk_touch.resize(t);
-  sc.chunk_overlap.resize(t);
   return sc.pool.get();
+}
+
+int for_chunks(const Model& model, Scratch& sc, int64_t n,
+               const std::function<void(int, int64_t, int64_t)>& fn) {
+  WorkerPool* pool = pool_for(model, sc, size_t(n));
+  const int chunks = pool ? pool->threads() : 1;
+  if (int(sc.chunk_overlap.size()) < chunks) {
+    sc.chunk_overlap.resize(chunks);
+    sc.chunk_touching.resize(chunks);
+    sc.chunk_wake.resize(chunks);
+  }
+  if (pool)
+    pool->run(n, fn);
+  else
+    fn(0, 0, n);
+  return chunks;
 }
 
 void stage_bucket(const Model&, State& s, const BucketPose& next) {

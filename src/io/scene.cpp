@@ -272,6 +272,8 @@ Scene build_scene(const Reader& r) {
   s.model.neighbour.skin = r.number("neighbour.skin");
   s.model.parallel.threads = int(r.integer("parallel.threads"));
   s.model.parallel.min_contacts = int(r.integer("parallel.min_contacts"));
+  s.model.numerics.contact_precision =
+      r.choice("numerics.contact_precision") == "float" ? Precision::kFloat : Precision::kDouble;
   SleepParams& sl = s.model.sleep;
   sl.enabled = r.boolean("sleep.enabled");
   sl.speed = r.number("sleep.speed");

@@ -88,7 +88,7 @@ TEST(Geometry, ConvexCornerGivesOneVertexContact) {
   s.add_particle(model, c.x(), c.y(), kR);
   Scratch sc;
   find_contacts(model, s, sc);
-  ASSERT_TRUE(sc.touch_pairs.empty());
+  for (const auto& f : sc.pair_force) ASSERT_EQ(f.overlap, 0.0);
   ASSERT_EQ(sc.touch_walls.size(), 1u);
   const Touch& a = sc.touch_walls[0];
   EXPECT_NEAR(a.px, 0.0, 1e-15);
@@ -116,7 +116,8 @@ TEST(Geometry, ClosedBlockCornerPushesOnce) {
   EXPECT_NEAR(fy, -fn / std::sqrt(2.0), 1e-9 * fn);
 }
 
-// Pair frame: n from j towards i, overlap r_i + r_j - d (1e-15).
+// Pair frame: n from j towards i, overlap r_i + r_j - d (1e-15); at rest
+// the slot holds k_n * overlap along n (1e-12 relative).
 TEST(Contacts, PairFrameAndOverlap) {
   const Model model = quiet_model();
   State s = empty_state();
@@ -125,15 +126,24 @@ TEST(Contacts, PairFrameAndOverlap) {
   s.add_particle(model, -0.007, 0.0071, kR);   // touches 0 only
   Scratch sc;
   find_contacts(model, s, sc);
-  ASSERT_EQ(sc.touch_pairs.size(), 1u);
   ASSERT_TRUE(sc.touch_walls.empty());
-  const Touch& a = sc.touch_pairs[0];
-  EXPECT_EQ(s.pairs[a.k].i, 0);
-  EXPECT_EQ(s.pairs[a.k].j, 2);
-  const double d = std::hypot(0.007, 0.0071);
-  EXPECT_NEAR(a.nx, 0.007 / d, 1e-15);
-  EXPECT_NEAR(a.ny, -0.0071 / d, 1e-15);
-  EXPECT_NEAR(a.overlap, 2 * kR - d, 1e-15);
+  // One slot per candidate pair; only (0, 2) touches. At rest the law gives
+  // a purely normal force k_n * overlap along n.
+  int touching = 0;
+  for (size_t q = 0; q < sc.pair_force.size(); ++q) {
+    const Scratch::PairForce& a = sc.pair_force[q];
+    if (a.overlap == 0.0) continue;
+    ++touching;
+    const PairContact& c = s.pairs[sc.active_pairs[q]];
+    EXPECT_EQ(c.i, 0);
+    EXPECT_EQ(c.j, 2);
+    const double d = std::hypot(0.007, 0.0071);
+    EXPECT_NEAR(a.overlap, 2 * kR - d, 1e-15);
+    const double fn = model.material.k_n * a.overlap;
+    EXPECT_NEAR(a.fx, fn * 0.007 / d, 1e-12 * fn);
+    EXPECT_NEAR(a.fy, -fn * 0.0071 / d, 1e-12 * fn);
+  }
+  EXPECT_EQ(touching, 1);
 }
 
 // Wall contact point is the foot of the perpendicular on an inclined

@@ -145,7 +145,9 @@ TEST(State, RemoveParticleKeepsContactsConsistent) {
     for (int j = i + 1; j < s.size(); ++j)
       touching += std::hypot(s.x[i] - s.x[j], s.y[i] - s.y[j]) < s.radius[i] + s.radius[j];
   step(model, s, sc, sweep(s.time + model.dt));
-  EXPECT_EQ(int(sc.touch_pairs.size()), touching);
+  int found = 0;
+  for (const auto& f : sc.pair_force) found += f.overlap > 0.0;
+  EXPECT_EQ(found, touching);
   run(model, s, sc, 200);  // and keeps running
   for (int i = 0; i < s.size(); ++i) ASSERT_TRUE(std::isfinite(s.x[i]));
 }
@@ -154,18 +156,21 @@ TEST(State, RemoveParticleKeepsContactsConsistent) {
 // bin run with 2 and 3 worker threads (every loop parallel: min_contacts 0)
 // ends with the same hash as the serial run.
 TEST(State, ThreadCountDoesNotChangeResult) {
-  Model serial = bin_model();
-  State a = bin_state(serial);
-  Scratch sa;
-  run(serial, a, sa, 3000);
-  for (int threads : {2, 3}) {
-    Model par = serial;
-    par.parallel.threads = threads;
-    par.parallel.min_contacts = 0;
-    State b = bin_state(par);
-    Scratch sb;
-    run(par, b, sb, 3000);
-    EXPECT_EQ(b.hash(), a.hash()) << threads << " threads";
+  for (Precision precision : {Precision::kDouble, Precision::kFloat}) {
+    Model serial = bin_model();
+    serial.numerics.contact_precision = precision;
+    State a = bin_state(serial);
+    Scratch sa;
+    run(serial, a, sa, 3000);
+    for (int threads : {2, 3}) {
+      Model par = serial;
+      par.parallel.threads = threads;
+      par.parallel.min_contacts = 0;
+      State b = bin_state(par);
+      Scratch sb;
+      run(par, b, sb, 3000);
+      EXPECT_EQ(b.hash(), a.hash()) << threads << " threads, float " << (precision == Precision::kFloat);
+    }
   }
 }
 
