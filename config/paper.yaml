@@ -89,8 +89,9 @@ numerics:
                             #   double. float: about 1e-7 relative rounding per contact force
 sleep:
   enabled: true             # stop integrating resting discs far from the bucket [bool], default true
-                            #   (bench/results: error within the seed spread at half the integrated discs)
-  speed: 2.0e-3             # a disc slower than this is resting [m/s], default 2e-3
+                            #   (bench/results: error within the seed spread at a third of the integrated discs)
+  speed: 5.0e-3             # a disc slower than this is resting [m/s], default 5e-3 (bench/results:
+                            #   the fastest threshold measured whose error stays within the seed spread)
   time: 0.05                # rest this long before sleeping [s], default 0.05
   bucket_margin: 0.03       # discs nearer the bucket than this stay awake [m], default 0.03
   wake_force: 0             # a pushing neighbour above this force wakes a sleeper [N], default 0 = speed only

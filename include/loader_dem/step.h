@@ -64,6 +64,7 @@ struct Scratch {
   // fixed order, so the sums are the same for any thread count.
   std::vector<int32_t> awake_pair_start, awake_pair_entry;
   std::vector<int32_t> awake_index;    // particle -> position in `awake`, -1 asleep
+  std::vector<double> awake_mass;      // mass of each awake disc, `awake` order [kg]
   // Narrow phase output.
   // Pair slot q belongs to active_pairs[q]: the law's force on i (j gets
   // the opposite), the torques on i and j, and the overlap (0 = not

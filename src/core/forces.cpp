@@ -46,7 +46,7 @@ void gather(const Model& model, State& s, Scratch& sc, const Scratch::PairSlot<R
   const double gx = model.gravity.x(), gy = model.gravity.y(), cd = model.material.air_drag;
   const double* __restrict vx = s.vx.data();
   const double* __restrict vy = s.vy.data();
-  const double* __restrict im = s.inv_mass.data();
+  const double* __restrict mass = sc.awake_mass.data();
   const int32_t* __restrict awake = sc.awake.data();
   const int32_t* __restrict start_of = sc.awake_pair_start.data();
   const int32_t* __restrict entry = sc.awake_pair_entry.data();
@@ -57,7 +57,7 @@ void gather(const Model& model, State& s, Scratch& sc, const Scratch::PairSlot<R
   wake.clear();
   for (int64_t a = b; a < e; ++a) {
     const int i = awake[a];
-    const double m = 1.0 / im[i];
+    const double m = mass[a];
     double fx = m * gx - cd * vx[i], fy = m * gy - cd * vy[i], tq = 0.0;
     bool wakes = false;
     const int32_t q1 = start_of[a + 1];

@@ -159,6 +159,9 @@ void rebuild_active(const State& s, Scratch& sc) {
   for (int k = 0; k < int(s.wall_pairs.size()); ++k)
     if (!s.asleep[s.wall_pairs[k].i]) sc.active_walls.push_back(k);
 
+  sc.awake_mass.resize(sc.awake.size());
+  for (size_t a = 0; a < sc.awake.size(); ++a) sc.awake_mass[a] = 1.0 / s.inv_mass[sc.awake[a]];
+
   // Each awake disc's pair slots, in slot order (a counting sort).
   std::vector<int32_t>& pos = sc.awake_index;
   pos.assign(n, -1);
