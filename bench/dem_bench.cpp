@@ -207,6 +207,7 @@ int main(int argc, char** argv) {
       {"dt=1e-5 sleep v<2mm/s", "sleep", {"time.dt=1e-5", "sleep.enabled=true", "sleep.speed=2e-3"}},
       {"dt=1e-5 sleep v<10mm/s", "sleep", {"time.dt=1e-5", "sleep.enabled=true", "sleep.speed=1e-2"}},
       {"dt=1e-5 sleep v<0.5mm/s", "sleep", {"time.dt=1e-5", "sleep.enabled=true", "sleep.speed=5e-4"}},
+      {"dt=1e-5 sleep wake_force=0", "sleep", {"time.dt=1e-5", "sleep.enabled=true", "sleep.wake_force=0"}},
       {"dt=1e-5 sleep zone=1cm", "active zone", {"time.dt=1e-5", "sleep.enabled=true", "sleep.bucket_margin=0.01"}},
       {"dt=1e-5 sleep zone=6cm", "active zone", {"time.dt=1e-5", "sleep.enabled=true", "sleep.bucket_margin=0.06"}},
       {"dt=1e-5 sleep float", "combined", {"time.dt=1e-5", "sleep.enabled=true", "numerics.contact_precision=float"}},

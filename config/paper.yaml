@@ -94,4 +94,8 @@ sleep:
                             #   the fastest threshold measured whose error stays within the seed spread)
   time: 0.05                # rest this long before sleeping [s], default 0.05
   bucket_margin: 0.03       # discs nearer the bucket than this stay awake [m], default 0.03
-  wake_force: 0             # a pushing neighbour above this force wakes a sleeper [N], default 0 = speed only
+  wake_force: 1.0           # an awake neighbour pushing harder than this wakes a sleeper even when it moves
+                            #   slower than speed [N], default 1 (about 45 weights of a 12 mm disc: above the
+                            #   resting contact forces of the paper's pile, below a push; scale it with the
+                            #   pile's depth and disc weight); 0 = speed only, which lets a slow push through
+                            #   a packed pile jam against sleepers (docs/stability.md)

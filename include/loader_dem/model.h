@@ -88,7 +88,9 @@ struct SleepParams {
   double speed = 5e-3;       // a disc slower than this counts as resting [m/s]
   double time = 0.05;        // it must rest this long before it sleeps [s]
   double bucket_margin = 0.03;  // discs nearer the bucket than this stay awake [m]
-  double wake_force = 0.0;   // an awake neighbour pushing harder than this wakes a sleeper [N]; 0 = any contact
+  // An awake neighbour pushing harder than this wakes a sleeper even when it
+  // moves slower than `speed` (a slow push through a packed pile) [N]; 0 = speed only.
+  double wake_force = 1.0;
 };
 
 struct Model {

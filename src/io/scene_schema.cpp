@@ -73,7 +73,7 @@ const std::vector<SchemaKey>& scene_schema() {
     {"sleep.speed", K::kNumber, "5.0e-3", 0, 10, "", "m/s", "a disc slower than this is resting"},
     {"sleep.time", K::kNumber, "0.05", 0, 100, "", "s", "rest this long before sleeping"},
     {"sleep.bucket_margin", K::kNumber, "0.03", 0, 100, "", "m", "discs nearer the bucket stay awake"},
-    {"sleep.wake_force", K::kNumber, "0", 0, 1e9, "", "N", "a pushing neighbour above this force wakes a sleeper; 0 = speed only"},
+    {"sleep.wake_force", K::kNumber, "1.0", 0, 1e9, "", "N", "a pushing neighbour above this force wakes a sleeper; 0 = speed only"},
   };
   (void)kInf;
   return keys;
