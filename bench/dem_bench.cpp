@@ -345,12 +345,24 @@ int main(int argc, char** argv) {
   md << "\n\nError = RMS over force bins of (ensemble mean - reference mean) / RMS of the reference's "
         "seed-to-seed standard deviation. With " << seeds << " seeds, an exact setting still shows about "
      << std::sqrt(2.0 / seeds) << " from sampling alone.\n\n"
-     << "| setting | knob | us/step | real-time factor | error fx | error fy | mean awake | max overlap/r | stable |\n"
-     << "|---|---|---|---|---|---|---|---|---|\n";
+     << "A setting is on the front when no other stable setting has both a higher real-time factor and a smaller "
+        "max(error fx, error fy).\n\n"
+     << "| setting | knob | us/step | real-time factor | error fx | error fy | mean awake | max overlap/r | stable | "
+        "on the front |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|\n";
+  auto worst_error = [](const Row& r) { return std::max(r.err_fx, r.err_fy); };
+  auto on_front = [&](const Row& r) {
+    if (!r.stable || !std::isfinite(worst_error(r))) return false;
+    for (const Row& o : rows)
+      if (&o != &r && o.stable && std::isfinite(worst_error(o)) && o.rtf > r.rtf &&
+          worst_error(o) < worst_error(r))
+        return false;
+    return true;
+  };
   for (const Row& r : rows)
     md << "| " << r.set.name << " | " << r.set.knob << " | " << r.us_per_step << " | " << r.rtf << " | "
        << r.err_fx << " | " << r.err_fy << " | " << r.awake << " | " << r.max_overlap << " | "
-       << (r.stable ? "yes" : "NO") << " |\n";
+       << (r.stable ? "yes" : "NO") << " | " << (on_front(r) ? "yes" : "") << " |\n";
   for (const Row& r : rows) {
     double tot = 0;
     for (double v : r.stages) tot += v;
