@@ -39,7 +39,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     State g = s;
     GuardedStepper stepper(model);
     stepper.advance(g, g.time + 3 * model.dt, [&](double) { return g.bucket; },
-                    [](const State&, const StepReport&) {});
+                    [](const StepRecord&) {});
     Scratch sc;
     step(model, s, sc, s.bucket);
   }

@@ -237,15 +237,30 @@ ExtremeRow run_extreme(const std::string& name, const std::string& command, cons
   m.sleep.enabled = m.sleep.enabled && sleep;
   GuardedStepper g(m, gp);
   const double scale = p.model.bucket.width / p.model.slice_thickness;
-  g.advance(st, t_end, [&](double t) { return traj.pose_at(t); }, [&](const State& s, const StepReport& r) {
+  // What needs the full state is staged and counted once the guard releases
+  // the step (guard.h): a pass it rolls back counts for nothing.
+  struct Probe {
+    bool finite = true;
+    double speed = 0;
+  };
+  StagedValues<Probe> staged;
+  auto stage = [&](const State& s, const StepRecord& rec) {
+    staged.stage(s.time, Probe{state_finite(s), rec.step % 100 == 0 ? max_speed(s) : 0.0});
+  };
+  auto discard = [&](double t) { staged.discard_after(t); };
+  g.advance(st, t_end, [&](double t) { return traj.pose_at(t); }, [&](const StepRecord& rec) {
+    const StepReport& r = rec.report;
     ++row.steps;
-    const bool finite = std::isfinite(r.fx) && std::isfinite(r.fy) && std::isfinite(r.torque) &&
-                        std::isfinite(r.max_overlap_ratio) && state_finite(s);
+    bool finite = std::isfinite(r.fx) && std::isfinite(r.fy) && std::isfinite(r.torque) &&
+                  std::isfinite(r.max_overlap_ratio);
+    staged.release(rec.time, [&](double, const Probe& q) {
+      finite = finite && q.finite;
+      row.max_speed = std::max(row.max_speed, q.speed);
+    });
     if (!finite) ++row.nonfinite;
     row.max_overlap = std::max(row.max_overlap, r.max_overlap_ratio);
     row.peak_force = std::max(row.peak_force, std::hypot(r.fx, r.fy));
-    if (row.steps % 100 == 0) row.max_speed = std::max(row.max_speed, max_speed(s));
-  });
+  }, stage, discard);
   if (!state_finite(st)) ++row.nonfinite;
   const GuardStatus& gs = g.status();
   row.sim_time = st.time;
@@ -332,13 +347,19 @@ JammedRow run_jammed(const std::string& variant, int cols, int rows, double f, d
   row.relax = p.relax;
   GuardedStepper g(p.model, scene.guard);
   State& st = p.state;
-  int64_t k = 0;
-  g.advance(st, run_time, [&](double) { return st.bucket; }, [&](const State& s, const StepReport& rep) {
-    row.run_max_overlap = std::max(row.run_max_overlap, rep.max_overlap_ratio);
-    if (++k % 10) return;
-    if (!state_finite(s)) row.run_finite = false;
-    row.run_max_speed = std::max(row.run_max_speed, max_speed(s));
-  });
+  // Every 10th step's state, counted once the guard releases it.
+  StagedValues<std::pair<bool, double>> staged;
+  auto stage = [&](const State& s, const StepRecord& rec) {
+    if (rec.step % 10 == 0) staged.stage(s.time, {state_finite(s), max_speed(s)});
+  };
+  auto discard = [&](double t) { staged.discard_after(t); };
+  g.advance(st, run_time, [&](double) { return st.bucket; }, [&](const StepRecord& rec) {
+    row.run_max_overlap = std::max(row.run_max_overlap, rec.report.max_overlap_ratio);
+    staged.release(rec.time, [&](double, const std::pair<bool, double>& q) {
+      if (!q.first) row.run_finite = false;
+      row.run_max_speed = std::max(row.run_max_speed, q.second);
+    });
+  }, stage, discard);
   row.run_finite = row.run_finite && state_finite(st);
   row.run_recoveries = g.status().recoveries;
   row.run_removed = g.status().removed;

@@ -4,8 +4,12 @@
 // and the predictor step through it, so nobody is handed a bad value.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <deque>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "loader_dem/model.h"
 #include "loader_dem/state.h"
@@ -95,32 +99,90 @@ struct GuardStatus {
   double dt = 0;                 // dt in use now [s]
 };
 
+// One step as the guard releases it: what a caller needs of a step without
+// its full state (for that, see on_stage below).
+struct StepRecord {
+  double time = 0;     // sim time at the end of the step [s]
+  double dt = 0;       // the step's length (smaller while recovering) [s]
+  int64_t step = 0;    // State::step after it [-]
+  BucketPose bucket;   // bucket tip pose after it [m], [rad]
+  int particles = 0;   // discs in the state after it [-]
+  StepReport report;   // force on the bucket, contacts, overlap
+};
+
+// What advance() does with the steps after the last scheduled check when it
+// reaches t_end.
+enum class Release {
+  kValidated,  // check them at once, so every step up to state.time is released
+  kAtChecks,   // keep them pending: the next call's first check releases them
+};
+
 // Steps a state with every guard on. Holds the model it steps with (dt may
 // shrink while recovering) and its own scratch.
+//
+// Which steps a caller sees. Every step must pass the per-step checks (a
+// finite bucket force and finite positions, overlaps within
+// max_overlap_ratio); the finite-state and energy-budget checks run at the
+// first step at or after each check_interval. A step is pending until the
+// next of those checks passes, and only then released to on_step; when a
+// check fails, the state goes back to the last passed check and the pending
+// steps are discarded, never released. So on_step sees exactly the accepted
+// history: each step once, in time order, each one validated by a check at
+// or after it, none from a pass that was rolled back. With policy kStop
+// nothing after the last passed check is released.
+//
+// Callers that need more of a step than its StepRecord (a particle snapshot,
+// the fastest disc) compute it from the state in on_stage(state, record),
+// which sees every step that passed the per-step checks, as it is stepped,
+// hold it (StagedValues below) and commit it when on_step releases that
+// step's record. on_discard(t) says that everything staged after sim time t
+// is void: the state went back to t (the last released step, or the state
+// the stepper started from) and the steps after it are stepped again.
+//
+// With Release::kValidated (the default) advance() runs the check on its
+// last step when steps are pending, so when it returns true every step up to
+// state.time has been released and the state is a checked one; if that
+// check fails, the interval is rolled back and stepped again before it
+// returns. That is one extra check per call, at most: callers that advance
+// in short chunks pass kAtChecks for all of them and finish with
+// advance(state, state.time, ...), which only checks. The scheduled checks
+// stay at the same sim times however a run is chunked (until a rollback,
+// which restarts them from the state it returns to).
 class GuardedStepper {
  public:
   GuardedStepper(const Model& model, const GuardParams& params = {});
   // Advances `state` until its time reaches t_end [s], the bucket following
-  // `bucket_at(t)` within the speed limits. `on_step(state, report)` sees
-  // every accepted step once, in time order. Accepted means: finite bucket
-  // force and positions, overlaps within max_overlap_ratio. The finite-state
-  // and energy-budget checks run every check_interval; when one fails, the
-  // steps since the last check (already seen, finite and within the overlap
-  // limit) are rolled back and re-run silently, so on_step never sees the
-  // same time twice and never a non-finite value.
-  // Returns false when the guard stopped the run (status().failed).
-  template <class PoseFn, class StepFn>
-  bool advance(State& state, double t_end, PoseFn bucket_at, StepFn on_step);
+  // `bucket_at(t)` within the speed limits; on_step(const StepRecord&),
+  // on_stage(const State&, const StepRecord&) and on_discard(double) as
+  // described above. Returns false when the guard stopped the run
+  // (status().failed; the state is the last checked one).
+  template <class PoseFn, class EmitFn, class StageFn, class DiscardFn>
+  bool advance(State& state, double t_end, PoseFn bucket_at, EmitFn on_step, StageFn on_stage,
+               DiscardFn on_discard, Release release = Release::kValidated);
+  template <class PoseFn, class EmitFn>
+  bool advance(State& state, double t_end, PoseFn bucket_at, EmitFn on_step,
+               Release release = Release::kValidated) {
+    return advance(state, t_end, bucket_at, on_step, [](const State&, const StepRecord&) {}, [](double) {},
+                   release);
+  }
   bool advance(State& state, double t_end, const Trajectory& traj);
   const GuardStatus& status() const { return status_; }
   const Model& model() const { return model_; }
   Scratch& scratch() { return scratch_; }
-  // Forget the in-memory checkpoint (after the state was replaced).
-  void reset() { have_good_ = false; scratch_ = Scratch{}; emitted_until_ = -1e300; }
+  // Steps stepped but not yet released (kAtChecks) [-].
+  std::size_t pending() const { return pending_.size(); }
+  // Forget the in-memory checkpoint and the pending steps (after the state
+  // was replaced).
+  void reset() { have_good_ = false; scratch_ = Scratch{}; pending_.clear(); }
 
  private:
-  bool one_step(State& state, const BucketPose& target, StepReport& rep);
-  bool check_budget(const State& state, std::string* why);
+  enum class Outcome { kPending, kChecked, kRolledBack, kStopped };
+  Outcome one_step(State& state, const BucketPose& target, StepRecord& rec);
+  // The scheduled checks' tests on `state` now; kChecked makes it the
+  // rollback point, otherwise it rolls back.
+  Outcome check(State& state, bool renew_baseline);
+  Outcome roll_back(State& state, const std::string& why);
+  bool check_budget(const State& state, bool renew_baseline, std::string* why);
   bool remove_escaped(State& state);  // false on a non-finite position
   BucketPose limit_bucket(const State& state, const BucketPose& target);
 
@@ -131,16 +193,42 @@ class GuardedStepper {
   State good_;                 // last state that passed the checks
   int64_t good_removed_ = 0, good_limited_ = 0;  // status counts at good_
   bool have_good_ = false;
-  double next_check_ = 0;      // sim time of the next budget check [s]
+  double next_check_ = 0;      // sim time of the next scheduled check [s]
   double retry_until_ = -1;    // sim time until which dt stays reduced [s]
   int consecutive_ = 0;
-  double emitted_until_ = -1e300;  // on_step has seen steps up to this time [s]
+  std::vector<StepRecord> pending_;  // stepped since good_, not yet released
   // Energy budget since the baseline: total energy must not grow by more
   // than the work the bucket did (plus the slack).
   double budget_energy_ = 0;   // kinetic + potential + spring at the baseline [J]
   double bucket_work_ = 0;     // work done by the bucket since then [J]
   double budget_until_ = 0;    // sim time the baseline is renewed [s]
   void reset_budget(const State& state);
+};
+
+// Values computed from the full state of a pending step, held until the
+// guard releases that step or discards it: stage() from on_stage, release()
+// from on_step, discard_after() from on_discard.
+template <class T>
+class StagedValues {
+ public:
+  void stage(double time, T value) { items_.emplace_back(time, std::move(value)); }
+  // Hands every value staged at or before `time` to take(time, value), oldest first.
+  template <class F>
+  void release(double time, F take) {
+    while (!items_.empty() && items_.front().first <= time) {
+      take(items_.front().first, items_.front().second);
+      items_.pop_front();
+    }
+  }
+  // Drops every value staged after `time`.
+  void discard_after(double time) {
+    while (!items_.empty() && items_.back().first > time) items_.pop_back();
+  }
+  bool empty() const { return items_.empty(); }
+  std::size_t size() const { return items_.size(); }
+
+ private:
+  std::deque<std::pair<double, T>> items_;
 };
 
 // Jammed starts. A disc list written with overlaps (a lattice packed too
@@ -180,23 +268,41 @@ double elastic_energy(const Model& model, const State& state);
 // Kinetic + potential + elastic [J]: never grows by more than the bucket's work.
 double total_energy(const Model& model, const State& state);
 
-template <class PoseFn, class StepFn>
-bool GuardedStepper::advance(State& state, double t_end, PoseFn bucket_at, StepFn on_step) {
+template <class PoseFn, class EmitFn, class StageFn, class DiscardFn>
+bool GuardedStepper::advance(State& state, double t_end, PoseFn bucket_at, EmitFn on_step, StageFn on_stage,
+                             DiscardFn on_discard, Release release) {
   if (status_.failed) return false;
-  while (state.time + 0.5 * model_.dt < t_end) {
-    StepReport rep;
-    if (!one_step(state, bucket_at(state.time + model_.dt), rep)) {
-      if (status_.failed) return false;
-      continue;  // rolled back; step again from the good state
+  auto emit = [&] {
+    for (const StepRecord& r : pending_) on_step(r);
+    pending_.clear();
+  };
+  for (;;) {
+    while (state.time + 0.5 * model_.dt < t_end) {
+      StepRecord rec;
+      const Outcome o = one_step(state, bucket_at(state.time + model_.dt), rec);
+      if (o == Outcome::kRolledBack || o == Outcome::kStopped) {
+        pending_.clear();
+        on_discard(state.time);
+        if (o == Outcome::kStopped) return false;
+        continue;  // step again from the good state
+      }
+      on_stage(static_cast<const State&>(state), static_cast<const StepRecord&>(rec));
+      pending_.push_back(rec);
+      if (o == Outcome::kChecked) emit();
     }
-    // After a rollback the re-run interval is stepped silently: callers see
-    // time move forward only.
-    if (state.time > emitted_until_) {
-      emitted_until_ = state.time;
-      on_step(state, rep);
+    if (release == Release::kAtChecks || pending_.empty()) return true;
+    // The last partial interval: check it now instead of at the next
+    // scheduled check.
+    const Outcome o = check(state, false);
+    if (o == Outcome::kChecked) {
+      emit();
+      return true;
     }
+    pending_.clear();
+    on_discard(state.time);
+    if (o == Outcome::kStopped) return false;
+    // Rolled back: step the interval again (the loop above), then check.
   }
-  return true;
 }
 
 }  // namespace loader_dem

@@ -129,7 +129,7 @@ double total_energy(const Model& model, const State& s) {
   return kinetic_energy(s) + potential_energy(model, s) + elastic_energy(model, s);
 }
 
-bool GuardedStepper::check_budget(const State& s, std::string* why) {
+bool GuardedStepper::check_budget(const State& s, bool renew_baseline, std::string* why) {
   const double e = total_energy(model_, s);
   const double allowed = budget_energy_ + bucket_work_ + params_.energy_slack;
   if (e > allowed) {
@@ -139,7 +139,7 @@ bool GuardedStepper::check_budget(const State& s, std::string* why) {
     *why = os.str();
     return false;
   }
-  if (s.time >= budget_until_) {
+  if (renew_baseline && s.time >= budget_until_) {
     budget_energy_ = e;
     bucket_work_ = 0;
     budget_until_ = s.time + params_.budget_window;
@@ -163,18 +163,19 @@ bool particles_finite(const State& s) {
 }
 }  // namespace
 
-bool GuardedStepper::one_step(State& s, const BucketPose& target, StepReport& rep) {
+GuardedStepper::Outcome GuardedStepper::one_step(State& s, const BucketPose& target, StepRecord& rec) {
   if (!have_good_) {
     // The first state becomes the rollback point, so it must be sane itself.
     if (!particles_finite(s)) {
       status_.failed = true;
       status_.message = "stopped at t = " + std::to_string(s.time) + " s: the initial state holds non-finite values";
-      return false;
+      return Outcome::kStopped;
     }
     good_ = s;
     good_removed_ = status_.removed;
     good_limited_ = status_.bucket_limited;
     have_good_ = true;
+    pending_.clear();
     reset_budget(s);
     next_check_ = s.time + params_.check_interval;
   }
@@ -185,7 +186,7 @@ bool GuardedStepper::one_step(State& s, const BucketPose& target, StepReport& re
   }
   const BucketPose next = limit_bucket(s, target);
   const BucketPose before = s.bucket;
-  rep = step(model_, s, scratch_, next);
+  const StepReport rep = step(model_, s, scratch_, next);
   const double dt = model_.dt;
   // Work the bucket did on the discs this step.
   const double vx = (s.bucket.x - before.x) / dt, vy = (s.bucket.y - before.y) / dt;
@@ -205,20 +206,33 @@ bool GuardedStepper::one_step(State& s, const BucketPose& target, StepReport& re
     ok = false;
     why = "non-finite particle position";
   }
-  if (ok && s.time >= next_check_) {
-    ok = particles_finite(s);
-    if (!ok) why = "non-finite particle state";
-    if (ok) ok = check_budget(s, &why);
-    if (ok) {
-      good_ = s;
-      good_removed_ = status_.removed;
-      good_limited_ = status_.bucket_limited;
-      consecutive_ = 0;
-      next_check_ = s.time + params_.check_interval;
-    }
-  }
-  if (ok) return true;
+  if (!ok) return roll_back(s, why);
+  rec.time = s.time;
+  rec.dt = dt;
+  rec.step = s.step;
+  rec.bucket = s.bucket;
+  rec.particles = s.size();
+  rec.report = rep;
+  if (s.time < next_check_) return Outcome::kPending;
+  const Outcome o = check(s, true);
+  if (o == Outcome::kChecked) next_check_ = s.time + params_.check_interval;
+  return o;
+}
 
+GuardedStepper::Outcome GuardedStepper::check(State& s, bool renew_baseline) {
+  std::string why;
+  bool ok = particles_finite(s);
+  if (!ok) why = "non-finite particle state";
+  if (ok) ok = check_budget(s, renew_baseline, &why);
+  if (!ok) return roll_back(s, why);
+  good_ = s;
+  good_removed_ = status_.removed;
+  good_limited_ = status_.bucket_limited;
+  consecutive_ = 0;
+  return Outcome::kChecked;
+}
+
+GuardedStepper::Outcome GuardedStepper::roll_back(State& s, const std::string& why) {
   // Blow-up: back to the last good state.
   ++status_.recoveries;
   ++consecutive_;
@@ -232,14 +246,14 @@ bool GuardedStepper::one_step(State& s, const BucketPose& target, StepReport& re
   if (params_.policy == GuardPolicy::kStop || consecutive_ > params_.max_retries) {
     status_.failed = true;
     status_.message = "stopped at t = " + std::to_string(s.time) + " s: " + why;
-    return false;
+    return Outcome::kStopped;
   }
   model_.dt *= params_.retry_factor;
   retry_until_ = s.time + params_.retry_time;
   status_.dt = model_.dt;
   status_.message = "recovered at t = " + std::to_string(s.time) + " s with dt " + std::to_string(model_.dt) +
                     " s: " + why;
-  return false;
+  return Outcome::kRolledBack;
 }
 
 double max_overlap_ratio(const Model& model, const State& state) {
@@ -329,7 +343,7 @@ RelaxReport relax_overlaps(const Model& model, State& s, const RelaxParams& par)
 }
 
 bool GuardedStepper::advance(State& state, double t_end, const Trajectory& traj) {
-  return advance(state, t_end, [&](double t) { return traj.pose_at(t); }, [](const State&, const StepReport&) {});
+  return advance(state, t_end, [&](double t) { return traj.pose_at(t); }, [](const StepRecord&) {});
 }
 
 }  // namespace loader_dem

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 
 #include "loader_dem/guard.h"
 #include "loader_dem/step.h"
@@ -80,25 +81,49 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
   if (forces.active())
     forces.out() << "t,x_over_L,bucket_x,bucket_y,bucket_angle,fx,fy,torque,fx_width,fy_width\n";
   if (parts.active()) parts.out() << "t,id,x,y,vx,vy,omega\n";
-  auto snapshot = [&] {
-    if (!parts.active()) return;
-    for (int i = 0; i < st.size(); ++i)
-      parts.out() << st.time << ',' << st.id[i] << ',' << st.x[i] << ',' << st.y[i] << ','
-                  << st.vx[i] << ',' << st.vy[i] << ',' << st.omega[i] << '\n';
+  // One particles.csv snapshot: every disc of `s`.
+  auto snapshot_rows = [&](const State& s, std::ostream& o) {
+    for (int i = 0; i < s.size(); ++i)
+      o << s.time << ',' << s.id[i] << ',' << s.x[i] << ',' << s.y[i] << ',' << s.vx[i] << ',' << s.vy[i] << ','
+        << s.omega[i] << '\n';
   };
-  if (scene.particle_rate > 0) snapshot();
+  if (parts.active() && scene.particle_rate > 0) snapshot_rows(st, parts.out());
 
   RunSummary sum;
   double afx = 0, afy = 0, atq = 0, pen_fx = 0, pen_fy = 0, awake_sum = 0, contact_sum = 0;
   int64_t acc = 0, pen_n = 0, taken = 0;
   const double force_dt = 1.0 / scene.force_rate;
   const double part_dt = scene.particle_rate > 0 ? 1.0 / scene.particle_rate : 0.0;
-  double next_force = force_dt, next_part = part_dt;
+  double next_force = force_dt;
+  // Snapshots are taken from the state as it is stepped, but written only
+  // once the guard releases their step (guard.h): one from a pass it rolls
+  // back is dropped with that pass, and the next one is due again from the
+  // time it went back to.
+  struct Snapshot {
+    std::string rows;
+    double next = 0;  // next_part after this snapshot [s]
+  };
+  StagedValues<Snapshot> staged;
+  double next_part = part_dt;        // of the released history [s]
+  double next_part_staged = part_dt;  // of the steps stepped so far [s]
+  auto stage = [&](const State& s, const StepRecord&) {
+    if (!(part_dt > 0 && parts.active() && s.time >= next_part_staged - 0.5 * dt)) return;
+    std::ostringstream o;
+    o.precision(9);
+    snapshot_rows(s, o);
+    next_part_staged += part_dt;
+    staged.stage(s.time, Snapshot{o.str(), next_part_staged});
+  };
+  auto discard = [&](double t) {
+    staged.discard_after(t);
+    next_part_staged = next_part;
+  };
   GuardedStepper stepper(model, scene.guard);
   const auto t0 = std::chrono::steady_clock::now();
   // Output times are in simulated time, so they hold while the guard shrinks dt.
   stepper.advance(st, steps * dt, [&](double t) { return p.trajectory.pose_at(t); },
-                  [&](const State& s, const StepReport& r) {
+                  [&](const StepRecord& s) {
+    const StepReport& r = s.report;
     ++taken;
     afx += r.fx; afy += r.fy; atq += r.torque; ++acc;
     awake_sum += r.awake; contact_sum += r.contacts;
@@ -116,11 +141,11 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
       acc = 0;
       next_force += force_dt;
     }
-    if (part_dt > 0 && s.time >= next_part - 0.5 * dt) {
-      snapshot();
-      next_part += part_dt;
-    }
-  });
+    staged.release(s.time, [&](double, const Snapshot& snap) {
+      parts.out() << snap.rows;
+      next_part = snap.next;
+    });
+  }, stage, discard);
   sum.guard = stepper.status();
   sum.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   sum.particles = st.size();

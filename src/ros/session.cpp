@@ -78,7 +78,8 @@ void Session::set_sample_period(double period) {
   next_sample_ = int64_t(std::floor(state_.time / period + 1e-6)) + 1;
 }
 
-void Session::on_step(const State& s, const StepReport& r, std::vector<Sample>* samples) {
+void Session::on_step(const StepRecord& s, std::vector<Sample>* samples) {
+  const StepReport& r = s.report;
   const double h = s.time - last_time_;  // the step just taken (smaller while recovering)
   last_time_ = s.time;
   if (!filter_started_) {
@@ -107,7 +108,7 @@ void Session::on_step(const State& s, const StepReport& r, std::vector<Sample>* 
   out.contacts = r.contacts;
   out.bucket_contacts = r.bucket_contacts;
   out.awake = r.awake;
-  out.particles = s.size();
+  out.particles = s.particles;
   out.max_overlap_ratio = aover_;
   afx_ = afy_ = atq_ = aover_ = 0;
   acc_ = 0;
@@ -121,12 +122,18 @@ int64_t Session::advance(double t_target, double budget, std::vector<Sample>* sa
   const int64_t before = state_.step;
   const double dt = model_.dt;
   auto pose_at = [this](double t) { return plan_.pose_at(t); };
-  auto seen = [this, samples](const State& s, const StepReport& r) { on_step(s, r, samples); };
+  auto seen = [this, samples](const StepRecord& r) { on_step(r, samples); };
+  // The chunks keep the steps after their last scheduled check pending (a
+  // check per chunk would cost an O(N) energy sum and state copy every 64
+  // steps); the final call checks once, so the samples, the state handed out
+  // (markers, checkpoints, a predict copy) and the next call start from a
+  // validated step.
   while (state_.time + 0.5 * dt < t_target) {
     const double chunk_end = std::min(t_target, state_.time + 64.5 * dt);
-    if (!stepper_->advance(state_, chunk_end, pose_at, seen)) break;
+    if (!stepper_->advance(state_, chunk_end, pose_at, seen, Release::kAtChecks)) break;
     if (budget > 0 && std::chrono::duration<double>(clock::now() - t0).count() > budget) break;
   }
+  if (!diverged()) stepper_->advance(state_, state_.time, pose_at, seen, Release::kValidated);
   return state_.step - before;
 }
 

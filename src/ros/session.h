@@ -79,12 +79,14 @@ class Session {
   // Steps until the sim time reaches `t_target` (to half a step), or
   // `wall_budget` seconds of wall time pass (checked every 64 steps; <= 0 =
   // no budget), or the guard stops the run. Appends the samples taken;
-  // returns the steps taken.
+  // returns the steps taken. Samples come from steps the guard has validated
+  // only (guard.h), and on return every step up to time() has been validated
+  // and sampled: none from a pass the guard rolled back.
   int64_t advance(double t_target, double wall_budget, std::vector<Sample>* samples);
 
  private:
   void restart_sampler();
-  void on_step(const State& s, const StepReport& r, std::vector<Sample>* samples);
+  void on_step(const StepRecord& s, std::vector<Sample>* samples);
 
   Model model_;
   GuardParams guard_params_;
@@ -98,7 +100,7 @@ class Session {
   double afx_ = 0, afy_ = 0, atq_ = 0, aover_ = 0;
   int64_t acc_ = 0;
   int64_t next_sample_ = 1;   // index k of the next sample time k * sample_period
-  double last_time_ = 0;      // sim time of the previous step seen [s]
+  double last_time_ = 0;      // sim time of the previous step released [s]
   bool failed_copy_ = false;  // copied from a session whose guard had stopped
 };
 

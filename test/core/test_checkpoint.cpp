@@ -60,7 +60,7 @@ TEST(Checkpoint, GuardedRunResumesBitIdentical) {
   State s = p.state;
   GuardedStepper a(m);
   const auto pose = [&](double t) { return p.trajectory.pose_at(t); };
-  const auto none = [](const State&, const StepReport&) {};
+  const auto none = [](const StepRecord&) {};
   ASSERT_TRUE(a.advance(s, 0.05, pose, none));
   std::stringstream bytes;
   write_checkpoint(bytes, m, s);
