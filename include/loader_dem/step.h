@@ -67,14 +67,13 @@ struct Scratch {
   std::vector<double> awake_mass;      // mass of each awake disc, `awake` order [kg]
   // Narrow phase output.
   // Pair slot q belongs to active_pairs[q]: the law's force on i (j gets
-  // the opposite), the torques on i and j, and the overlap (0 = not
-  // touching). Float slots under numerics.contact_precision = float.
+  // the opposite) and the torques on i and j; zero when not touching.
+  // Float slots under numerics.contact_precision = float. 32 bytes for
+  // double: the per-disc sums read each slot twice.
   template <class Real>
   struct PairSlot {
     Real fx, fy;   // [N]
     Real ti, tj;   // [N*m]
-    Real overlap;  // [m]
-    int32_t wake;  // sleeper this contact wakes, or -1
   };
   using PairForce = PairSlot<double>;
   std::vector<PairSlot<double>> pair_force;
@@ -91,7 +90,7 @@ struct Scratch {
   int pair_chunks = 0;                   // chunks of the last pair pass
   std::vector<double> chunk_overlap;     // largest pair overlap / smaller radius [-]
   std::vector<int32_t> chunk_touching;   // touching pairs
-  std::vector<std::vector<int32_t>> chunk_wake;
+  std::vector<std::vector<int32_t>> chunk_wake;  // sleepers woken by the pair pass, per chunk
   int64_t rebuilds = 0;
   bool profile = false;
   std::array<double, kStageCount> stage_seconds{};  // filled when profiling [s]

@@ -48,6 +48,8 @@ void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairSlot<Real
   const double wake_v2 = model.sleep.speed * model.sleep.speed, wake_f = model.sleep.wake_force;
   double worst = 0.0;
   int32_t touching = 0;
+  std::vector<int32_t>& wake = sc.chunk_wake[chunk];
+  wake.clear();
   for (int64_t q = b; q < e; ++q) {
     PairContact& c = pairs[act[q]];
     const int i = c.i, j = c.j;
@@ -56,7 +58,7 @@ void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairSlot<Real
     Scratch::PairSlot<Real>& f = out[q];
     if (d2d >= rsumd * rsumd || d2d == 0.0) {
       c.spring_t = c.rolling_m = 0.0;
-      f = {Real(0), Real(0), Real(0), Real(0), Real(0), -1};
+      f = {Real(0), Real(0), Real(0), Real(0)};
       continue;
     }
     ++touching;
@@ -77,13 +79,11 @@ void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairSlot<Real
     f.fy = law.f_n * ny - law.f_t * ty;
     f.ti = ri * law.f_t - law.m_roll;
     f.tj = rj * law.f_t + law.m_roll;
-    f.overlap = overlap;
-    f.wake = -1;
     if (asleep[i] != asleep[j]) {
       // A moving (or, with wake_force, pushing) disc pressing on a sleeper wakes it.
       const int a = asleep[i] ? j : i;
       const double v2 = vx[a] * vx[a] + vy[a] * vy[a];
-      if (v2 > wake_v2 || (wake_f > 0 && double(law.f_n) > wake_f)) f.wake = asleep[i] ? i : j;
+      if (v2 > wake_v2 || (wake_f > 0 && double(law.f_n) > wake_f)) wake.push_back(asleep[i] ? i : j);
     }
     const double r_min = std::min(rad[i], rad[j]);
     if (double(overlap) > worst * r_min) worst = double(overlap) / r_min;  // divides only on a new maximum

@@ -39,10 +39,10 @@ struct Accumulate {
 };
 
 // Sums for awake discs [b, e) of `awake`: gravity, air drag and the pair
-// slots in the disc's fixed entry order; collects the sleepers they wake.
+// slots in the disc's fixed entry order.
 template <class Real>
-void gather(const Model& model, State& s, Scratch& sc, const Scratch::PairSlot<Real>* __restrict slot, int chunk,
-            int64_t b, int64_t e) {
+void gather(const Model& model, State& s, Scratch& sc, const Scratch::PairSlot<Real>* __restrict slot, int64_t b,
+            int64_t e) {
   const double gx = model.gravity.x(), gy = model.gravity.y(), cd = model.material.air_drag;
   const double* __restrict vx = s.vx.data();
   const double* __restrict vy = s.vy.data();
@@ -53,13 +53,10 @@ void gather(const Model& model, State& s, Scratch& sc, const Scratch::PairSlot<R
   double* __restrict fxs = sc.fx.data();
   double* __restrict fys = sc.fy.data();
   double* __restrict tqs = sc.torque.data();
-  std::vector<int32_t>& wake = sc.chunk_wake[chunk];
-  wake.clear();
   for (int64_t a = b; a < e; ++a) {
     const int i = awake[a];
     const double m = mass[a];
     double fx = m * gx - cd * vx[i], fy = m * gy - cd * vy[i], tq = 0.0;
-    bool wakes = false;
     const int32_t q1 = start_of[a + 1];
     for (int32_t q = start_of[a]; q < q1; ++q) {
       const int32_t en = entry[q];
@@ -68,14 +65,10 @@ void gather(const Model& model, State& s, Scratch& sc, const Scratch::PairSlot<R
       fx += sign * double(f.fx);
       fy += sign * double(f.fy);
       tq += double((en & 1) ? f.tj : f.ti);
-      wakes |= f.wake >= 0;
     }
     fxs[i] = fx;
     fys[i] = fy;
     tqs[i] = tq;
-    if (wakes)  // rare: only the awake member of a pair sees its wake
-      for (int32_t q = start_of[a]; q < q1; ++q)
-        if (slot[entry[q] >> 1].wake >= 0) wake.push_back(slot[entry[q] >> 1].wake);
   }
 }
 
@@ -101,14 +94,13 @@ void stage_forces(const Model& model, State& s, Scratch& sc, StepReport& rep) {
   for (int c = 0; c < sc.pair_chunks; ++c) {
     rep.max_overlap_ratio = std::max(rep.max_overlap_ratio, sc.chunk_overlap[c]);
     touching += sc.chunk_touching[c];
+    sc.wake.insert(sc.wake.end(), sc.chunk_wake[c].begin(), sc.chunk_wake[c].end());
   }
-  const int chunks =
-      model.numerics.contact_precision == Precision::kFloat
-          ? for_chunks(model, sc, int64_t(sc.awake.size()),
-                       [&](int c, int64_t b, int64_t e) { gather(model, s, sc, sc.pair_force_f.data(), c, b, e); })
-          : for_chunks(model, sc, int64_t(sc.awake.size()),
-                       [&](int c, int64_t b, int64_t e) { gather(model, s, sc, sc.pair_force.data(), c, b, e); });
-  for (int c = 0; c < chunks; ++c) sc.wake.insert(sc.wake.end(), sc.chunk_wake[c].begin(), sc.chunk_wake[c].end());
+  const int64_t n_awake = int64_t(sc.awake.size());
+  if (model.numerics.contact_precision == Precision::kFloat)
+    for_chunks(model, sc, n_awake, [&](int, int64_t b, int64_t e) { gather(model, s, sc, sc.pair_force_f.data(), b, e); });
+  else
+    for_chunks(model, sc, n_awake, [&](int, int64_t b, int64_t e) { gather(model, s, sc, sc.pair_force.data(), b, e); });
 
   for (const Touch& t : sc.touch_walls) acc.wall(pw, t, s.wall_pairs[t.k], 0.0, 0.0, 0.0);
 

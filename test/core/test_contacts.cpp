@@ -88,7 +88,7 @@ TEST(Geometry, ConvexCornerGivesOneVertexContact) {
   s.add_particle(model, c.x(), c.y(), kR);
   Scratch sc;
   find_contacts(model, s, sc);
-  for (const auto& f : sc.pair_force) ASSERT_EQ(f.overlap, 0.0);
+  for (const auto& f : sc.pair_force) ASSERT_TRUE(f.fx == 0.0 && f.fy == 0.0);
   ASSERT_EQ(sc.touch_walls.size(), 1u);
   const Touch& a = sc.touch_walls[0];
   EXPECT_NEAR(a.px, 0.0, 1e-15);
@@ -116,8 +116,8 @@ TEST(Geometry, ClosedBlockCornerPushesOnce) {
   EXPECT_NEAR(fy, -fn / std::sqrt(2.0), 1e-9 * fn);
 }
 
-// Pair frame: n from j towards i, overlap r_i + r_j - d (1e-15); at rest
-// the slot holds k_n * overlap along n (1e-12 relative).
+// Pair frame: at rest the slot holds k_n (r_i + r_j - d) along n, n from j
+// towards i (1e-9 relative: the overlap is a difference of nearly equal lengths).
 TEST(Contacts, PairFrameAndOverlap) {
   const Model model = quiet_model();
   State s = empty_state();
@@ -128,20 +128,20 @@ TEST(Contacts, PairFrameAndOverlap) {
   find_contacts(model, s, sc);
   ASSERT_TRUE(sc.touch_walls.empty());
   // One slot per candidate pair; only (0, 2) touches. At rest the law gives
-  // a purely normal force k_n * overlap along n.
+  // a purely normal force k_n * overlap along n, overlap = 2 r - d.
   int touching = 0;
   for (size_t q = 0; q < sc.pair_force.size(); ++q) {
     const Scratch::PairForce& a = sc.pair_force[q];
-    if (a.overlap == 0.0) continue;
+    if (a.fx == 0.0 && a.fy == 0.0) continue;
     ++touching;
     const PairContact& c = s.pairs[sc.active_pairs[q]];
     EXPECT_EQ(c.i, 0);
     EXPECT_EQ(c.j, 2);
     const double d = std::hypot(0.007, 0.0071);
-    EXPECT_NEAR(a.overlap, 2 * kR - d, 1e-15);
-    const double fn = model.material.k_n * a.overlap;
-    EXPECT_NEAR(a.fx, fn * 0.007 / d, 1e-12 * fn);
-    EXPECT_NEAR(a.fy, -fn * 0.0071 / d, 1e-12 * fn);
+    const double fn = model.material.k_n * (2 * kR - d);
+    EXPECT_NEAR(a.fx, fn * 0.007 / d, 1e-9 * fn);
+    EXPECT_NEAR(a.fy, -fn * 0.0071 / d, 1e-9 * fn);
+    EXPECT_EQ(a.ti, 0.0);  // no tangential force at rest
   }
   EXPECT_EQ(touching, 1);
 }

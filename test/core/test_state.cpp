@@ -144,10 +144,8 @@ TEST(State, RemoveParticleKeepsContactsConsistent) {
   for (int i = 0; i < s.size(); ++i)
     for (int j = i + 1; j < s.size(); ++j)
       touching += std::hypot(s.x[i] - s.x[j], s.y[i] - s.y[j]) < s.radius[i] + s.radius[j];
-  step(model, s, sc, sweep(s.time + model.dt));
-  int found = 0;
-  for (const auto& f : sc.pair_force) found += f.overlap > 0.0;
-  EXPECT_EQ(found, touching);
+  const StepReport r_next = step(model, s, sc, sweep(s.time + model.dt));
+  EXPECT_EQ(r_next.contacts - int(sc.touch_walls.size() + sc.touch_bucket.size()), touching);
   run(model, s, sc, 200);  // and keeps running
   for (int i = 0; i < s.size(); ++i) ASSERT_TRUE(std::isfinite(s.x[i]));
 }
