@@ -203,8 +203,8 @@ int main(int argc, char** argv) {
       {"dt=1e-5 float", "float vs double", {"time.dt=1e-5", "numerics.contact_precision=float", "sleep.enabled=false"}},
       {"dt=1e-5 skin=0.5mm", "skin", {"time.dt=1e-5", "neighbour.skin=0.0005", "sleep.enabled=false"}},
       {"dt=1e-5 skin=4mm", "skin", {"time.dt=1e-5", "neighbour.skin=0.004", "sleep.enabled=false"}},
-      {"dt=1e-5 sleep v<5mm/s (default)", "sleep", {"time.dt=1e-5", "sleep.enabled=true"}},
-      {"dt=1e-5 sleep v<2mm/s", "sleep", {"time.dt=1e-5", "sleep.enabled=true", "sleep.speed=2e-3"}},
+      {"dt=1e-5 sleep v<2mm/s (default)", "sleep", {"time.dt=1e-5", "sleep.enabled=true"}},
+      {"dt=1e-5 sleep v<5mm/s", "sleep", {"time.dt=1e-5", "sleep.enabled=true", "sleep.speed=5e-3"}},
       {"dt=1e-5 sleep v<10mm/s", "sleep", {"time.dt=1e-5", "sleep.enabled=true", "sleep.speed=1e-2"}},
       {"dt=1e-5 sleep v<0.5mm/s", "sleep", {"time.dt=1e-5", "sleep.enabled=true", "sleep.speed=5e-4"}},
       {"dt=1e-5 sleep wake_force=0", "sleep", {"time.dt=1e-5", "sleep.enabled=true", "sleep.wake_force=0"}},
@@ -212,6 +212,7 @@ int main(int argc, char** argv) {
       {"dt=1e-5 sleep zone=6cm", "active zone", {"time.dt=1e-5", "sleep.enabled=true", "sleep.bucket_margin=0.06"}},
       {"dt=1e-5 sleep float", "combined", {"time.dt=1e-5", "sleep.enabled=true", "numerics.contact_precision=float"}},
       {"dt=2e-5 sleep", "combined", {"time.dt=2e-5", "time.allow_unsafe_dt=true", "sleep.enabled=true"}},
+      {"dt=2e-5 sleep v<5mm/s", "combined", {"time.dt=2e-5", "time.allow_unsafe_dt=true", "sleep.enabled=true", "sleep.speed=5e-3"}},
       {"dt=3e-5 sleep", "combined", {"time.dt=3e-5", "time.allow_unsafe_dt=true", "sleep.enabled=true"}},
   };
   if (smoke) settings.resize(3);

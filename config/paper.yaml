@@ -89,9 +89,10 @@ numerics:
                             #   double. float: about 1e-7 relative rounding per contact force
 sleep:
   enabled: true             # stop integrating resting discs far from the bucket [bool], default true
-                            #   (bench/results: error within the seed spread at a third of the integrated discs)
-  speed: 5.0e-3             # a disc slower than this is resting [m/s], default 5e-3 (bench/results:
-                            #   the fastest threshold measured whose error stays within the seed spread)
+                            #   (bench/results: error within the seed spread at half the integrated discs)
+  speed: 2.0e-3             # a disc slower than this is resting [m/s], default 2e-3. 5e-3 is faster and
+                            #   within the seed spread on the paper scene, but biases a slowly pushed bed
+                            #   (bench/peers: +48 % blade force in the second half against sleep off)
   time: 0.05                # rest this long before sleeping [s], default 0.05
   bucket_margin: 0.03       # discs nearer the bucket than this stay awake [m], default 0.03
   wake_force: 1.0           # an awake neighbour pushing harder than this wakes a sleeper even when it moves

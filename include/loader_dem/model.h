@@ -85,7 +85,7 @@ struct NumericsParams {
 // Sleeping: resting discs far from the bucket stop being integrated.
 struct SleepParams {
   bool enabled = false;
-  double speed = 5e-3;       // a disc slower than this counts as resting [m/s]
+  double speed = 2e-3;       // a disc slower than this counts as resting [m/s]
   double time = 0.05;        // it must rest this long before it sleeps [s]
   double bucket_margin = 0.03;  // discs nearer the bucket than this stay awake [m]
   // An awake neighbour pushing harder than this wakes a sleeper even when it

@@ -70,7 +70,7 @@ const std::vector<SchemaKey>& scene_schema() {
     {"guard.max_bucket_speed", K::kNumber, "2.0", 1e-6, 1e3, "", "m/s", "bucket commands are followed at most this fast"},
     {"guard.max_bucket_rate", K::kNumber, "10.0", 1e-6, 1e3, "", "rad/s", "and turned at most this fast"},
     {"sleep.enabled", K::kBool, "true", 0, 0, "", "-", "stop integrating resting discs far from the bucket"},
-    {"sleep.speed", K::kNumber, "5.0e-3", 0, 10, "", "m/s", "a disc slower than this is resting"},
+    {"sleep.speed", K::kNumber, "2.0e-3", 0, 10, "", "m/s", "a disc slower than this is resting"},
     {"sleep.time", K::kNumber, "0.05", 0, 100, "", "s", "rest this long before sleeping"},
     {"sleep.bucket_margin", K::kNumber, "0.03", 0, 100, "", "m", "discs nearer the bucket stay awake"},
     {"sleep.wake_force", K::kNumber, "1.0", 0, 1e9, "", "N", "a pushing neighbour above this force wakes a sleeper; 0 = speed only"},
