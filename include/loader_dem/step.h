@@ -34,9 +34,10 @@ enum Stage { kStageBucket, kStageNeighbours, kStageContacts, kStageForces,
              kStageIntegrate, kStageSleep, kStageCount };
 const char* stage_name(int stage);
 
-// A touching contact found by the contacts stage, in its contact frame.
+// A touching wall or bucket contact found by the contacts stage, in its
+// contact frame (pairs go straight to their slots in Scratch::pair_force).
 struct Touch {
-  int32_t k;         // index into State::pairs, State::wall_pairs or State::bucket_contacts
+  int32_t k;         // index into State::wall_pairs or State::bucket_contacts
   double nx, ny;     // unit normal, from j (or the wall) towards i
   double overlap;    // [m]
   double px, py;     // contact point on the wall (wall contacts only) [m]
