@@ -40,6 +40,10 @@ add_library(loader_dem_core STATIC
 target_include_directories(loader_dem_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(loader_dem_core PUBLIC Eigen3::Eigen Threads::Threads)
 set_target_properties(loader_dem_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# The pair kernel is cloned for AVX-512, AVX2 and baseline x86-64 and picked
+# at run time; without contraction (no a*b+c fused where the baseline has no
+# FMA) every clone gives the same bits. No errno from sqrt lets it vectorize.
+target_compile_options(loader_dem_core PRIVATE -ffp-contract=off -fno-math-errno)
 
 # File-reading edge: the scene schema and its YAML loader (yaml-cpp, no ROS).
 add_library(loader_dem_io STATIC
@@ -83,6 +87,11 @@ add_executable(dem_bench bench/dem_bench.cpp)
 target_link_libraries(dem_bench loader_dem_io)
 target_compile_definitions(dem_bench PRIVATE LOADER_DEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 set_target_properties(dem_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${LOADER_DEM_BIN_DIR})
+# Repeatable timing of the step loop from one mid-scoop state (A/B of engine changes).
+add_executable(step_probe bench/step_probe.cpp)
+target_link_libraries(step_probe loader_dem_io)
+target_compile_definitions(step_probe PRIVATE LOADER_DEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+set_target_properties(step_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${LOADER_DEM_BIN_DIR})
 if(BUILD_TESTING)
   # Keeps the benchmark code working; tiny sizes, nothing timed is asserted.
   add_test(NAME bench.smoke COMMAND dem_bench --smoke --out ${CMAKE_BINARY_DIR}/bench_smoke)

@@ -3,6 +3,9 @@
 // sits on the end point, so corners and the bucket tip are handled.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
 #include <vector>
 
 #include "loader_dem/model.h"
@@ -44,6 +47,15 @@ inline bool owned_contact_point(const std::vector<Vec2>& pts, int seg, const Vec
     if (tn > 0.0) return false;
   }
   return true;
+}
+
+// Largest distance any vertex moved from `before` to `after` [m]; infinite
+// when the outlines differ in size (nothing to compare).
+inline double max_vertex_shift(const std::vector<Vec2>& before, const std::vector<Vec2>& after) {
+  if (before.size() != after.size() || before.empty()) return std::numeric_limits<double>::infinity();
+  double m2 = 0.0;
+  for (size_t k = 0; k < before.size(); ++k) m2 = std::max(m2, (after[k] - before[k]).squaredNorm());
+  return std::sqrt(m2);
 }
 
 }  // namespace loader_dem

@@ -38,7 +38,7 @@ struct State {
   int64_t step = 0;   // steps taken
 
   // Particles, structure of arrays (hot loop layout). All the same length.
-  std::vector<int32_t> id;   // stable particle id (survives removals)
+  std::vector<int32_t> id;   // stable particle id (survives removals), increasing along the array
   std::vector<double> x, y;      // centre [m]
   std::vector<double> vx, vy;    // velocity [m/s]
   std::vector<double> angle;     // rotation [rad]

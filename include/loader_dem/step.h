@@ -59,6 +59,8 @@ struct Scratch {
   std::vector<int32_t> awake;          // awake particles
   std::vector<int32_t> active_pairs;   // State::pairs with an awake member
   std::vector<int32_t> active_walls;   // State::wall_pairs with an awake particle
+  std::vector<int32_t> active_i, active_j;  // the discs of each active pair (hot-loop copy)
+  std::vector<int32_t> mixed_pairs;    // active slots with exactly one sleeper, ascending
   // For each awake disc (in `awake` order) its active pairs: entries
   // 2 q + (disc is the pair's j) for slot q, from awake_pair_start[a] to
   // awake_pair_start[a + 1]. The forces stage sums a disc's slots in this
@@ -79,9 +81,21 @@ struct Scratch {
   using PairForce = PairSlot<double>;
   std::vector<PairSlot<double>> pair_force;
   std::vector<PairSlot<float>> pair_force_f;
+  std::vector<double> pair_spring;     // tangential spring of each slot, this step [m]
+  std::vector<double> pair_fn;         // normal force of each slot, -inf when not touching [N]
   std::vector<Touch> touch_walls, touch_bucket;
   std::vector<WallContact> next_bucket;
-  std::vector<int32_t> near_bucket;    // particles near the bucket this step
+  std::vector<int32_t> near_bucket;    // particles near the bucket (sleep stage scan)
+  // Bucket contact candidates: particles_near the bucket's box padded by
+  // kBucketReuse, reused while the grid is unchanged and no bucket vertex
+  // has moved kBucketReuse from where they were gathered.
+  std::vector<int32_t> bucket_candidates;
+  std::vector<Vec2> bucket_at_candidates;   // bucket outline when gathered [m]
+  int64_t grid_builds = 0;                  // cell grids built (candidates follow the grid)
+  int64_t candidates_grid = -1;             // grid_builds when gathered
+  // Sleep stage wake scan: the bucket outline at the last scan [m]; empty
+  // forces a scan.
+  std::vector<Vec2> bucket_at_wake_scan;
   std::vector<double> fx, fy, torque;  // accumulated per particle [N], [N*m]
   std::vector<int32_t> wake;           // sleepers to wake at the end of the step
   std::vector<Vec2> bucket_now;  // bucket outline this step [m]
@@ -92,10 +106,14 @@ struct Scratch {
   std::vector<double> chunk_overlap;     // largest pair overlap / smaller radius [-]
   std::vector<int32_t> chunk_touching;   // touching pairs
   std::vector<std::vector<int32_t>> chunk_wake;  // sleepers woken by the pair pass, per chunk
+  std::vector<std::vector<int32_t>> chunk_touch; // touching slots of the pair pass, per chunk
   int64_t rebuilds = 0;
   bool profile = false;
   std::array<double, kStageCount> stage_seconds{};  // filled when profiling [s]
 };
+
+// Bucket travel before its contact candidates are gathered again [m].
+constexpr double kBucketReuse = 1e-3;
 
 // The scratch's pool when `model` asks for threads and `work` items justify
 // them, else nullptr (run serially).

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -123,6 +124,8 @@ State read_checkpoint(std::istream& in, const Model& model) {
       throw CheckpointError("checkpoint holds a non-positive radius or mass");
     if (s.asleep[k] > 1 || !std::isfinite(s.rest_time[k]))
       throw CheckpointError("checkpoint holds an invalid sleep flag or rest time");
+    if (s.id[k] < 0 || (k > 0 && s.id[k] <= s.id[k - 1]) || s.id[k] == INT32_MAX)
+      throw CheckpointError("checkpoint particle ids are not increasing");
   }
   // Static-wall candidates index the static segments; bucket contacts the
   // bucket's, which are numbered after them.

@@ -5,6 +5,7 @@
 // the bucket and keep their history by a sorted merge.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "loader_dem/contact_law.h"
 #include "loader_dem/geometry.h"
@@ -92,6 +93,99 @@ void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairSlot<Real
   sc.chunk_touching[chunk] = touching;
 }
 
+// The same narrow phase and law for double without rolling resistance,
+// written so the compiler vectorizes it: every candidate is computed and
+// the non-touching ones are masked to zero, and nothing in the loop
+// branches or calls. The same operations in the same order as pair_pass
+// (with contraction off, see CMakeLists.txt), so every clone gives the
+// same bits. The history goes back to State::pairs in a second, scalar
+// loop (a scatter), and the wake checks run over the pairs with one
+// sleeper only. *worst_bits is the largest
+// overlap / smaller radius as the bits of a double: for non-negative
+// doubles the integer order is the numeric order, and an integer max
+// vectorizes where a floating-point one (NaN rules) does not.
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+void pair_kernel(const double* __restrict x, const double* __restrict y, const double* __restrict vx,
+                 const double* __restrict vy, const double* __restrict om, const double* __restrict rad,
+                 const int32_t* __restrict pi, const int32_t* __restrict pj, const int32_t* __restrict act,
+                 const PairContact* __restrict hist, double k_n, double k_s, double eta_n, double eta_s,
+                 double mu, double dt, double fn_floor, int64_t n, Scratch::PairForce* __restrict out,
+                 double* __restrict spring, double* __restrict fn_out, int64_t* worst_bits) {
+  int64_t worst = 0;
+  for (int64_t q = 0; q < n; ++q) {
+    const int i = pi[q], j = pj[q];
+    const double dx = x[i] - x[j], dy = y[i] - y[j], ri = rad[i], rj = rad[j], rsum = ri + rj;
+    const double d2 = dx * dx + dy * dy;
+    const bool t = (d2 < rsum * rsum) & (d2 > 0.0);
+    const double d = std::sqrt(t ? d2 : 1.0), inv = 1.0 / d;
+    const double nx = dx * inv, ny = dy * inv, tx = -ny, ty = nx, overlap = rsum - d;
+    const double w = om[i] * ri + om[j] * rj;
+    const double vrx = (vx[i] - vx[j]) - w * tx, vry = (vy[i] - vy[j]) - w * ty;
+    const double v_n = vrx * nx + vry * ny, v_t = vrx * tx + vry * ty;
+    // evaluate_contact (contact_law.h) with mu_r = 0, as selects.
+    const double fn_raw = k_n * overlap - eta_n * v_n;
+    const double fn = fn_raw < fn_floor ? fn_floor : fn_raw;
+    const double stick = hist[act[q]].spring_t + v_t * dt;
+    const double ft_stick = k_s * stick + eta_s * v_t;
+    const double cap = mu * (fn > 0.0 ? fn : 0.0);
+    const double ft_slide = std::copysign(cap, ft_stick);
+    const bool sliding = std::fabs(ft_stick) > cap;
+    const double ft = sliding ? ft_slide : ft_stick;
+    const double spring_new = sliding ? (ft_slide - eta_s * v_t) / k_s : stick;
+    out[q].fx = t ? fn * nx - ft * tx : 0.0;
+    out[q].fy = t ? fn * ny - ft * ty : 0.0;
+    out[q].ti = t ? ri * ft : 0.0;
+    out[q].tj = t ? rj * ft : 0.0;
+    spring[q] = t ? spring_new : 0.0;  // separation clears the history
+    fn_out[q] = t ? fn : -INFINITY;    // -inf: not touching (fn < 0 is a contact under the literal rule)
+    const double ratio = t ? overlap / (ri < rj ? ri : rj) : 0.0;
+    int64_t bits;
+    std::memcpy(&bits, &ratio, sizeof bits);
+    worst = bits > worst ? bits : worst;
+  }
+  *worst_bits = worst;
+}
+
+// pair_kernel over active pairs [b, e), then the history and the wake checks.
+void pair_pass_vector(const Model& model, State& s, Scratch& sc, int chunk, int64_t b, int64_t e) {
+  PairContact* __restrict pairs = s.pairs.data();
+  const int32_t* __restrict act = sc.active_pairs.data();
+  const double* __restrict spring = sc.pair_spring.data();
+  const double* __restrict fn = sc.pair_fn.data();
+  const Material& m = model.material;
+  const double fn_floor = m.no_tension ? 0.0 : -INFINITY;
+  int64_t worst_bits = 0;
+  pair_kernel(s.x.data(), s.y.data(), s.vx.data(), s.vy.data(), s.omega.data(), s.radius.data(),
+                  sc.active_i.data() + b, sc.active_j.data() + b, act + b, pairs, m.k_n, m.k_s, m.eta_n, m.eta_s,
+                  m.friction_particle, model.dt, fn_floor, e - b, sc.pair_force.data() + b,
+                  sc.pair_spring.data() + b, sc.pair_fn.data() + b, &worst_bits);
+  std::memcpy(&sc.chunk_overlap[chunk], &worst_bits, sizeof worst_bits);
+  int32_t touching = 0;
+  for (int64_t q = b; q < e; ++q) {
+    PairContact& c = pairs[act[q]];
+    const bool t = fn[q] > -INFINITY;
+    c.spring_t = spring[q];
+    c.rolling_m = t ? c.rolling_m : 0.0;
+    touching += t;
+  }
+  sc.chunk_touching[chunk] = touching;
+  // A moving (or, with wake_force, pushing) disc pressing on a sleeper wakes it.
+  std::vector<int32_t>& wake = sc.chunk_wake[chunk];
+  wake.clear();
+  const double wake_v2 = model.sleep.speed * model.sleep.speed, wake_f = model.sleep.wake_force;
+  const auto first = std::lower_bound(sc.mixed_pairs.begin(), sc.mixed_pairs.end(), int32_t(b));
+  const auto last = std::lower_bound(first, sc.mixed_pairs.end(), int32_t(e));
+  for (auto it = first; it != last; ++it) {
+    const int32_t q = *it;
+    const double fn = sc.pair_fn[q];
+    if (!(fn > -INFINITY)) continue;  // not touching
+    const int i = sc.active_i[q], j = sc.active_j[q];
+    const int a = s.asleep[i] ? j : i;
+    const double v2 = s.vx[a] * s.vx[a] + s.vy[a] * s.vy[a];
+    if (v2 > wake_v2 || (wake_f > 0 && fn > wake_f)) wake.push_back(s.asleep[i] ? i : j);
+  }
+}
+
 }  // namespace
 
 void stage_contacts(const Model& model, State& s, Scratch& sc) {
@@ -107,11 +201,19 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
     sc.pair_chunks = for_chunks(model, sc, n_pairs, [&](int c, int64_t b, int64_t e) {
       pair_pass<float>(model, s, sc, sc.pair_force_f.data(), c, b, e);
     });
-  } else {
+  } else if (model.material.rolling_friction > 0.0) {
     sc.pair_force_f.clear();
     sc.pair_force.resize(n_pairs);
     sc.pair_chunks = for_chunks(model, sc, n_pairs, [&](int c, int64_t b, int64_t e) {
       pair_pass<double>(model, s, sc, sc.pair_force.data(), c, b, e);
+    });
+  } else {
+    sc.pair_force_f.clear();
+    sc.pair_force.resize(n_pairs);
+    sc.pair_spring.resize(n_pairs);
+    sc.pair_fn.resize(n_pairs);
+    sc.pair_chunks = for_chunks(model, sc, n_pairs, [&](int c, int64_t b, int64_t e) {
+      pair_pass_vector(model, s, sc, c, b, e);
     });
   }
 
@@ -152,11 +254,15 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
       bx0 = std::min(bx0, p.x()); bx1 = std::max(bx1, p.x());
       by0 = std::min(by0, p.y()); by1 = std::max(by1, p.y());
     }
-    particles_near(model, s, sc, bx0, bx1, by0, by1, 0.0, sc.near_bucket);
+    if (sc.candidates_grid != sc.grid_builds || max_vertex_shift(sc.bucket_at_candidates, bw) >= kBucketReuse) {
+      particles_near(model, s, sc, bx0, bx1, by0, by1, kBucketReuse, sc.bucket_candidates);
+      sc.bucket_at_candidates = bw;
+      sc.candidates_grid = sc.grid_builds;
+    }
     const int n_static = model.static_segments();
     size_t o = 0;
     const auto& old = s.bucket_contacts;
-    for (int i : sc.near_bucket) {
+    for (int i : sc.bucket_candidates) {
       const Vec2 ctr(s.x[i], s.y[i]);
       const double r = s.radius[i];
       if (ctr.x() + r < bx0 || ctr.x() - r > bx1 || ctr.y() + r < by0 || ctr.y() - r > by1) continue;

@@ -43,6 +43,7 @@ bool moved_past_skin(const Model& model, const State& s, const Scratch& sc) {
 void build_grid(const Model& model, const State& s, Scratch& sc) {
   const int n = s.size();
   sc.grid_valid = true;
+  ++sc.grid_builds;
   sc.r_max = 0;
   if (n == 0) {
     sc.grid_nx = sc.grid_ny = 0;
@@ -155,6 +156,15 @@ void rebuild_active(const State& s, Scratch& sc) {
   sc.active_pairs.clear();
   for (int k = 0; k < int(s.pairs.size()); ++k)
     if (!s.asleep[s.pairs[k].i] || !s.asleep[s.pairs[k].j]) sc.active_pairs.push_back(k);
+  sc.active_i.resize(sc.active_pairs.size());
+  sc.active_j.resize(sc.active_pairs.size());
+  sc.mixed_pairs.clear();
+  for (size_t q = 0; q < sc.active_pairs.size(); ++q) {
+    const PairContact& c = s.pairs[sc.active_pairs[q]];
+    sc.active_i[q] = c.i;
+    sc.active_j[q] = c.j;
+    if (s.asleep[c.i] != s.asleep[c.j]) sc.mixed_pairs.push_back(int32_t(q));
+  }
   sc.active_walls.clear();
   for (int k = 0; k < int(s.wall_pairs.size()); ++k)
     if (!s.asleep[s.wall_pairs[k].i]) sc.active_walls.push_back(k);

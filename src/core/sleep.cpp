@@ -4,6 +4,11 @@
 // the bucket comes within bucket_margin or a moving disc presses on it.
 // Falling asleep is checked every kSleepCheck steps so the active lists are
 // rebuilt in batches; waking is immediate.
+//
+// The bucket-margin scan runs only when a bucket vertex has moved a tenth
+// of the margin since the last scan. To keep "no sleeper within the margin"
+// true in between, the scan wakes sleepers within margin + that tenth and a
+// disc falls asleep only that far from the bucket.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -32,18 +37,20 @@ double bucket_gap(const std::vector<Vec2>& bw, double x, double y, double r) {
 void stage_sleep(const Model& model, State& s, Scratch& sc) {
   const SleepParams& sp = model.sleep;
   const bool bucket = model.has_bucket && sc.bucket_now.size() >= 2;
+  const double travel = 0.1 * sp.bucket_margin;     // bucket travel between scans [m]
+  const double margin = sp.bucket_margin + travel;  // [m]
   // Wake: pressed by a moving disc or touched by the bucket (this step), or
   // the bucket within the margin.
-  if (bucket && sp.enabled) {
+  if (bucket && sp.enabled && !(max_vertex_shift(sc.bucket_at_wake_scan, sc.bucket_now) < travel)) {
+    sc.bucket_at_wake_scan = sc.bucket_now;
     double bx0 = sc.bucket_now[0].x(), bx1 = bx0, by0 = sc.bucket_now[0].y(), by1 = by0;
     for (const Vec2& p : sc.bucket_now) {
       bx0 = std::min(bx0, p.x()); bx1 = std::max(bx1, p.x());
       by0 = std::min(by0, p.y()); by1 = std::max(by1, p.y());
     }
-    particles_near(model, s, sc, bx0, bx1, by0, by1, sp.bucket_margin, sc.near_bucket);
+    particles_near(model, s, sc, bx0, bx1, by0, by1, margin, sc.near_bucket);
     for (int i : sc.near_bucket)
-      if (s.asleep[i] && bucket_gap(sc.bucket_now, s.x[i], s.y[i], s.radius[i]) < sp.bucket_margin)
-        sc.wake.push_back(i);
+      if (s.asleep[i] && bucket_gap(sc.bucket_now, s.x[i], s.y[i], s.radius[i]) < margin) sc.wake.push_back(i);
   }
   for (int i : sc.wake) {
     if (!s.asleep[i]) continue;
@@ -66,7 +73,7 @@ void stage_sleep(const Model& model, State& s, Scratch& sc) {
     }
     s.rest_time[i] += float(model.dt);
     if (!check || s.rest_time[i] < sp.time) continue;
-    if (bucket && bucket_gap(sc.bucket_now, s.x[i], s.y[i], s.radius[i]) < sp.bucket_margin) continue;
+    if (bucket && bucket_gap(sc.bucket_now, s.x[i], s.y[i], s.radius[i]) < margin) continue;
     s.asleep[i] = 1;
     s.vx[i] = s.vy[i] = s.omega[i] = 0.0;
     sc.lists_valid = false;

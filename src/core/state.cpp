@@ -7,7 +7,9 @@ namespace loader_dem {
 
 void State::add_particle(const Model& model, double px, double py, double r,
                          double pvx, double pvy, double pomega) {
-  const int32_t next_id = id.empty() ? 0 : *std::max_element(id.begin(), id.end()) + 1;
+  // Ids increase along the arrays (appends take the next id, removals keep
+  // the order, checkpoints are checked for it), so the last is the largest.
+  const int32_t next_id = id.empty() ? 0 : id.back() + 1;
   id.push_back(next_id);
   x.push_back(px);
   y.push_back(py);

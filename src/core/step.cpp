@@ -26,6 +26,7 @@ int for_chunks(const Model& model, Scratch& sc, int64_t n,
     sc.chunk_overlap.resize(chunks);
     sc.chunk_touching.resize(chunks);
     sc.chunk_wake.resize(chunks);
+    sc.chunk_touch.resize(chunks);
   }
   if (pool)
     pool->run(n, fn);
@@ -44,6 +45,7 @@ StepReport step(const Model& model, State& s, Scratch& sc, const BucketPose& buc
   if (sc.last_step != s.step) {  // a different state, or the first step: start afresh
     sc.grid_valid = sc.lists_valid = false;
     sc.wake.clear();
+    sc.bucket_at_wake_scan.clear();
   }
   using clock = std::chrono::steady_clock;
   clock::time_point t0;

@@ -80,12 +80,12 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
 
   if (forces.active())
     forces.out() << "t,x_over_L,bucket_x,bucket_y,bucket_angle,fx,fy,torque,fx_width,fy_width\n";
-  if (parts.active()) parts.out() << "t,id,x,y,vx,vy,omega\n";
+  if (parts.active()) parts.out() << "t,id,x,y,vx,vy,omega,radius\n";
   // One particles.csv snapshot: every disc of `s`.
   auto snapshot_rows = [&](const State& s, std::ostream& o) {
     for (int i = 0; i < s.size(); ++i)
       o << s.time << ',' << s.id[i] << ',' << s.x[i] << ',' << s.y[i] << ',' << s.vx[i] << ',' << s.vy[i] << ','
-        << s.omega[i] << '\n';
+        << s.omega[i] << ',' << s.radius[i] << '\n';
   };
   if (parts.active() && scene.particle_rate > 0) snapshot_rows(st, parts.out());
 

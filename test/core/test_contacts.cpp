@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 
+#include "loader_dem/contact_law.h"
 #include "loader_dem/geometry.h"
 #include "loader_dem/step.h"
 
@@ -145,6 +146,64 @@ TEST(Contacts, PairFrameAndOverlap) {
   }
   EXPECT_EQ(touching, 1);
 }
+
+// The pair slots and histories equal the contact law of contact_law.h
+// applied pair by pair, bit for bit (the contacts stage runs a vectorized
+// copy of the law): 400 jittered discs with random velocities, spins and
+// tangential springs, so contacts stick, slide and separate; for both
+// normal-force rules.
+void check_slots_against_law(bool no_tension) {
+  Model model = quiet_model();
+  model.material.no_tension = no_tension;
+  std::mt19937_64 rng(no_tension ? 7 : 8);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  State s = empty_state();
+  for (int k = 0; k < 400; ++k) {
+    const double x = (k % 20) * 1.9 * kR + 0.2 * kR * u(rng), y = (k / 20) * 1.9 * kR + 0.2 * kR * u(rng);
+    s.add_particle(model, x, y, kR * (1.0 + 0.05 * u(rng)), 0.3 * u(rng), 0.3 * u(rng), 50.0 * u(rng));
+  }
+  Scratch sc;
+  stage_neighbours(model, s, sc);
+  for (PairContact& c : s.pairs) c.spring_t = 1e-3 * u(rng);  // up to ~mu f_n / k_s: some slide
+  const std::vector<PairContact> before = s.pairs;
+  stage_contacts(model, s, sc);
+  ASSERT_EQ(sc.pair_force.size(), sc.active_pairs.size());
+  const ContactParams par = contact_params(model.material, model.material.friction_particle);
+  int touching = 0, sliding = 0, separated = 0;
+  for (size_t q = 0; q < sc.active_pairs.size(); ++q) {
+    const int k = sc.active_pairs[q];
+    const PairContact& c = before[k];
+    const int i = c.i, j = c.j;
+    const double dx = s.x[i] - s.x[j], dy = s.y[i] - s.y[j], ri = s.radius[i], rj = s.radius[j];
+    const double d2 = dx * dx + dy * dy;
+    const Scratch::PairForce& f = sc.pair_force[q];
+    if (!(d2 < (ri + rj) * (ri + rj))) {
+      ++separated;
+      EXPECT_EQ(f.fx, 0.0); EXPECT_EQ(f.fy, 0.0); EXPECT_EQ(f.ti, 0.0); EXPECT_EQ(f.tj, 0.0);
+      EXPECT_EQ(s.pairs[k].spring_t, 0.0);
+      continue;
+    }
+    ++touching;
+    const double d = std::sqrt(d2), inv = 1.0 / d, nx = dx * inv, ny = dy * inv, tx = -ny, ty = nx;
+    const double w = s.omega[i] * ri + s.omega[j] * rj;
+    const double vrx = (s.vx[i] - s.vx[j]) - w * tx, vry = (s.vy[i] - s.vy[j]) - w * ty;
+    const ContactKinematics kin{ri + rj - d, vrx * nx + vry * ny, vrx * tx + vry * ty, 0.0, 0.0, 0.0};
+    double spring = c.spring_t, rolling = 0.0;
+    const ContactForce law = evaluate_contact(par, kin, model.dt, spring, rolling);
+    sliding += law.sliding;
+    EXPECT_EQ(f.fx, law.f_n * nx - law.f_t * tx) << "pair " << i << "-" << j;
+    EXPECT_EQ(f.fy, law.f_n * ny - law.f_t * ty);
+    EXPECT_EQ(f.ti, ri * law.f_t);
+    EXPECT_EQ(f.tj, rj * law.f_t);
+    EXPECT_EQ(s.pairs[k].spring_t, spring);
+  }
+  EXPECT_GT(touching, 100);
+  EXPECT_GT(sliding, 10);
+  EXPECT_GT(separated, 100);
+}
+
+TEST(Contacts, PairSlotsEqualTheContactLaw) { check_slots_against_law(true); }
+TEST(Contacts, PairSlotsEqualTheContactLawLiteralRule) { check_slots_against_law(false); }
 
 // Wall contact point is the foot of the perpendicular on an inclined
 // segment, normal from the wall towards the disc (1e-15).

@@ -571,13 +571,16 @@ TEST(Release, RunSceneWritesOnlyTheAcceptedHistory) {
   std::ifstream in(dir + "/particles.csv");
   std::string line;
   std::getline(in, line);
-  ASSERT_EQ(line, "t,id,x,y,vx,vy,omega");
+  ASSERT_EQ(line, "t,id,x,y,vx,vy,omega,radius");
   std::vector<double> times;
   int rows = 0;
   while (std::getline(in, line)) {
-    double t, x, y, vx, vy, w;
+    double t, x, y, vx, vy, w, r;
     int id;
-    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%d,%lf,%lf,%lf,%lf,%lf", &t, &id, &x, &y, &vx, &vy, &w), 7) << line;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%d,%lf,%lf,%lf,%lf,%lf,%lf", &t, &id, &x, &y, &vx, &vy, &w, &r), 8)
+        << line;
+    ASSERT_LT(id, start.size());
+    EXPECT_NEAR(r, start.radius[id], 1e-8 * start.radius[id]);  // ids of this scene are its indices
     if (times.empty() || t != times.back()) {
       if (!times.empty()) EXPECT_GT(t, times.back());
       times.push_back(t);
