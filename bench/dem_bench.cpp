@@ -257,12 +257,15 @@ int main(int argc, char** argv) {
       m.sleep = sc.model.sleep;
       m.numerics = sc.model.numerics;
       row.dt = m.dt;
-      const RunResult r = run_one(m, p.state, p, set.knob == "sleep" && set.sets.size() == 2);
+      const RunResult r = run_one(m, p.state, p, false);
       wall += r.wall; sim += r.sim; steps += r.steps; awake += r.mean_awake;
       row.stable = row.stable && r.stable;
       row.max_overlap = std::max(row.max_overlap, r.max_overlap);
-      for (int k = 0; k < kStageCount; ++k) row.stages[k] += r.stages[k];
       e.runs.push_back(bin_means(r.bins));
+      // The stage profile of the default comes from one more, untimed run
+      // (its clock reads would otherwise be in the timing).
+      if (set.knob == "sleep" && set.sets.size() == 2 && &p == &piles.front())
+        row.stages = run_one(m, p.state, p, true).stages;
     }
     if (set.knob == "reference") ref = e;
     row.wall = wall / piles.size();
@@ -278,7 +281,7 @@ int main(int argc, char** argv) {
 
   // Scaling: time per step on lattice piles, after a short warm-up, for 1
   // and 2 threads from the same start; the state hashes must agree.
-  struct Scale { int n, threads; double us_per_step, psps; bool same_hash; };
+  struct Scale { int n, threads; double us_per_step, psps, contacts_per_disc; bool same_hash; };
   std::vector<Scale> scaling;
   std::vector<int> sizes = smoke ? std::vector<int>{500} : quick ? std::vector<int>{3000, 30000}
                                                                  : std::vector<int>{3000, 30000, 100000};
@@ -289,14 +292,15 @@ int main(int argc, char** argv) {
       if (item != "none") sizes.push_back(std::max(1, std::atoi(item.c_str())));
   }
   for (int n : sizes) {
-    Scene sc = load_scene_file(scene_path, {"pile.count=" + std::to_string(n), "pile.settle_time=0",
+    // A hex lattice of equal discs settled under gravity for 0.02 s, so each
+    // disc rests on its neighbours as in a pile at rest (threads do not
+    // change the result, so two build it).
+    Scene sc = load_scene_file(scene_path, {"pile.count=" + std::to_string(n), "pile.size_spread=0",
+                                            "pile.settle_time=" + std::string(smoke ? "0.002" : "0.02"),
                                             "bucket.enabled=false", "motion.plan=none", "sleep.enabled=false",
-                                            "output.particle_rate=0", "domain.x_max=100", "domain.y_max=100"});
+                                            "output.particle_rate=0", "domain.x_max=100", "domain.y_max=100",
+                                            "parallel.threads=2"});
     PreparedScene p = prepare_scene(sc);
-    {
-      Scratch s;
-      for (int k = 0; k < (smoke ? 50 : 300); ++k) step(p.model, p.state, s, p.state.bucket);
-    }
     const int timed = smoke ? 50 : (n > 50000 ? 300 : 1000);
     uint64_t hash1 = 0;
     for (int threads : {1, 2}) {
@@ -306,11 +310,13 @@ int main(int argc, char** argv) {
       State st = p.state;
       Scratch s;
       for (int k = 0; k < 20; ++k) step(m, st, s, st.bucket);  // lists and pool, untimed
+      int64_t contacts = 0;
       const auto t0 = std::chrono::steady_clock::now();
-      for (int k = 0; k < timed; ++k) step(m, st, s, st.bucket);
+      for (int k = 0; k < timed; ++k) contacts += step(m, st, s, st.bucket).contacts;
       const double w = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       if (threads == 1) hash1 = st.hash();
-      scaling.push_back({st.size(), threads, 1e6 * w / timed, double(st.size()) * timed / w, st.hash() == hash1});
+      scaling.push_back({st.size(), threads, 1e6 * w / timed, double(st.size()) * timed / w,
+                         double(contacts) / timed / st.size(), st.hash() == hash1});
       std::cerr << "scaling " << st.size() << " x" << threads << ": " << scaling.back().us_per_step
                 << " us/step, hash " << (scaling.back().same_hash ? "equal" : "DIFFERENT") << "\n";
     }
@@ -332,9 +338,10 @@ int main(int argc, char** argv) {
   }
   {
     std::ofstream csv(out_dir + "/scaling.csv");
-    csv << "particles,threads,us_per_step,particle_steps_per_s,hash_equals_1_thread\n";
+    csv << "particles,threads,us_per_step,particle_steps_per_s,contacts_per_disc,hash_equals_1_thread\n";
     for (const Scale& s : scaling)
-      csv << s.n << ',' << s.threads << ',' << s.us_per_step << ',' << s.psps << ',' << s.same_hash << '\n';
+      csv << s.n << ',' << s.threads << ',' << s.us_per_step << ',' << s.psps << ',' << s.contacts_per_disc << ','
+          << s.same_hash << '\n';
   }
   std::ofstream md(out_dir + "/results.md");
   md.precision(3);
@@ -371,11 +378,12 @@ int main(int argc, char** argv) {
     md << "\n## Stage profile: " << r.set.name << "\n\n| stage | share |\n|---|---|\n";
     for (int k = 0; k < kStageCount; ++k) md << "| " << stage_name(k) << " | " << 100 * r.stages[k] / tot << " % |\n";
   }
-  md << "\n## Scaling (lattice piles, paper material, no bucket)\n\n"
-     << "| particles | threads | us/step | particle-steps/s | state hash = 1 thread |\n|---|---|---|---|---|\n";
+  md << "\n## Scaling (hex piles of equal discs settled 0.02 s under gravity, paper material, no bucket, nothing skipped)\n\n"
+     << "| particles | threads | us/step | particle-steps/s | contacts per disc | state hash = 1 thread |\n"
+     << "|---|---|---|---|---|---|\n";
   for (const Scale& s : scaling)
     md << "| " << s.n << " | " << s.threads << " | " << s.us_per_step << " | " << s.psps << " | "
-       << (s.same_hash ? "yes" : "NO") << " |\n";
+       << s.contacts_per_disc << " | " << (s.same_hash ? "yes" : "NO") << " |\n";
   std::cout << "wrote " << out_dir << "/results.md, results.csv, scaling.csv\n";
   return 0;
 }

@@ -103,6 +103,7 @@ struct Scratch {
   // Threads: the pool and per-chunk results (chunk c always covers the same range).
   std::unique_ptr<WorkerPool> pool;
   int pair_chunks = 0;                   // chunks of the last pair pass
+  double touching_fraction = 1.0;        // touching / active pairs in the last pair pass [-]
   std::vector<double> chunk_overlap;     // largest pair overlap / smaller radius [-]
   std::vector<int32_t> chunk_touching;   // touching pairs
   std::vector<std::vector<int32_t>> chunk_wake;  // sleepers woken by the pair pass, per chunk

@@ -28,6 +28,13 @@ std::vector<Vec2> bucket_world(const BucketShape& shape, const BucketPose& pose)
 
 namespace {
 
+// The vectorized pair pass evaluates the law for every candidate and masks
+// the non-touching ones; below this touching fraction the scalar pass,
+// which skips them, is faster (measured: 2 % touching, a loose lattice of
+// 3000 discs, 84 vs 117 us/step; 43 %, the same settled, 169 vs 127).
+// Both give the same bits.
+constexpr double kVectorMinTouching = 0.2;
+
 // Narrow phase and contact law of active pairs [b, e) into their slots, in
 // Real arithmetic (positions are differenced in double first, so float
 // loses nothing to the pile's absolute coordinates).
@@ -201,7 +208,9 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
     sc.pair_chunks = for_chunks(model, sc, n_pairs, [&](int c, int64_t b, int64_t e) {
       pair_pass<float>(model, s, sc, sc.pair_force_f.data(), c, b, e);
     });
-  } else if (model.material.rolling_friction > 0.0) {
+  } else if (model.material.rolling_friction > 0.0 || sc.touching_fraction < kVectorMinTouching) {
+    // Rolling resistance, or few candidates touching (a loose or falling
+    // bed): the scalar pass, which skips the law for non-touching pairs.
     sc.pair_force_f.clear();
     sc.pair_force.resize(n_pairs);
     sc.pair_chunks = for_chunks(model, sc, n_pairs, [&](int c, int64_t b, int64_t e) {
@@ -216,6 +225,10 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
       pair_pass_vector(model, s, sc, c, b, e);
     });
   }
+
+  int64_t touching = 0;
+  for (int c = 0; c < sc.pair_chunks; ++c) touching += sc.chunk_touching[c];
+  sc.touching_fraction = n_pairs > 0 ? double(touching) / double(n_pairs) : 1.0;
 
   if (sc.segment_of.size() != size_t(model.static_segments())) {
     sc.segment_of.clear();
