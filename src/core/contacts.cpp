@@ -1,8 +1,11 @@
 // Contacts stage: narrow phase over the active candidates and the walls.
 // A candidate that does not touch has its history cleared (separation
 // clears it); candidates between two sleepers are not visited, so their
-// contacts stay frozen. Bucket contacts are found from the cell grid around
-// the bucket and keep their history by a sorted merge.
+// contacts stay frozen. Pair contacts run the law where they are found: a
+// vectorized pass (pair_kernel) when enough candidates touch, a scalar one
+// otherwise or with rolling resistance; both give the same bits. Bucket
+// contacts are found from the cell grid around the bucket and keep their
+// history by a sorted merge.
 #include <algorithm>
 #include <cmath>
 #include <cstring>
