@@ -94,7 +94,9 @@ sleep:
                             #   within the seed spread on the paper scene, but biases a slowly pushed bed
                             #   (bench/peers: +48 % blade force in the second half against sleep off)
   time: 0.05                # rest this long before sleeping [s], default 0.05
-  bucket_margin: 0.03       # discs nearer the bucket than this stay awake [m], default 0.03
+  bucket_margin: 0.03       # discs nearer the bucket than this stay awake [m], default 0.03. The scan for
+                            #   them runs each time the bucket has moved margin/10, so discs fall asleep
+                            #   only beyond 1.1 x the margin and wake within it
   wake_force: 1.0           # an awake neighbour pushing harder than this wakes a sleeper even when it moves
                             #   slower than speed [N], default 1 (about 45 weights of a 12 mm disc: above the
                             #   resting contact forces of the paper's pile, below a push; scale it with the

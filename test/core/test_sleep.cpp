@@ -58,7 +58,8 @@ TEST(Sleep, BucketWithinMarginWakes) {
   for (int n = 0; n < 6000; ++n) step(model, s, sc, s.bucket);
   ASSERT_TRUE(s.asleep[0]);
   // Tip at height 0.3 moving down-right towards the disc, 0.5 m/s; the disc
-  // must wake before the bucket is within (margin - 1 mm) of its surface.
+  // must wake before the bucket is within the margin of its surface (the
+  // scan runs every margin/10 of bucket travel and wakes within 1.1 margin).
   BucketPose b = s.bucket;
   bool woke = false;
   for (int n = 0; n < 200000 && !woke; ++n) {
@@ -70,10 +71,28 @@ TEST(Sleep, BucketWithinMarginWakes) {
       // gap from the disc surface to the bottom plate (tip..heel)
       const double px = std::clamp(s.x[0], b.x - 0.1, b.x);
       const double gap = std::hypot(s.x[0] - px, s.y[0] - b.y) - kR;
-      ASSERT_GT(gap, model.sleep.bucket_margin - 0.001) << "still asleep with the bucket near";
+      ASSERT_GT(gap, model.sleep.bucket_margin) << "still asleep with the bucket near";
     }
   }
   EXPECT_TRUE(woke);
+}
+
+// A resting disc falls asleep only beyond 1.1 bucket_margin of the bucket
+// (so the scan, every margin/10 of travel, always finds it in time): with
+// the plate's gap 1.05 margin it stays awake, with 1.15 margin it sleeps.
+TEST(Sleep, FallsAsleepOnlyBeyondTheWidenedMargin) {
+  const Model model = sleepy_model();
+  for (const double f : {1.05, 1.15}) {
+    State s = resting(model, 0.0);
+    // Bucket tip to the right of the disc at the disc's height, plate
+    // pointing away (-x from the tip): the gap is tip.x - x - r.
+    s.bucket = s.bucket_prev = BucketPose{kR + f * model.sleep.bucket_margin, s.y[0], 0.0};
+    s.bucket.x += 0.1;  // the heel end of the plate faces the disc
+    s.bucket_prev = s.bucket;
+    Scratch sc;
+    for (int n = 0; n < 10000; ++n) step(model, s, sc, s.bucket);
+    EXPECT_EQ(s.asleep[0], f > 1.1 ? 1 : 0) << "gap " << f << " x margin";
+  }
 }
 
 // A fast disc hitting a sleeper wakes it, and the sleeper then moves.
