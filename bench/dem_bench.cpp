@@ -279,8 +279,8 @@ int main(int argc, char** argv) {
     rows.push_back(row);
   }
 
-  // Scaling: time per step on lattice piles, after a short warm-up, for 1
-  // and 2 threads from the same start; the state hashes must agree.
+  // Scaling: time per step on settled hex piles, for 1 and 2 threads from
+  // the same start; the state hashes must agree.
   struct Scale { int n, threads; double us_per_step, psps, contacts_per_disc; bool same_hash; };
   std::vector<Scale> scaling;
   std::vector<int> sizes = smoke ? std::vector<int>{500} : quick ? std::vector<int>{3000, 30000}
