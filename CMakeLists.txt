@@ -44,6 +44,17 @@ set_target_properties(loader_dem_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # at run time; without contraction (no a*b+c fused where the baseline has no
 # FMA) every clone gives the same bits. No errno from sqrt lets it vectorize.
 target_compile_options(loader_dem_core PRIVATE -ffp-contract=off -fno-math-errno)
+set(LOADER_DEM_PAIR_KERNEL "clones" CACHE STRING
+  "pair kernel instruction set: clones (chosen at run time), baseline, x86-64-v3 or x86-64-v4")
+if(LOADER_DEM_PAIR_KERNEL STREQUAL "baseline")
+  target_compile_definitions(loader_dem_core PRIVATE LOADER_DEM_PAIR_KERNEL_BASELINE)
+elseif(LOADER_DEM_PAIR_KERNEL STREQUAL "x86-64-v3")
+  target_compile_definitions(loader_dem_core PRIVATE LOADER_DEM_PAIR_KERNEL_V3)
+elseif(LOADER_DEM_PAIR_KERNEL STREQUAL "x86-64-v4")
+  target_compile_definitions(loader_dem_core PRIVATE LOADER_DEM_PAIR_KERNEL_V4)
+elseif(NOT LOADER_DEM_PAIR_KERNEL STREQUAL "clones")
+  message(FATAL_ERROR "LOADER_DEM_PAIR_KERNEL must be clones, baseline, x86-64-v3 or x86-64-v4")
+endif()
 
 # File-reading edge: the scene schema and its YAML loader (yaml-cpp, no ROS).
 add_library(loader_dem_io STATIC

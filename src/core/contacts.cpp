@@ -38,6 +38,19 @@ namespace {
 // Both give the same bits.
 constexpr double kVectorMinTouching = 0.2;
 
+// The pair kernel's instruction set: by default clones for AVX-512, AVX2
+// and baseline x86-64, chosen at run time; LOADER_DEM_PAIR_KERNEL (CMake)
+// builds one of them alone, so a test can compare their results.
+#if !defined(__x86_64__) || defined(LOADER_DEM_PAIR_KERNEL_BASELINE)
+#define PAIR_KERNEL_TARGET
+#elif defined(LOADER_DEM_PAIR_KERNEL_V3)
+#define PAIR_KERNEL_TARGET __attribute__((target("arch=x86-64-v3")))
+#elif defined(LOADER_DEM_PAIR_KERNEL_V4)
+#define PAIR_KERNEL_TARGET __attribute__((target("arch=x86-64-v4")))
+#else
+#define PAIR_KERNEL_TARGET __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#endif
+
 // Narrow phase and contact law of active pairs [b, e) into their slots, in
 // Real arithmetic (positions are differenced in double first, so float
 // loses nothing to the pile's absolute coordinates).
@@ -114,7 +127,7 @@ void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairSlot<Real
 // overlap / smaller radius as the bits of a double: for non-negative
 // doubles the integer order is the numeric order, and an integer max
 // vectorizes where a floating-point one (NaN rules) does not.
-__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+PAIR_KERNEL_TARGET
 void pair_kernel(const double* __restrict x, const double* __restrict y, const double* __restrict vx,
                  const double* __restrict vy, const double* __restrict om, const double* __restrict rad,
                  const int32_t* __restrict pi, const int32_t* __restrict pj, const int32_t* __restrict act,
