@@ -12,7 +12,7 @@ def main(out_dir):
     rows = list(csv.DictReader(open(f"{out_dir}/results.csv")))
     fig, ax = plt.subplots(figsize=(8, 5.5))
     markers = {"reference": "*", "dt": "o", "skin": "s", "sleep": "^", "active zone": "v", "combined": "D",
-               "float vs double": "P"}
+               "float vs double": "P", "rebuild policy": "X"}
     for knob in dict.fromkeys(r["knob"] for r in rows):
         pts = [r for r in rows if r["knob"] == knob and r["stable"] == "1" and r["error_fx"] not in ("nan", "")]
         if not pts:

@@ -73,6 +73,10 @@ domain:                     # discs leaving this box are removed and counted [m]
   y_max: 1.5                # default 1.5
 neighbour:
   skin: 0.002               # Verlet skin [m], default 0.002; lists rebuild after skin/2 of motion
+  rebuild_every: 0          # rebuild policy [steps], default 0: rebuild once an awake disc has moved skin/2
+                            #   (checked every step, no contact missed). N > 0: rebuild every N steps
+                            #   unchecked (LAMMPS "neigh_modify every N check no"): no per-step check,
+                            #   but a disc travelling skin/2 within N steps misses contacts until then
 guard:                      # blow-up detection and recovery (include/loader_dem/guard.h)
   policy: recover           # recover | stop, default recover: roll back to the last good state (kept
                             #   every 1 ms) and retry with half the dt for 20 ms; stop: end with an error

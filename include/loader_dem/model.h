@@ -65,6 +65,12 @@ struct Domain {
 
 struct NeighbourParams {
   double skin = 0.002;  // Verlet skin added to the contact distance [m]
+  // Rebuild policy. 0: rebuild when an awake disc has moved skin/2 from its
+  // anchor (checked every step; no contact is ever missed). N > 0: rebuild
+  // every N steps without checking, as LAMMPS' "neigh_modify every N check
+  // no": no per-step check, but a disc that travels skin/2 within N steps
+  // can miss a contact until the next rebuild.
+  int rebuild_every = 0;  // [steps]
 };
 
 // How the step uses the CPU. Results are the same bytes for any thread count.

@@ -218,7 +218,10 @@ void particles_near(const Model& model, const State& s, const Scratch& sc, doubl
 }
 
 void stage_neighbours(const Model& model, State& s, Scratch& sc) {
-  if (moved_past_skin(model, s, sc)) {
+  const int every = model.neighbour.rebuild_every;
+  const bool rebuild = every > 0 ? (int(s.anchor_x.size()) != s.size() || s.step % every == 0)
+                                 : moved_past_skin(model, s, sc);
+  if (rebuild) {
     rebuild_lists(model, s, sc);
   } else if (!sc.grid_valid) {
     build_grid(model, s, sc);

@@ -270,6 +270,7 @@ Scene build_scene(const Reader& r) {
   require(d.x_max > d.x_min, "domain.x_max", "must exceed domain.x_min");
   require(d.y_max > d.y_min, "domain.y_max", "must exceed domain.y_min");
   s.model.neighbour.skin = r.number("neighbour.skin");
+  s.model.neighbour.rebuild_every = int(r.integer("neighbour.rebuild_every"));
   s.model.parallel.threads = int(r.integer("parallel.threads"));
   s.model.parallel.min_contacts = int(r.integer("parallel.min_contacts"));
   s.model.numerics.contact_precision =

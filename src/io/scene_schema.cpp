@@ -62,6 +62,7 @@ const std::vector<SchemaKey>& scene_schema() {
     {"domain.y_min", K::kNumber, "-0.2", -1e6, 1e6, "", "m", ""},
     {"domain.y_max", K::kNumber, "1.5", -1e6, 1e6, "", "m", ""},
     {"neighbour.skin", K::kNumber, "0.002", 0, 10, "", "m", "Verlet skin; lists rebuild after skin/2 of motion"},
+    {"neighbour.rebuild_every", K::kInteger, "0", 0, 1e6, "", "steps", "0: rebuild after skin/2 of motion (exact); N: every N steps, unchecked"},
     {"parallel.threads", K::kInteger, "1", 1, 256, "", "-", "worker threads for the step; results are identical for any count"},
     {"numerics.contact_precision", K::kChoice, "double", 0, 0, "double|float", "-", "arithmetic of the pair contacts; state and sums stay double"},
     {"parallel.min_contacts", K::kInteger, "4000", 0, 1e9, "", "-", "loops with fewer items run on one thread"},

@@ -132,6 +132,23 @@ TEST(Neighbours, RebuildOnlyPastHalfSkin) {
   EXPECT_EQ(sc.rebuilds, r0 + 1);
 }
 
+// neighbour.rebuild_every = N: the lists rebuild on every N-th step and
+// at no other, however far a disc has moved (no displacement check).
+TEST(Neighbours, RebuildEveryNStepsUnchecked) {
+  Model model = box_model();
+  model.neighbour.rebuild_every = 10;
+  State s = random_discs(model, 5, 0.0);
+  Scratch sc;
+  stage_neighbours(model, s, sc);  // step 0: the first build
+  const int64_t r0 = sc.rebuilds;
+  for (int k = 1; k < 25; ++k) {
+    s.step = k;
+    s.x[7] += 0.6 * model.neighbour.skin;  // past skin/2 every time
+    stage_neighbours(model, s, sc);
+    EXPECT_EQ(sc.rebuilds, r0 + k / 10) << "step " << k;
+  }
+}
+
 // End to end: a hot gas of discs in the box, stepped with the full
 // pipeline. Before every step, brute force counts touching pairs and
 // disc-wall contacts (all on segment interiors or owned vertices); the
