@@ -86,9 +86,9 @@ struct Scratch {
   std::vector<Touch> touch_walls, touch_bucket;
   std::vector<WallContact> next_bucket;
   std::vector<int32_t> near_bucket;    // particles near the bucket (sleep stage scan)
-  // Bucket contact candidates: particles_near the bucket's box padded by
-  // kBucketReuse, reused while the grid is unchanged and no bucket vertex
-  // has moved kBucketReuse from where they were gathered.
+  // Bucket contact candidates: particles_near the bucket's box, padded by
+  // the travel after which they are gathered again (contacts.cpp), reused
+  // while the grid is unchanged and the bucket has not moved that far.
   std::vector<int32_t> bucket_candidates;
   std::vector<Vec2> bucket_at_candidates;   // bucket outline when gathered [m]
   int64_t grid_builds = 0;                  // cell grids built (candidates follow the grid)
@@ -103,18 +103,14 @@ struct Scratch {
   // Threads: the pool and per-chunk results (chunk c always covers the same range).
   std::unique_ptr<WorkerPool> pool;
   int pair_chunks = 0;                   // chunks of the last pair pass
-  double touching_fraction = 1.0;        // touching / active pairs in the last pair pass [-]
+  int64_t pair_touching = -1;            // touching pairs of the last pair pass, -1 before the first
   std::vector<double> chunk_overlap;     // largest pair overlap / smaller radius [-]
   std::vector<int32_t> chunk_touching;   // touching pairs
   std::vector<std::vector<int32_t>> chunk_wake;  // sleepers woken by the pair pass, per chunk
-  std::vector<std::vector<int32_t>> chunk_touch; // touching slots of the pair pass, per chunk
   int64_t rebuilds = 0;
   bool profile = false;
   std::array<double, kStageCount> stage_seconds{};  // filled when profiling [s]
 };
-
-// Bucket travel before its contact candidates are gathered again [m].
-constexpr double kBucketReuse = 1e-3;
 
 // The scratch's pool when `model` asks for threads and `work` items justify
 // them, else nullptr (run serially).
@@ -151,6 +147,10 @@ void stage_contacts(const Model&, State&, Scratch&);
 void stage_forces(const Model&, State&, Scratch&, StepReport&);
 void stage_integrate(const Model&, State&, Scratch&);
 void stage_sleep(const Model&, State&, Scratch&);
+
+// Bounding box [x0, x1] x [y0, y1] of a polyline's vertices [m].
+struct Box { double x0, x1, y0, y1; };
+Box bounding_box(const std::vector<Vec2>& pts);
 
 // Particles whose list-anchor cell lies within `margin` [m] of the box
 // [x0, x1] x [y0, y1] (plus the largest radius and half the skin), sorted.

@@ -16,6 +16,15 @@
 
 namespace loader_dem {
 
+Box bounding_box(const std::vector<Vec2>& pts) {
+  Box b{pts[0].x(), pts[0].x(), pts[0].y(), pts[0].y()};
+  for (const Vec2& p : pts) {
+    b.x0 = std::min(b.x0, p.x()); b.x1 = std::max(b.x1, p.x());
+    b.y0 = std::min(b.y0, p.y()); b.y1 = std::max(b.y1, p.y());
+  }
+  return b;
+}
+
 void bucket_world(const BucketShape& shape, const BucketPose& pose, std::vector<Vec2>& out) {
   const double c = std::cos(pose.angle), s = std::sin(pose.angle);
   out.clear();
@@ -37,6 +46,20 @@ namespace {
 // 3000 discs, 84 vs 117 us/step; 43 %, the same settled, 169 vs 127).
 // Both give the same bits.
 constexpr double kVectorMinTouching = 0.2;
+
+// Bucket travel before its contact candidates are gathered again [m].
+constexpr double kBucketReuse = 1e-3;
+
+// The sleeper that touching pair (i, j), normal force fn [N], wakes, or -1:
+// a moving (or, with wake_force, pushing) disc pressing on a sleeper.
+int woken_by_pair(const Model& model, const State& s, int i, int j, double fn) {
+  if (s.asleep[i] == s.asleep[j]) return -1;
+  const int a = s.asleep[i] ? j : i;
+  const double v2 = s.vx[a] * s.vx[a] + s.vy[a] * s.vy[a];
+  const double wake_f = model.sleep.wake_force;
+  const bool wakes = v2 > model.sleep.speed * model.sleep.speed || (wake_f > 0 && fn > wake_f);
+  return wakes ? (s.asleep[i] ? i : j) : -1;
+}
 
 // The pair kernel's instruction set: by default clones for AVX-512, AVX2
 // and baseline x86-64, chosen at run time; LOADER_DEM_PAIR_KERNEL (CMake)
@@ -69,7 +92,6 @@ void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairSlot<Real
   PairContact* __restrict pairs = s.pairs.data();
   const ContactParamsT<Real> par = contact_params<Real>(model.material, model.material.friction_particle);
   const Real dt = Real(model.dt);
-  const double wake_v2 = model.sleep.speed * model.sleep.speed, wake_f = model.sleep.wake_force;
   double worst = 0.0;
   int32_t touching = 0;
   std::vector<int32_t>& wake = sc.chunk_wake[chunk];
@@ -104,10 +126,8 @@ void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairSlot<Real
     f.ti = ri * law.f_t - law.m_roll;
     f.tj = rj * law.f_t + law.m_roll;
     if (asleep[i] != asleep[j]) {
-      // A moving (or, with wake_force, pushing) disc pressing on a sleeper wakes it.
-      const int a = asleep[i] ? j : i;
-      const double v2 = vx[a] * vx[a] + vy[a] * vy[a];
-      if (v2 > wake_v2 || (wake_f > 0 && double(law.f_n) > wake_f)) wake.push_back(asleep[i] ? i : j);
+      const int woken = woken_by_pair(model, s, i, j, double(law.f_n));
+      if (woken >= 0) wake.push_back(woken);
     }
     const double r_min = std::min(rad[i], rad[j]);
     if (double(overlap) > worst * r_min) worst = double(overlap) / r_min;  // divides only on a new maximum
@@ -123,10 +143,10 @@ void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairSlot<Real
 // (with contraction off, see CMakeLists.txt), so every clone gives the
 // same bits. The history goes back to State::pairs in a second, scalar
 // loop (a scatter), and the wake checks run over the pairs with one
-// sleeper only. *worst_bits is the largest
-// overlap / smaller radius as the bits of a double: for non-negative
-// doubles the integer order is the numeric order, and an integer max
-// vectorizes where a floating-point one (NaN rules) does not.
+// sleeper only. *worst_bits is the largest overlap / smaller radius as the
+// bits of a double: for non-negative doubles the integer order is the
+// numeric order, and an integer max vectorizes where a floating-point one
+// (NaN rules) does not.
 PAIR_KERNEL_TARGET
 void pair_kernel(const double* __restrict x, const double* __restrict y, const double* __restrict vx,
                  const double* __restrict vy, const double* __restrict om, const double* __restrict rad,
@@ -179,9 +199,9 @@ void pair_pass_vector(const Model& model, State& s, Scratch& sc, int chunk, int6
   const double fn_floor = m.no_tension ? 0.0 : -INFINITY;
   int64_t worst_bits = 0;
   pair_kernel(s.x.data(), s.y.data(), s.vx.data(), s.vy.data(), s.omega.data(), s.radius.data(),
-                  sc.active_i.data() + b, sc.active_j.data() + b, act + b, pairs, m.k_n, m.k_s, m.eta_n, m.eta_s,
-                  m.friction_particle, model.dt, fn_floor, e - b, sc.pair_force.data() + b,
-                  sc.pair_spring.data() + b, sc.pair_fn.data() + b, &worst_bits);
+              sc.active_i.data() + b, sc.active_j.data() + b, act + b, pairs, m.k_n, m.k_s, m.eta_n, m.eta_s,
+              m.friction_particle, model.dt, fn_floor, e - b, sc.pair_force.data() + b,
+              sc.pair_spring.data() + b, sc.pair_fn.data() + b, &worst_bits);
   std::memcpy(&sc.chunk_overlap[chunk], &worst_bits, sizeof worst_bits);
   int32_t touching = 0;
   for (int64_t q = b; q < e; ++q) {
@@ -192,20 +212,15 @@ void pair_pass_vector(const Model& model, State& s, Scratch& sc, int chunk, int6
     touching += t;
   }
   sc.chunk_touching[chunk] = touching;
-  // A moving (or, with wake_force, pushing) disc pressing on a sleeper wakes it.
   std::vector<int32_t>& wake = sc.chunk_wake[chunk];
   wake.clear();
-  const double wake_v2 = model.sleep.speed * model.sleep.speed, wake_f = model.sleep.wake_force;
   const auto first = std::lower_bound(sc.mixed_pairs.begin(), sc.mixed_pairs.end(), int32_t(b));
   const auto last = std::lower_bound(first, sc.mixed_pairs.end(), int32_t(e));
   for (auto it = first; it != last; ++it) {
     const int32_t q = *it;
-    const double fn = sc.pair_fn[q];
-    if (!(fn > -INFINITY)) continue;  // not touching
-    const int i = sc.active_i[q], j = sc.active_j[q];
-    const int a = s.asleep[i] ? j : i;
-    const double v2 = s.vx[a] * s.vx[a] + s.vy[a] * s.vy[a];
-    if (v2 > wake_v2 || (wake_f > 0 && fn > wake_f)) wake.push_back(s.asleep[i] ? i : j);
+    if (!(fn[q] > -INFINITY)) continue;  // not touching
+    const int woken = woken_by_pair(model, s, sc.active_i[q], sc.active_j[q], fn[q]);
+    if (woken >= 0) wake.push_back(woken);
   }
 }
 
@@ -224,7 +239,8 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
     sc.pair_chunks = for_chunks(model, sc, n_pairs, [&](int c, int64_t b, int64_t e) {
       pair_pass<float>(model, s, sc, sc.pair_force_f.data(), c, b, e);
     });
-  } else if (model.material.rolling_friction > 0.0 || sc.touching_fraction < kVectorMinTouching) {
+  } else if (model.material.rolling_friction > 0.0 ||
+             (sc.pair_touching >= 0 && double(sc.pair_touching) < kVectorMinTouching * double(n_pairs))) {
     // Rolling resistance, or few candidates touching (a loose or falling
     // bed): the scalar pass, which skips the law for non-touching pairs.
     sc.pair_force_f.clear();
@@ -242,9 +258,8 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
     });
   }
 
-  int64_t touching = 0;
-  for (int c = 0; c < sc.pair_chunks; ++c) touching += sc.chunk_touching[c];
-  sc.touching_fraction = n_pairs > 0 ? double(touching) / double(n_pairs) : 1.0;
+  sc.pair_touching = 0;
+  for (int c = 0; c < sc.pair_chunks; ++c) sc.pair_touching += sc.chunk_touching[c];
 
   if (sc.segment_of.size() != size_t(model.static_segments())) {
     sc.segment_of.clear();
@@ -278,11 +293,8 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
   if (model.has_bucket && model.bucket.outline.segments() > 0) {
     bucket_world(model.bucket, s.bucket, sc.bucket_now);
     const auto& bw = sc.bucket_now;
-    double bx0 = bw[0].x(), bx1 = bx0, by0 = bw[0].y(), by1 = by0;
-    for (const Vec2& p : bw) {
-      bx0 = std::min(bx0, p.x()); bx1 = std::max(bx1, p.x());
-      by0 = std::min(by0, p.y()); by1 = std::max(by1, p.y());
-    }
+    const Box box = bounding_box(bw);
+    const double bx0 = box.x0, bx1 = box.x1, by0 = box.y0, by1 = box.y1;
     if (sc.candidates_grid != sc.grid_builds || max_vertex_shift(sc.bucket_at_candidates, bw) >= kBucketReuse) {
       particles_near(model, s, sc, bx0, bx1, by0, by1, kBucketReuse, sc.bucket_candidates);
       sc.bucket_at_candidates = bw;

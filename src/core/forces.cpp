@@ -90,10 +90,8 @@ void stage_forces(const Model& model, State& s, Scratch& sc, StepReport& rep) {
   // Pairs: each awake disc sums its slots in its fixed entry order (so the
   // sums do not depend on the thread count), plus gravity and air drag.
   // Only awake discs are integrated, so only their sums are formed.
-  int touching = 0;
   for (int c = 0; c < sc.pair_chunks; ++c) {
     rep.max_overlap_ratio = std::max(rep.max_overlap_ratio, sc.chunk_overlap[c]);
-    touching += sc.chunk_touching[c];
     sc.wake.insert(sc.wake.end(), sc.chunk_wake[c].begin(), sc.chunk_wake[c].end());
   }
   const int64_t n_awake = int64_t(sc.awake.size());
@@ -121,7 +119,7 @@ void stage_forces(const Model& model, State& s, Scratch& sc, StepReport& rep) {
     rep.torque -= qx * fy - qy * fx;
   }
   rep.bucket_contacts = int(sc.touch_bucket.size());
-  rep.contacts = int(touching + sc.touch_walls.size() + sc.touch_bucket.size());
+  rep.contacts = int(sc.pair_touching + int64_t(sc.touch_walls.size() + sc.touch_bucket.size()));
 
 }
 

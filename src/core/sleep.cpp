@@ -43,12 +43,8 @@ void stage_sleep(const Model& model, State& s, Scratch& sc) {
   // the bucket within the margin.
   if (bucket && sp.enabled && !(max_vertex_shift(sc.bucket_at_wake_scan, sc.bucket_now) < travel)) {
     sc.bucket_at_wake_scan = sc.bucket_now;
-    double bx0 = sc.bucket_now[0].x(), bx1 = bx0, by0 = sc.bucket_now[0].y(), by1 = by0;
-    for (const Vec2& p : sc.bucket_now) {
-      bx0 = std::min(bx0, p.x()); bx1 = std::max(bx1, p.x());
-      by0 = std::min(by0, p.y()); by1 = std::max(by1, p.y());
-    }
-    particles_near(model, s, sc, bx0, bx1, by0, by1, margin, sc.near_bucket);
+    const Box box = bounding_box(sc.bucket_now);
+    particles_near(model, s, sc, box.x0, box.x1, box.y0, box.y1, margin, sc.near_bucket);
     for (int i : sc.near_bucket)
       if (s.asleep[i] && bucket_gap(sc.bucket_now, s.x[i], s.y[i], s.radius[i]) < margin) sc.wake.push_back(i);
   }
