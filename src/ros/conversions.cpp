@@ -67,8 +67,44 @@ bool pose_from_transform(const geometry_msgs::Transform& t, BucketPose* pose, st
   return true;
 }
 
+double seconds_between(const ros::Time& from, const ros::Time& to) {
+  const int64_t ns = (int64_t(to.sec) - int64_t(from.sec)) * 1000000000LL + (int64_t(to.nsec) - int64_t(from.nsec));
+  return double(ns) * 1e-9;
+}
+
+namespace {
+// ros::Time's range in seconds: sec is a uint32.
+constexpr double kTimeMaxSeconds = 4294967295.0;
+// ros::Duration's range in seconds: sec is an int32.
+constexpr double kDurationMaxSeconds = 2147483647.0;
+
+}  // namespace
+
+bool checked_stamp(const ros::Time& epoch, double sim_time, ros::Time* out) {
+  if (!std::isfinite(sim_time)) return false;
+  const double t = double(epoch.sec) + sim_time + double(epoch.nsec) * 1e-9;
+  if (!(t >= 0.0) || !(t <= kTimeMaxSeconds)) return false;
+  // Whole seconds in integer arithmetic keep nanosecond accuracy near 1e9 s.
+  const double whole = std::floor(sim_time);
+  const int64_t sec = int64_t(epoch.sec) + int64_t(whole);
+  int64_t nsec = int64_t(epoch.nsec) + std::llround((sim_time - whole) * 1e9);
+  const int64_t s = sec + nsec / 1000000000LL;
+  nsec %= 1000000000LL;
+  if (s < 0 || s > int64_t(UINT32_MAX)) return false;
+  *out = ros::Time(uint32_t(s), uint32_t(nsec));
+  return true;
+}
+
 ros::Time stamp_of(const ros::Time& epoch, double sim_time) {
-  return epoch + ros::Duration(sim_time);
+  ros::Time t;
+  if (checked_stamp(epoch, sim_time, &t)) return t;
+  return sim_time > 0 ? ros::TIME_MAX : ros::Time(0, 0);
+}
+
+bool checked_duration(double seconds, ros::Duration* out) {
+  if (!std::isfinite(seconds) || std::abs(seconds) > kDurationMaxSeconds) return false;
+  *out = ros::Duration(seconds);
+  return true;
 }
 
 bool command_from_msg(const loader_dem::BucketTrajectory& msg, const ros::Time& epoch,
@@ -78,7 +114,7 @@ bool command_from_msg(const loader_dem::BucketTrajectory& msg, const ros::Time& 
     return false;
   }
   cmd->start_now = msg.header.stamp.isZero();
-  cmd->start = cmd->start_now ? 0.0 : (msg.header.stamp - epoch).toSec();
+  cmd->start = cmd->start_now ? 0.0 : seconds_between(epoch, msg.header.stamp);
   cmd->waypoints.clear();
   cmd->waypoints.reserve(msg.waypoints.size());
   for (const auto& w : msg.waypoints)

@@ -63,8 +63,22 @@ bool command_from_msg(const loader_dem::BucketTrajectory& msg, const ros::Time& 
 loader_dem::BucketTrajectory msg_from_plan(const Trajectory& plan, const ros::Time& epoch,
                                            const std::string& pile_frame);
 
-// The ROS time of a sim time.
+// Time arithmetic on stamps from outside never throws. ros::Time and
+// ros::Duration throw std::runtime_error when a result leaves their 32-bit
+// range (a stamp of 4e9 s minus an epoch, a sim time past 2038 added to one),
+// so every difference and sum goes through these.
+//
+// Seconds from `from` to `to`, computed in 64-bit integer nanoseconds
+// (exact for any two ros::Time values) [s].
+double seconds_between(const ros::Time& from, const ros::Time& to);
+// epoch + sim_time, or false (and *out untouched) when it is not a finite
+// time inside ros::Time's range.
+bool checked_stamp(const ros::Time& epoch, double sim_time, ros::Time* out);
+// The ROS time of a sim time, clamped to ros::Time's range (for stamping
+// outputs, whose sim time is always within that range in practice).
 ros::Time stamp_of(const ros::Time& epoch, double sim_time);
+// A duration of `seconds`, or false when outside ros::Duration's range.
+bool checked_duration(double seconds, ros::Duration* out);
 
 // What a force message needs beyond the sample.
 struct ForceContext {
