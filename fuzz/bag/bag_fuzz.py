@@ -93,6 +93,14 @@ def make_good_bag(path):
         b.write('/other', String(data='ignored'), t1)
 
 
+def compressed_copy(src, dst, compression='lz4'):
+    """The same messages with compressed chunks (whose inside only rosbag reads)."""
+    import rosbag
+    with rosbag.Bag(src) as i, rosbag.Bag(dst, 'w', compression=compression, chunk_threshold=512) as o:
+        for topic, msg, t in i.read_messages():
+            o.write(topic, msg, t)
+
+
 # ------------------------------------------------------------- bag structure
 def walk(data, start, end):
     """Records in data[start:end]: dicts with the offsets of every field."""
@@ -251,31 +259,40 @@ def fuzz(runs=150, seed=1, budget=60.0, timeout=20.0, keep=None, exe=None, scene
     try:
         good_path = os.path.join(work, 'good.bag')
         make_good_bag(good_path)
-        with open(good_path, 'rb') as f:
-            good = f.read()
-        s = sites(good)
+        compressed_copy(good_path, os.path.join(work, 'good_lz4.bag'))
+        goods = []
+        for name in ('good.bag', 'good_lz4.bag'):
+            with open(os.path.join(work, name), 'rb') as f:
+                data = f.read()
+            goods.append((name, data, sites(data)))
         rng = random.Random(seed)
+        # Each corpus bag in both modes (trajectory, then tf).
         cases = [('corpus ' + os.path.basename(p), open(p, 'rb').read())
-                 for p in sorted(glob.glob(os.path.join(CORPUS, '*.bag')))]
+                 for p in sorted(glob.glob(os.path.join(CORPUS, '*.bag'))) for _ in range(2)]
         failures = []
         codes = {0: 0, 1: 0, 2: 0}
         slowest = 0.0
+        crashes = 0  # contained: the reader process died, bag_predict said so
         start = time.monotonic()
         done = 0
         k = 0
         while k < len(cases) + runs:
             if k < len(cases):
                 desc, data = cases[k]
+                tf = k % 2 == 1
             else:
+                n = k - len(cases)
+                name, good, s = goods[n % 2]
                 data, desc = mutate(good, rng, s)
-                desc = 'case %d: %s' % (k - len(cases), desc)
+                desc = 'case %d (%s): %s' % (n, name, desc)
+                tf = (n // 2) % 2 == 1
             k += 1
             if time.monotonic() - start > budget:
                 break
             path = os.path.join(work, 'in.bag')
             with open(path, 'wb') as f:
                 f.write(data)
-            extra = ['--source', 'tf'] if k % 2 else []
+            extra = ['--source', 'tf'] if tf else []
             r = check_one(exe, scene, path, work, timeout, extra)
             done += 1
             if isinstance(r, str):
@@ -285,11 +302,12 @@ def fuzz(runs=150, seed=1, budget=60.0, timeout=20.0, keep=None, exe=None, scene
                     os.makedirs(keep, exist_ok=True)
                     shutil.copy(path, os.path.join(keep, 'failure-%d-%d.bag' % (seed, k)))
             else:
-                _, rc, wall, _ = r
+                _, rc, wall, last = r
                 codes[rc] += 1
+                crashes += 'bag reader crashed' in last
                 slowest = max(slowest, wall)
         stats = dict(runs=done, planned=len(cases) + runs, seconds=time.monotonic() - start, codes=codes,
-                     slowest=slowest, corpus=len(cases))
+                     slowest=slowest, corpus=len(cases), reader_crashes=crashes)
         return failures, stats
     finally:
         shutil.rmtree(work, ignore_errors=True)
@@ -309,9 +327,10 @@ def main():
     except Exception as e:  # noqa: BLE001
         print('bag_fuzz: setup failed: %s' % e, file=sys.stderr)
         return 2
-    print('bag_fuzz: %d of %d runs in %.1f s (%d corpus), exit 0/1/2: %d/%d/%d, slowest %.2f s, %d failures'
+    print('bag_fuzz: %d of %d runs in %.1f s (%d corpus), exit 0/1/2: %d/%d/%d (%d contained reader crashes), '
+          'slowest %.2f s, %d failures'
           % (st['runs'], st['planned'], st['seconds'], st['corpus'], st['codes'][0], st['codes'][1],
-             st['codes'][2], st['slowest'], len(failures)))
+             st['codes'][2], st['reader_crashes'], st['slowest'], len(failures)))
     return 1 if failures else 0
 
 

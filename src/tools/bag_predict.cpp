@@ -592,6 +592,9 @@ BagContents read_bag(int in_fd, uint64_t size, const Options& opt) {
   }
   ::close(p[1]);
   std::string data;
+  // Compressed chunks can expand far beyond the file: bound what is kept.
+  const uint64_t max_reply = (uint64_t(1) << 30) + 64 * size;
+  bool too_much = false;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(opt.read_timeout);
   bool timed_out = false;
   char buf[1 << 16];
@@ -608,13 +611,20 @@ BagContents read_bag(int in_fd, uint64_t size, const Options& opt) {
     const ssize_t n = ::read(p[0], buf, sizeof buf);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) break;
+    if (data.size() + uint64_t(n) > max_reply) {
+      too_much = true;
+      break;
+    }
     data.append(buf, std::size_t(n));
   }
   ::close(p[0]);
-  if (timed_out) ::kill(pid, SIGKILL);
+  if (timed_out || too_much) ::kill(pid, SIGKILL);
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
+  if (too_much)
+    throw BadInput(opt.in + " holds more than " + std::to_string(max_reply >> 20) + " MiB of " +
+                   (opt.tf ? "tf" : "trajectory") + " messages (a decompression bomb?)");
   if (timed_out)
     throw BadInput("reading " + opt.in + " took longer than --read-timeout " + num(opt.read_timeout) +
                    " s (a corrupted bag?)");

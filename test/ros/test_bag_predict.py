@@ -190,8 +190,15 @@ class BagPredictTest(unittest.TestCase):
         rc, _, stderr = run(inp, out, timeout=60)
         self.assert_refused(rc, stderr, out, ['trajectory 1', '--max-duration 3600 s', '4e+09'],
                             old=b'an earlier result')
-        self.assertLess(time.monotonic() - t, 20.0)
         self.assertIsNone(re.search(r'[0-9]{11,}', stderr), stderr)  # %g numbers, not 1e300 in full
+        # The same for a message received at 4e9 s (ros::Duration overflow in the span).
+        late = os.path.join(d, 'late.bag')
+        with rosbag.Bag(late, 'w') as b:
+            b.write('/bucket_trajectory', trajectory([(0.2, 0.0, 0.0, 0.0)]), T0)
+            b.write('/other', String(data='late'), rospy.Time(4000000000))
+        rc, _, stderr = run(late, out, timeout=60)
+        self.assert_refused(rc, stderr, out, ['spans 4e+09 s', '--max-duration 3600 s'], old=b'an earlier result')
+        self.assertLess(time.monotonic() - t, 20.0)
 
     def test_span_limit(self):
         # A bag whose messages span 5000 s (one received 5000 s late), or a
@@ -229,10 +236,23 @@ class BagPredictTest(unittest.TestCase):
         bad.header.frame_id = 'pile'
         bad.child_frame_id = 'bucket'
         bad.transform.rotation.w = 1.0
-        tf_bag(inp, extra=[('/tf', TFMessage(transforms=[bad]), T0 + rospy.Duration(0.25))])
+        bad_nsec = TransformStamped()
+        bad_nsec.header.stamp = rospy.Time(1000, 0)
+        bad_nsec.header.stamp.nsecs = 1500000000  # not normalized: as a corrupted bag can hold it
+        bad_nsec.header.frame_id = 'pile'
+        bad_nsec.child_frame_id = 'bucket'
+        bad_nsec.transform.rotation.w = 1.0
+        late_static = TransformStamped()  # a static transform's stamp does not matter
+        late_static.header.stamp = rospy.Time(4294967000)
+        late_static.header.frame_id = 'world'
+        late_static.child_frame_id = 'pile'
+        late_static.transform.rotation.w = 1.0
+        tf_bag(inp, extra=[('/tf', TFMessage(transforms=[bad]), T0 + rospy.Duration(0.25)),
+                           ('/tf', TFMessage(transforms=[bad_nsec]), T0 + rospy.Duration(0.3)),
+                           ('/tf_static', TFMessage(transforms=[late_static]), T0)])
         rc, _, stderr = run(inp, out, '--source', 'tf', timeout=60)
         self.assertEqual(rc, 0, stderr)
-        self.assertIn('ignored 1 of 52 transforms', stderr)
+        self.assertIn('ignored 2 of 54 transforms', stderr)
         forces = self.check_output(read(out), 50)
         self.assertAlmostEqual(forces[-1].bucket_x, X0 + 0.05, delta=1e-6)
         self.assertEqual(temporaries(d), [])
@@ -367,6 +387,37 @@ class BagPredictTest(unittest.TestCase):
             self.assertFalse(os.path.lexists(out), what)
             self.assertLess(time.monotonic() - t, 20.0, what)
         self.assertEqual(temporaries(d), [])
+
+    def test_reader_crash(self):
+        # Index offsets pointing 2 GB into compressed chunks make rosbag read
+        # outside its buffer (SIGSEGV): the reader process dies, bag_predict
+        # says so and exits 2.
+        d = self.folder('reader_crash')
+        plain, lz4, out = (os.path.join(d, n) for n in ('plain.bag', 'lz4.bag', 'out.bag'))
+        good_commands(plain)
+        with rosbag.Bag(plain) as i, rosbag.Bag(lz4, 'w', compression='lz4') as o:
+            for topic, msg, t in i.read_messages():
+                o.write(topic, msg, t)
+        with open(lz4, 'rb') as f:
+            data = bytearray(f.read())
+        pos, entries = 13, 0
+        while pos + 4 <= len(data):  # top-level records; index data (op 0x04): 12-byte entries
+            hlen = struct.unpack_from('<I', data, pos)[0]
+            header = bytes(data[pos + 4:pos + 4 + hlen])
+            dlen = struct.unpack_from('<I', data, pos + 4 + hlen)[0]
+            start = pos + 8 + hlen
+            if b'op=\x04' in header:
+                for k in range(dlen // 12):
+                    struct.pack_into('<I', data, start + 12 * k + 8, 0x80000000)
+                    entries += 1
+            pos = start + dlen
+        self.assertGreater(entries, 0)
+        with open(lz4, 'wb') as f:
+            f.write(data)
+        t = time.monotonic()
+        rc, _, stderr = run(lz4, out, timeout=60)
+        self.assert_refused(rc, stderr, out, ['corrupted bag', 'the bag reader crashed with SIG'])
+        self.assertLess(time.monotonic() - t, 20.0)
 
     def test_signal_removes_temporary(self):
         # SIGTERM or SIGINT while the output is being written: the temporary
