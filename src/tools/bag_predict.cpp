@@ -194,6 +194,7 @@ std::string signal_name(int sig) {
 // offset rosbag will seek to (index_pos, chunk_pos, index entries into
 // uncompressed chunks) must be the start of a record of the right kind.
 constexpr std::size_t kMaxHeaderBytes = 1 << 20;
+constexpr uint64_t kMaxChunkInMemory = uint64_t(256) << 20;
 
 class StructureCheck {
  public:
@@ -223,6 +224,8 @@ class StructureCheck {
   }
 
   std::string read_at(uint64_t pos, uint64_t n) const {
+    if (mem_ && pos >= mem_base_ && pos - mem_base_ <= mem_->size() && n <= mem_->size() - (pos - mem_base_))
+      return mem_->substr(pos - mem_base_, n);
     std::string b(n, '\0');
     uint64_t got = 0;
     while (got < n) {
@@ -328,7 +331,13 @@ class StructureCheck {
           last_chunk_checkable = c->second == "none";
           if (c->second == "none") {
             if (usize != r.data_len) fail(pos, "uncompressed chunk whose size field differs from its data length");
-            for (uint64_t p = r.data_pos; p < r.end;) {
+            // One read per chunk, not three per message; a chunk too large to
+            // hold is left to rosbag (in the reader process).
+            last_chunk_checkable = r.data_len <= kMaxChunkInMemory;
+            const std::string chunk = last_chunk_checkable ? read_at(r.data_pos, r.data_len) : std::string();
+            mem_ = &chunk;
+            mem_base_ = r.data_pos;
+            for (uint64_t p = r.data_pos; last_chunk_checkable && p < r.end;) {
               const Record in = record(p, r.end);
               if (in.op == 0x02) {
                 inner_conns.insert(field32(in, "conn"));
@@ -342,6 +351,7 @@ class StructureCheck {
               }
               p = in.end;
             }
+            mem_ = nullptr;
           } else if (c->second != "bz2" && c->second != "lz4") {
             fail(pos, "unknown compression '" + c->second + "'");
           }
@@ -404,6 +414,8 @@ class StructureCheck {
 
   int fd_;
   uint64_t size_;
+  const std::string* mem_ = nullptr;  // the chunk being walked, read once
+  uint64_t mem_base_ = 0;             // its offset in the file
 };
 
 // ------------------------------------------------------------------ reading
