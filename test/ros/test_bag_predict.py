@@ -419,6 +419,17 @@ class BagPredictTest(unittest.TestCase):
         self.assert_refused(rc, stderr, out, ['corrupted bag', 'the bag reader crashed with SIG'])
         self.assertLess(time.monotonic() - t, 20.0)
 
+    def test_read_timeout(self):
+        # A reader slower than --read-timeout is killed: exit 2, a message, no OUT.
+        d = self.folder('read_timeout')
+        inp, out = os.path.join(d, 'in.bag'), os.path.join(d, 'out.bag')
+        good_commands(inp)
+        rc, _, stderr = run(inp, out, '--read-timeout', '1e-6', timeout=60)
+        self.assert_refused(rc, stderr, out, ['took longer than --read-timeout 1e-06 s'])
+        rc, _, stderr = run(inp, out, '--read-timeout', '0', timeout=60)
+        self.assertEqual(rc, 2, stderr)
+        self.assertIn("bad or incomplete argument '--read-timeout'", stderr)
+
     def test_signal_removes_temporary(self):
         # SIGTERM or SIGINT while the output is being written: the temporary
         # is removed, OUT keeps its old content.
