@@ -136,8 +136,15 @@ def walk(data, start, end):
 
 def sites(data):
     """Mutation sites: lists of byte offsets by kind."""
-    s = {'len32': [], 'u32': [], 'u64': [], 'time': [], 'msg': []}
+    s = {'len32': [], 'u32': [], 'u64': [], 'time': [], 'msg': [], 'index': []}
     top = walk(data, 13, len(data))
+    # What rosbag reads when it opens a bag: the bag header, the index
+    # section, the index data after each chunk and each chunk's header.
+    for r in top:
+        if r['op'] in (0x03, 0x04, 0x06, 0x07):
+            s['index'].append((r['pos'], r['data_pos'] + r['dlen']))
+        elif r['op'] == 0x05:
+            s['index'].append((r['pos'], r['data_pos']))
     recs = list(top)
     for r in top:
         if r['op'] == 0x05 and data[r['fields']['compression'][1]:][:4] == b'none':
@@ -167,8 +174,15 @@ def sites(data):
 def mutate(good, rng, s):
     """One corruption of the bag bytes `good`, and a short description."""
     data = bytearray(good)
-    kind = rng.choice(['flip', 'flip', 'truncate', 'len32', 'u32', 'u64', 'time', 'time', 'msg', 'msg', 'splice'])
-    if kind == 'flip' or not s.get(kind, True):
+    kind = rng.choice(['flip', 'flip', 'index', 'index', 'truncate', 'len32', 'u32', 'u64', 'time', 'time', 'msg',
+                       'msg', 'splice'])
+    if kind == 'index' and s['index']:
+        n = rng.choice([1, 1, 2, 4])
+        for _ in range(n):
+            a, b = rng.choice(s['index'])
+            data[rng.randrange(a, b)] ^= 1 << rng.randrange(8)
+        return bytes(data), 'flip %d bits in the index' % n
+    if kind in ('flip', 'index') or not s.get(kind, True):
         n = rng.choice([1, 1, 2, 4, 16])
         for _ in range(n):
             data[rng.randrange(len(data))] ^= 1 << rng.randrange(8)
