@@ -39,7 +39,6 @@
 #include <memory>
 #include <new>
 #include <set>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
