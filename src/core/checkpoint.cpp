@@ -5,9 +5,11 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <istream>
 #include <ostream>
+#include <sstream>
+
+#include "loader_dem/safe_file.h"
 
 namespace loader_dem {
 
@@ -63,6 +65,64 @@ bool finite_all(const std::vector<double>& v) {
   for (double x : v)
     if (!std::isfinite(x)) return false;
   return true;
+}
+
+std::string num(double v) {
+  std::ostringstream o;
+  o << v;
+  return o.str();
+}
+
+// The ranges a state the stepper produced always respects: a time a ROS
+// stamp can carry, reached by `step` steps of at most dt (the guard only
+// shrinks it); counts >= 0; discs inside the domain (the guard removes the
+// ones that leave it) with a radius that fits in it; speeds and a bucket
+// pose of physical size. A corrupted number outside them is refused here,
+// before anything is replaced.
+void check_ranges(const Model& m, const State& s) {
+  if (!(s.time >= 0) || !(s.time <= kMaxCheckpointTime))
+    throw CheckpointError("checkpoint time " + num(s.time) + " s is outside [0, " + num(kMaxCheckpointTime) +
+                          "] s");
+  if (s.step < 0) throw CheckpointError("checkpoint step count " + std::to_string(s.step) + " is negative");
+  // Each step advances time by at most dt; rounding in the running sum stays
+  // far below the relative 1e-6 allowed.
+  if (s.time > double(s.step) * m.dt * (1 + 1e-6) + 1e-12)
+    throw CheckpointError("checkpoint time " + num(s.time) + " s is more than its " + std::to_string(s.step) +
+                          " steps of dt = " + num(m.dt) + " s can reach");
+  if (s.step > 0 && !(s.time > 0))
+    throw CheckpointError("checkpoint has " + std::to_string(s.step) + " steps but time 0");
+  if (s.removed < 0 || uint64_t(s.removed) > kMaxParticles)
+    throw CheckpointError("checkpoint removed-disc count " + std::to_string(s.removed) + " is out of range");
+  const Domain& d = m.domain;
+  const double extent = std::max(d.x_max - d.x_min, d.y_max - d.y_min);
+  const size_t n = s.x.size();
+  for (size_t k = 0; k < n; ++k) {
+    if (!(s.x[k] >= d.x_min && s.x[k] <= d.x_max && s.y[k] >= d.y_min && s.y[k] <= d.y_max))
+      throw CheckpointError("checkpoint disc " + std::to_string(k) + " at (" + num(s.x[k]) + ", " + num(s.y[k]) +
+                            ") m lies outside the model's domain");
+    if (!(s.radius[k] <= extent))
+      throw CheckpointError("checkpoint disc " + std::to_string(k) + " radius " + num(s.radius[k]) +
+                            " m is larger than the domain");
+    if (!(std::hypot(s.vx[k], s.vy[k]) <= kMaxCheckpointSpeed) ||
+        !(std::abs(s.omega[k]) * s.radius[k] <= kMaxCheckpointSpeed))
+      throw CheckpointError("checkpoint disc " + std::to_string(k) + " moves faster than " +
+                            num(kMaxCheckpointSpeed) + " m/s");
+    if (!(s.rest_time[k] >= 0)) throw CheckpointError("checkpoint holds a negative rest time");
+  }
+  // A contact per pair at most: the pair list is sorted and unique, so this
+  // only bounds a list whose size word was corrupted along with its pairs.
+  if (n > 1 && s.pairs.size() > uint64_t(n) * uint64_t(n - 1) / 2)
+    throw CheckpointError("checkpoint holds more particle contacts than disc pairs");
+  for (size_t k = 0; k < s.anchor_x.size(); ++k)
+    if (!(std::abs(s.anchor_x[k] - s.x[k]) <= extent) || !(std::abs(s.anchor_y[k] - s.y[k]) <= extent))
+      throw CheckpointError("checkpoint neighbour anchors lie outside the domain");
+  for (const BucketPose* b : {&s.bucket, &s.bucket_prev}) {
+    // The bucket may sit outside the domain (parked), but not absurdly far.
+    if (!(std::abs(b->x - 0.5 * (d.x_min + d.x_max)) <= 10 * extent) ||
+        !(std::abs(b->y - 0.5 * (d.y_min + d.y_max)) <= 10 * extent) || !(std::abs(b->angle) <= 100.0))
+      throw CheckpointError("checkpoint bucket pose (" + num(b->x) + ", " + num(b->y) + ", " + num(b->angle) +
+                            ") is far outside the domain");
+  }
 }
 
 }  // namespace
@@ -156,25 +216,19 @@ State read_checkpoint(std::istream& in, const Model& model) {
   for (double v : {s.time, s.bucket.x, s.bucket.y, s.bucket.angle, s.bucket_prev.x, s.bucket_prev.y,
                    s.bucket_prev.angle})
     if (!std::isfinite(v)) throw CheckpointError("checkpoint holds a non-finite time or bucket pose");
+  check_ranges(model, s);
   return s;
 }
 
 void save_checkpoint(const std::string& path, const Model& model, const State& state) {
-  const std::string tmp = path + ".partial";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw CheckpointError("cannot write checkpoint '" + tmp + "'");
-    write_checkpoint(out, model, state);
-    out.close();
-    if (!out) throw CheckpointError("checkpoint write failed for '" + tmp + "'");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0)
-    throw CheckpointError("cannot move checkpoint into place at '" + path + "'");
+  AtomicFile file(path);
+  write_checkpoint(file.out(), model, state);
+  if (!file.out()) throw CheckpointError("checkpoint write failed");
+  file.commit();
 }
 
-State load_checkpoint(const std::string& path, const Model& model) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw CheckpointError("cannot read checkpoint '" + path + "'");
+State load_checkpoint(const std::string& path, const Model& model, std::size_t max_bytes) {
+  std::istringstream in(read_regular_file(path, max_bytes));
   return read_checkpoint(in, model);
 }
 

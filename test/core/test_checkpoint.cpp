@@ -3,6 +3,9 @@
 // absurd file throws CheckpointError and never touches the state.
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -11,6 +14,7 @@
 
 #include "loader_dem/checkpoint.h"
 #include "loader_dem/guard.h"
+#include "loader_dem/safe_file.h"
 #include "loader_dem/scene_file.h"
 #include "loader_dem/step.h"
 
@@ -156,6 +160,88 @@ TEST(Checkpoint, AbsurdSizesDoNotAllocate) {
   const uint64_t huge = ~uint64_t(0);
   bytes.append(reinterpret_cast<const char*>(&huge), 8);
   expect_rejected(m, bytes, "size beyond the limit");
+}
+
+
+// Every field's range: a checkpoint whose numbers are finite but impossible
+// (one flipped exponent bit in the time, a negative count, a disc far outside
+// the domain) is refused before anything uses it.
+TEST(Checkpoint, FieldsOutOfRangeAreRejected) {
+  PreparedScene p = small_scoop();
+  const Model& m = p.model;
+  State s = p.state;
+  Scratch sc;
+  run(m, s, sc, p.trajectory, 200);
+  {
+    std::istringstream in(checkpoint_bytes(m, s));
+    EXPECT_NO_THROW(read_checkpoint(in, m));  // the unmodified state loads
+  }
+  auto with = [&](auto change) {
+    State c = s;
+    change(c);
+    return checkpoint_bytes(m, c);
+  };
+  expect_rejected(m, with([](State& c) { c.time = 1e10; }), "time 1e10");
+  expect_rejected(m, with([](State& c) { c.time = -0.01; }), "negative time");
+  expect_rejected(m, with([](State& c) { c.time = kMaxCheckpointTime * 2; c.step = int64_t(4e15); }),
+                  "time beyond the bound with a matching step count");
+  expect_rejected(m, with([](State& c) { c.step = -1; }), "negative step");
+  expect_rejected(m, with([](State& c) { c.step = 3; }), "time more than its steps can reach");
+  expect_rejected(m, with([](State& c) { c.step = 0; }), "steps 0 but time > 0");
+  expect_rejected(m, with([](State& c) { c.removed = -4; }), "negative removed count");
+  expect_rejected(m, with([&](State& c) { c.x[0] = m.domain.x_max + 1.0; }), "disc outside the domain");
+  expect_rejected(m, with([&](State& c) { c.y[1] = -1e300; }), "disc at -1e300");
+  expect_rejected(m, with([](State& c) { c.vx[0] = 1e9; }), "speed 1e9 m/s");
+  expect_rejected(m, with([](State& c) { c.omega[0] = 1e12; }), "spin 1e12 rad/s");
+  expect_rejected(m, with([](State& c) { c.radius[0] = 1e6; }), "radius 1e6 m");
+  expect_rejected(m, with([](State& c) { c.rest_time[0] = -1; }), "negative rest time");
+  expect_rejected(m, with([](State& c) { c.bucket.x = 1e12; }), "bucket at 1e12 m");
+  expect_rejected(m, with([](State& c) { c.bucket_prev.angle = 1e9; }), "bucket angle 1e9 rad");
+  // The exact bytes the issue describes: the time double with its top
+  // exponent bit flipped.
+  std::string flipped = checkpoint_bytes(m, s);
+  double t;
+  std::memcpy(&t, &flipped[16], 8);
+  ASSERT_EQ(t, s.time);
+  uint64_t bits;
+  std::memcpy(&bits, &t, 8);
+  bits ^= uint64_t(1) << 62;
+  std::memcpy(&flipped[16], &bits, 8);
+  expect_rejected(m, flipped, "time with a flipped exponent bit");
+}
+
+// load_checkpoint opens regular files only, with a size limit, and
+// save_checkpoint never writes through a link or onto a special file.
+TEST(Checkpoint, FilesAreRegularAndBounded) {
+  PreparedScene p = small_scoop();
+  const Model& m = p.model;
+  const State& s = p.state;
+  const std::string dir = ::testing::TempDir() + "/ckp_files_" + std::to_string(::getpid());
+  ASSERT_EQ(::mkdir(dir.c_str(), 0700), 0);
+  const std::string good = dir + "/good.ckp";
+  save_checkpoint(good, m, s);
+  EXPECT_EQ(load_checkpoint(good, m).hash(), s.hash());
+  const std::size_t size = checkpoint_bytes(m, s).size();
+  EXPECT_THROW(load_checkpoint(good, m, size - 1), FileError);  // over the limit
+  EXPECT_EQ(load_checkpoint(good, m, size).hash(), s.hash());
+  const std::string fifo = dir + "/fifo.ckp";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_THROW(load_checkpoint(fifo, m), FileError);  // returns at once, no writer needed
+  const std::string link = dir + "/link.ckp";
+  ASSERT_EQ(::symlink(good.c_str(), link.c_str()), 0);
+  EXPECT_THROW(load_checkpoint(link, m), FileError);
+  EXPECT_THROW(load_checkpoint(dir + "/missing.ckp", m), FileError);
+  EXPECT_THROW(load_checkpoint(dir, m), FileError);
+  // Saving onto the link or the FIFO is refused, and the link's target is untouched.
+  State other = s;
+  other.time = 0;
+  other.x[0] += 1e-4;
+  EXPECT_THROW(save_checkpoint(link, m, other), FileError);
+  EXPECT_THROW(save_checkpoint(fifo, m, other), FileError);
+  EXPECT_EQ(load_checkpoint(good, m).hash(), s.hash());
+  EXPECT_EQ(path_kind(link), PathKind::kSymlink);
+  for (const char* f : {"good.ckp", "fifo.ckp", "link.ckp"}) ::unlink((dir + "/" + f).c_str());
+  ::rmdir(dir.c_str());
 }
 
 }  // namespace
