@@ -1,6 +1,7 @@
 #include "conversions.h"
 
 #include <cmath>
+#include <cstdio>
 
 #include <tf2/LinearMath/Matrix3x3.h>
 #include <tf2/LinearMath/Quaternion.h>
@@ -107,14 +108,59 @@ bool checked_duration(double seconds, ros::Duration* out) {
   return true;
 }
 
+namespace {
+// Largest |sim time| turned into nanoseconds: int64 holds 9.2e9 s.
+constexpr double kEpochMaxSeconds = 9.0e9;
+}  // namespace
+
+bool epoch_at(const ros::Time& now, double sim_time, Epoch* out) {
+  if (!std::isfinite(sim_time) || std::abs(sim_time) > kEpochMaxSeconds) return false;
+  const double whole = std::floor(sim_time);
+  const int64_t ns = int64_t(whole) * 1000000000LL + std::llround((sim_time - whole) * 1e9);
+  out->ns = nanoseconds(now) - ns;
+  return true;
+}
+
+double seconds_since(const Epoch& epoch, const ros::Time& t) {
+  // Both in [-9.2e18, 9.2e18] ns: now in [0, 4.3e18], the epoch at most
+  // kEpochMaxSeconds from a ros::Time, so the difference cannot overflow.
+  return double(nanoseconds(t) - epoch.ns) * 1e-9;
+}
+
+bool checked_stamp(const Epoch& epoch, double sim_time, ros::Time* out) {
+  if (!std::isfinite(sim_time) || std::abs(sim_time) > kEpochMaxSeconds) return false;
+  const double whole = std::floor(sim_time);
+  const int64_t t = epoch.ns + int64_t(whole) * 1000000000LL + std::llround((sim_time - whole) * 1e9);
+  if (t < 0 || t / 1000000000LL > int64_t(UINT32_MAX)) return false;
+  *out = ros::Time(uint32_t(t / 1000000000LL), uint32_t(t % 1000000000LL));
+  return true;
+}
+
+ros::Time stamp_of(const Epoch& epoch, double sim_time) {
+  ros::Time t;
+  if (checked_stamp(epoch, sim_time, &t)) return t;
+  return sim_time > 0 ? ros::TIME_MAX : ros::Time(0, 0);
+}
+
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
 bool command_from_msg(const loader_dem::BucketTrajectory& msg, const ros::Time& epoch,
+                      const std::string& pile_frame, BucketCommand* cmd, std::string* why) {
+  return command_from_msg(msg, epoch_of(epoch), pile_frame, cmd, why);
+}
+
+bool command_from_msg(const loader_dem::BucketTrajectory& msg, const Epoch& epoch,
                       const std::string& pile_frame, BucketCommand* cmd, std::string* why) {
   if (msg.header.frame_id != pile_frame) {
     *why = "frame_id '" + msg.header.frame_id + "' is not the pile frame '" + pile_frame + "'";
     return false;
   }
   cmd->start_now = msg.header.stamp.isZero();
-  cmd->start = cmd->start_now ? 0.0 : seconds_between(epoch, msg.header.stamp);
+  cmd->start = cmd->start_now ? 0.0 : seconds_since(epoch, msg.header.stamp);
   cmd->waypoints.clear();
   cmd->waypoints.reserve(msg.waypoints.size());
   for (const auto& w : msg.waypoints)
@@ -129,7 +175,8 @@ loader_dem::BucketTrajectory msg_from_plan(const Trajectory& plan, const ros::Ti
   msg.header.frame_id = pile_frame;
   for (const auto& p : plan.points()) {
     loader_dem::BucketWaypoint w;
-    w.time_from_start = ros::Duration(p.t);
+    // Plan times are sim times (checkpoints bound them far inside the range).
+    if (!checked_duration(p.t, &w.time_from_start)) w.time_from_start = p.t > 0 ? ros::DURATION_MAX : ros::Duration(0);
     w.x = p.pose.x;
     w.z = p.pose.y;
     w.pitch = pitch_from_angle(p.pose.angle);

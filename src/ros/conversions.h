@@ -14,6 +14,7 @@
 // sign flip applies to torques: a DEM counter-clockwise torque T is -T about +y.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include <geometry_msgs/Point.h>
@@ -79,6 +80,29 @@ bool checked_stamp(const ros::Time& epoch, double sim_time, ros::Time* out);
 ros::Time stamp_of(const ros::Time& epoch, double sim_time);
 // A duration of `seconds`, or false when outside ros::Duration's range.
 bool checked_duration(double seconds, ros::Duration* out);
+
+// The ROS time of sim time 0, in signed nanoseconds since ROS time 0. It is
+// not a ros::Time because it may be negative: a clock restarted at 1 s while
+// the simulation is at 3 s maps sim time 0 onto ROS time -2 s, and the
+// stamps of the outputs (epoch + sim time) are still right.
+struct Epoch {
+  int64_t ns = 0;
+};
+inline int64_t nanoseconds(const ros::Time& t) { return int64_t(t.sec) * 1000000000LL + int64_t(t.nsec); }
+inline Epoch epoch_of(const ros::Time& t) { return Epoch{nanoseconds(t)}; }
+// The epoch that maps `sim_time` onto `now`: now - sim_time. False (and *out
+// untouched) when sim_time is not finite or beyond about 290 years.
+bool epoch_at(const ros::Time& now, double sim_time, Epoch* out);
+// Seconds from the epoch to t: the sim time t corresponds to [s].
+double seconds_since(const Epoch& epoch, const ros::Time& t);
+bool checked_stamp(const Epoch& epoch, double sim_time, ros::Time* out);
+ros::Time stamp_of(const Epoch& epoch, double sim_time);
+bool command_from_msg(const loader_dem::BucketTrajectory& msg, const Epoch& epoch,
+                      const std::string& pile_frame, BucketCommand* cmd, std::string* why);
+
+// A number for a message a person reads: printf's %g (six significant
+// digits, exponent when large or small), so 1e300 is "1e+300".
+std::string num(double v);
 
 // What a force message needs beyond the sample.
 struct ForceContext {

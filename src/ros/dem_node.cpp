@@ -4,6 +4,9 @@
 #include <cmath>
 #include <sstream>
 
+#include <ros/master.h>
+#include <ros/this_node.h>
+
 #include <boost/make_shared.hpp>
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <geometry_msgs/WrenchStamped.h>
@@ -11,6 +14,7 @@
 
 #include "conversions.h"
 #include "loader_dem/checkpoint.h"
+#include "loader_dem/safe_file.h"
 #include "loader_dem/scene_file.h"
 #include "markers.h"
 #include "names.h"
@@ -47,11 +51,18 @@ diagnostic_msgs::KeyValue kv(const std::string& k, T v) {
   return kv(k, o.str());
 }
 
+const char* const kBusy =
+    "busy: another reset, save_state, load_state or predict call is running; try again when it is done";
+
 }  // namespace
 
 DemNode::DemNode(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
     : nh_(nh), pnh_(pnh), params_(read_params(pnh)), tf_buffer_(ros::Duration(30.0)) {
   namespace n = names;
+  for (const std::string& name : unknown_params(pnh_))
+    ROS_WARN("loader_dem: unknown parameter %s (ignored; config/node.yaml lists the known ones)", name.c_str());
+  // Tests and tools find the checkpoint folder here.
+  pnh_.setParam(n::kParamStateDir, params_.state_dir);
   Built built = build();
   ROS_INFO("loader_dem: scene %s: %d particles, dt %g s, force samples at %g Hz of sim time",
            params_.scene_path.c_str(), built.session.state().size(), built.session.model().dt,
@@ -120,12 +131,9 @@ DemNode::~DemNode() {
 
 DemNode::Built DemNode::build() const {
   // "The current parameters": the scene is re-read on every reset.
-  std::string path = params_.scene_path;
-  std::vector<std::string> overrides = params_.scene_overrides;
-  pnh_.getParam(names::kParamScene, path);
-  if (pnh_.hasParam(names::kParamSceneOverrides) &&
-      !pnh_.getParam(names::kParamSceneOverrides, overrides))
-    throw ParamError(names::kParamSceneOverrides, "must be a list of \"key=value\" strings");
+  std::string path;
+  std::vector<std::string> overrides;
+  read_scene_params(pnh_, &path, &overrides);
   const Scene scene = load_scene_file(path, overrides);
   const PreparedScene prepared = prepare_scene(scene);
   SessionConfig cfg;
@@ -152,24 +160,118 @@ void DemNode::restart_clock(const ros::Time& now) {
     epoch_set_ = false;  // the simulation thread sets it once /clock runs
     return;
   }
-  epoch_ = now - ros::Duration(session_.time());
+  conv::Epoch e;
+  if (!conv::epoch_at(now, session_.time(), &e)) {  // only a sim time past ~290 years
+    epoch_set_ = false;
+    return;
+  }
+  epoch_ = e;
   last_now_ = now;
   epoch_set_ = true;
+}
+
+template <class F>
+std::string DemNode::guarded(const char* what, F&& f) {
+  try {
+    f();
+    return {};
+  } catch (const std::exception& e) {
+    const std::string why = std::string(what) + ": internal error: " + e.what();
+    note_callback_error(why);
+    return why;
+  } catch (...) {
+    const std::string why = std::string(what) + ": internal error (unknown exception)";
+    note_callback_error(why);
+    return why;
+  }
+}
+
+void DemNode::note_callback_error(const std::string& why) {
+  uint32_t count;
+  {
+    std::lock_guard<std::mutex> lock(error_mutex_);
+    count = ++callback_errors_;
+    last_callback_error_ = why;
+  }
+  ROS_ERROR_THROTTLE(params_.warn_period, "loader_dem: %s (%u callback errors so far)", why.c_str(), count);
+}
+
+std::string DemNode::state_path(const std::string& name, std::string* why) const {
+  const std::string bad = check_plain_name(name);
+  if (!bad.empty()) {
+    *why = "refused: '" + name + "' is not a checkpoint name (" + bad +
+           "); give a plain file name, kept in ~state_dir";
+    return {};
+  }
+  return params_.state_dir + "/" + name;
+}
+
+void DemNode::check_tf_future(const ros::Time& now) {
+  // tf2 drops every sample older than the newest one by more than its cache
+  // time, so one stamped far ahead makes the buffer refuse all real ones
+  // (TF_OLD_DATA). Such a sample is refused here: the buffer is cleared.
+  const ros::WallTime w = ros::WallTime::now();
+  if ((w - last_tf_check_).toSec() < 0.05) return;
+  last_tf_check_ = w;
+  ros::Time latest;
+  try {
+    latest = tf_buffer_.lookupTransform(params_.pile_frame, params_.bucket_frame, ros::Time(0)).header.stamp;
+  } catch (const tf2::TransformException&) {
+    return;  // nothing there yet
+  }
+  const double ahead = conv::seconds_between(now, latest);
+  if (!(ahead > params_.tf_max_future)) return;
+  tf_buffer_.clear();
+  ++tf_future_;
+  tf_future_ahead_ = ahead;
+  ROS_WARN_THROTTLE(params_.warn_period,
+                    "loader_dem: tf %s -> %s stamped %s s ahead of ROS time (more than tf_max_future = %s s): "
+                    "tf buffer cleared (%u so far)",
+                    params_.pile_frame.c_str(), params_.bucket_frame.c_str(), conv::num(ahead).c_str(),
+                    conv::num(params_.tf_max_future).c_str(), tf_future_.load());
+}
+
+void DemNode::check_master() {
+  // From the diagnostics timer (a spinner thread), never the stepping thread:
+  // an XML-RPC call to a dead master can take a while.
+  const bool ok = ros::master::check();
+  bool knows = ok;
+  if (ok) {
+    XmlRpc::XmlRpcValue args, result, payload;
+    args[0] = ros::this_node::getName();
+    args[1] = ros::this_node::getName();
+    knows = ros::master::execute("lookupNode", args, result, payload, false);
+  }
+  if (master_ok_ && !ok) ++master_losses_;
+  master_ok_ = ok;
+  master_knows_us_ = knows;
+  if (!ok)
+    ROS_WARN_THROTTLE(params_.warn_period, "loader_dem: the ROS master at %s is unreachable",
+                      ros::master::getURI().c_str());
+  else if (!knows)
+    ROS_WARN_THROTTLE(params_.warn_period,
+                      "loader_dem: the ROS master at %s does not know this node (was it restarted?); "
+                      "restart the node to register again",
+                      ros::master::getURI().c_str());
 }
 
 void DemNode::sim_loop() {
   const bool follow_tf = params_.pose_source == PoseSource::kTf;
   while (running_ && ros::ok()) {
+    bool pause = false;
+    const std::string error = guarded("stepping thread", [&] {
     const ros::Time now = ros::Time::now();
     if (now.isZero()) {  // use_sim_time and no /clock yet
-      ros::WallDuration(0.002).sleep();
-      continue;
+      pause = true;
+      return;
     }
+    if (follow_tf) check_tf_future(now);
     std::vector<Sample> samples;
-    ros::Time epoch;
+    conv::Epoch epoch;
     double rtf = 0, lag = 0, scale = 1;
     int sleeping = 0;
-    bool idle = false, diverged = false, jumped = false;
+    bool idle = false, diverged = false;
+    double jumped = 0;
     std::string tf_problem, recovery, stop_message;
     // Callbacks waiting for the session go first: the stepping thread would
     // otherwise win the mutex back at once and starve them while it lags.
@@ -178,19 +280,26 @@ void DemNode::sim_loop() {
       std::lock_guard<std::mutex> lock(mutex_);
       const double dt = session_.model().dt;
       if (!epoch_set_) restart_clock(now);
-      if (now < last_now_ - ros::Duration(0.001)) {
-        // ROS time went backwards (a bag loop, a restarted simulator): keep
-        // the DEM continuous and map its current time onto the new clock.
+      const double step = conv::seconds_between(last_now_, now);
+      if (step < -0.001 || step > params_.max_clock_jump) {
+        // ROS time went backwards (a bag loop, a restarted simulator) or
+        // leapt ahead: keep the DEM continuous and map its current time
+        // onto the new clock instead of simulating the gap.
         restart_clock(now);
-        ++time_jumps_;
-        jumped = true;
+        ++(step < 0 ? time_jumps_backward_ : time_jumps_forward_);
+        last_time_jump_ = step;
+        jumped = step;
       }
       last_now_ = now;
-      const double elapsed = (now - epoch_).toSec();
+      if (!epoch_set_) {
+        pause = true;
+        return;
+      }
+      const double elapsed = conv::seconds_since(epoch_, now);
       double target = elapsed;
       if (follow_tf) {
         Trajectory plan;
-        if (tf_follower_.extend(tf_buffer_, epoch_, elapsed, now, &plan)) session_.set_plan(std::move(plan));
+        if (tf_follower_.extend(tf_buffer_, epoch_.ns, elapsed, now, &plan)) session_.set_plan(std::move(plan));
         target = std::min(target, tf_follower_.known_until());
         tf_problem = tf_follower_.take_problem();
       }
@@ -235,7 +344,11 @@ void DemNode::sim_loop() {
                         params_.pile_frame.c_str(), params_.bucket_frame.c_str(), tf_problem.c_str());
     if (!recovery.empty())
       ROS_WARN_THROTTLE(params_.warn_period, "loader_dem: guard: %s", recovery.c_str());
-    if (jumped) ROS_WARN("loader_dem: ROS time jumped backwards; simulation clock re-anchored");
+    if (jumped != 0)
+      ROS_WARN_THROTTLE(params_.warn_period,
+                        "loader_dem: ROS time jumped %s by %s s; simulation clock re-anchored "
+                        "(sim time goes on from where it was)",
+                        jumped < 0 ? "backwards" : "forward", conv::num(jumped).c_str());
     if (lag > params_.max_lag && !diverged)
       ROS_WARN_THROTTLE(params_.warn_period,
                         "loader_dem: cannot keep up with ROS time: %.3f s behind, real-time factor "
@@ -246,14 +359,15 @@ void DemNode::sim_loop() {
                          "loader_dem: the guard stopped the simulation (%s); call ~reset or ~load_state",
                          stop_message.c_str());
     if (idle) ros::WallDuration(0.001).sleep();
+    });
+    if (pause || !error.empty()) ros::WallDuration(error.empty() ? 0.002 : 0.01).sleep();
   }
 }
 
-void DemNode::publish(const std::vector<Sample>& samples, const ros::Time& epoch, double rtf,
+void DemNode::publish(const std::vector<Sample>& samples, const conv::Epoch& epoch, double rtf,
                       int sleeping, double width_scale) {
   if (samples.empty()) return;
   conv::ForceContext ctx;
-  ctx.epoch = epoch;
   ctx.pile_frame = params_.pile_frame;
   ctx.width_scale = width_scale;
   ctx.filter_cutoff = params_.filter_cutoff;
@@ -264,8 +378,10 @@ void DemNode::publish(const std::vector<Sample>& samples, const ros::Time& epoch
   for (const Sample& s : samples) {
     if (!s.finite()) continue;  // never publish NaN (Session also stops on one)
     const ros::Time stamp = conv::stamp_of(epoch, s.time);
-    ctx.lag = (now - stamp).toSec();
-    force_pub_.publish(conv::force_msg(s, ctx));
+    ctx.lag = conv::seconds_since(epoch, now) - s.time;
+    loader_dem::ResistiveForce msg = conv::force_msg(s, ctx);
+    msg.header.stamp = stamp;
+    force_pub_.publish(msg);
     const auto tf = conv::transform_from_pose(s.pose, stamp, params_.pile_frame, params_.bucket_frame);
     if (broadcast) tf_broadcaster_.sendTransform(tf);
     wrench_pub_.publish(conv::wrench_in_bucket(s, ctx.width_scale, tf));
@@ -280,6 +396,59 @@ void DemNode::reject(const std::string& why) {
 }
 
 void DemNode::on_trajectory(const ros::MessageEvent<const ReceivedTrajectory>& event) {
+  const std::string error = guarded("bucket_trajectory", [&] { trajectory_body(event); });
+  if (!error.empty()) {
+    const auto lock = callback_lock();
+    reject(error);
+  }
+}
+
+template <class Res>
+bool DemNode::slow_service(const char* what, Res& res, const std::function<void()>& body) {
+  std::unique_lock<std::mutex> busy(busy_, std::try_to_lock);
+  if (!busy.owns_lock()) {
+    res.success = false;
+    res.message = kBusy;
+    return true;
+  }
+  const std::string error = guarded(what, body);
+  if (!error.empty()) {
+    res.success = false;
+    res.message = error;
+  }
+  return true;
+}
+
+bool DemNode::on_reset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  return slow_service("reset", res, [&] { reset_body(res); });
+}
+
+bool DemNode::on_save(loader_dem::SaveState::Request& req, loader_dem::SaveState::Response& res) {
+  return slow_service("save_state", res, [&] { save_body(req, res); });
+}
+
+bool DemNode::on_load(loader_dem::LoadState::Request& req, loader_dem::LoadState::Response& res) {
+  return slow_service("load_state", res, [&] { load_body(req, res); });
+}
+
+bool DemNode::on_predict(loader_dem::Predict::Request& req, loader_dem::Predict::Response& res) {
+  return slow_service("predict", res, [&] { predict_body(req, res); });
+}
+
+bool DemNode::on_get_state(loader_dem::GetState::Request&, loader_dem::GetState::Response& res) {
+  // No success field: a failure fails the call (the client sees it), counted.
+  return guarded("get_state", [&] { get_state_body(res); }).empty();
+}
+
+void DemNode::on_markers(const ros::WallTimerEvent&) {
+  guarded("markers", [&] { markers_body(); });
+}
+
+void DemNode::on_diagnostics(const ros::WallTimerEvent&) {
+  guarded("diagnostics", [&] { diagnostics_body(); });
+}
+
+void DemNode::trajectory_body(const ros::MessageEvent<const ReceivedTrajectory>& event) {
   const ReceivedTrajectory& in = *event.getConstMessage();
   const loader_dem::BucketTrajectory& msg = in.msg;
   // The length first, from the count alone: an oversized message is rejected
@@ -304,7 +473,7 @@ void DemNode::on_trajectory(const ros::MessageEvent<const ReceivedTrajectory>& e
   ROS_DEBUG("loader_dem: accepted a trajectory of %zu waypoints", msg.waypoints.size());
 }
 
-bool DemNode::on_reset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+void DemNode::reset_body(std_srvs::Trigger::Response& res) {
   try {
     Built built = build();  // slow (settles the pile): done before taking the lock
     const int n = built.session.state().size();
@@ -322,10 +491,16 @@ bool DemNode::on_reset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response&
     res.message = std::string("reset failed, simulation unchanged: ") + e.what();
     ROS_ERROR("loader_dem: %s", res.message.c_str());
   }
-  return true;
 }
 
-bool DemNode::on_save(loader_dem::SaveState::Request& req, loader_dem::SaveState::Response& res) {
+void DemNode::save_body(loader_dem::SaveState::Request& req, loader_dem::SaveState::Response& res) {
+  res.success = false;
+  std::string why;
+  const std::string path = state_path(req.path, &why);
+  if (path.empty()) {
+    res.message = why;
+    return;
+  }
   Model model;
   State state;
   {
@@ -333,21 +508,27 @@ bool DemNode::on_save(loader_dem::SaveState::Request& req, loader_dem::SaveState
     model = session_.model();
     state = session_.state();
   }
-  try {
-    save_checkpoint(req.path, model, state);
-    res.success = true;
-    res.message = "saved " + std::to_string(state.size()) + " particles at t = " +
-                  std::to_string(state.time) + " s to " + req.path;
-  } catch (const std::exception& e) {
-    res.success = false;
-    res.message = e.what();
-  }
   res.sim_time = state.time;
   res.state_hash = state.hash();
-  return true;
+  try {
+    save_checkpoint(path, model, state);  // AtomicFile: no links, no special files, all or nothing
+  } catch (const std::exception& e) {
+    res.message = "save failed: checkpoint '" + req.path + "' in state_dir: " + e.what();
+    return;
+  }
+  res.success = true;
+  res.message = "saved " + std::to_string(state.size()) + " particles at t = " + conv::num(state.time) +
+                " s as '" + req.path + "' in state_dir";
 }
 
-bool DemNode::on_load(loader_dem::LoadState::Request& req, loader_dem::LoadState::Response& res) {
+void DemNode::load_body(loader_dem::LoadState::Request& req, loader_dem::LoadState::Response& res) {
+  res.success = false;
+  std::string why;
+  const std::string path = state_path(req.path, &why);
+  if (path.empty()) {
+    res.message = "load failed, simulation unchanged: " + why;
+    return;
+  }
   Model model;
   {
     const auto lock = callback_lock();
@@ -355,11 +536,26 @@ bool DemNode::on_load(loader_dem::LoadState::Request& req, loader_dem::LoadState
   }
   State state;
   try {
-    state = load_checkpoint(req.path, model);  // fully validated before anything changes
+    state = load_checkpoint(path, model, params_.max_state_bytes);  // fully validated before anything changes
+  } catch (const FileError&) {
+    // Missing, unreadable, a link, a FIFO, too large: one answer for all, so
+    // the service tells nobody what exists.
+    res.message = "load failed, simulation unchanged: no readable checkpoint named '" + req.path +
+                  "' in state_dir";
+    return;
   } catch (const std::exception& e) {
-    res.success = false;
-    res.message = std::string("load failed, simulation unchanged: ") + e.what();
-    return true;
+    res.message = "load failed, simulation unchanged: checkpoint '" + req.path + "': " + e.what();
+    return;
+  }
+  // Everything that can fail is computed before the swap: the epoch of the
+  // loaded time on the current clock, and the stamps it leads to.
+  const ros::Time now = ros::Time::now();
+  conv::Epoch epoch;
+  ros::Time stamp;
+  if (!conv::epoch_at(now, state.time, &epoch) || !conv::checked_stamp(epoch, state.time, &stamp)) {
+    res.message = "load failed, simulation unchanged: checkpoint '" + req.path + "' time " + conv::num(state.time) +
+                  " s cannot be mapped onto ROS time";
+    return;
   }
   res.sim_time = state.time;
   res.state_hash = state.hash();
@@ -368,27 +564,27 @@ bool DemNode::on_load(loader_dem::LoadState::Request& req, loader_dem::LoadState
     session_.set_state(std::move(state));
     tf_follower_.restart(session_.time(), session_.state().bucket);
     recoveries_seen_ = 0;
-    restart_clock(ros::Time::now());
+    lag_ = 0;
+    restart_clock(now);
   }
   res.success = true;
-  res.message = "loaded " + req.path;
-  return true;
+  res.message = "loaded '" + req.path + "' from state_dir";
 }
 
-bool DemNode::on_predict(loader_dem::Predict::Request& req, loader_dem::Predict::Response& res) {
+void DemNode::predict_body(loader_dem::Predict::Request& req, loader_dem::Predict::Response& res) {
   res.success = false;
   const std::string too_long = check_size(req.trajectory.waypoints.size(), params_.limits);
   if (!too_long.empty()) {  // before copying the session or any waypoint
     res.message = "rejected: " + too_long;
-    return true;
+    return;
   }
   Session copy;
-  ros::Time epoch;
+  conv::Epoch epoch;
   {
     const auto lock = callback_lock();
     if (!epoch_set_) {
       res.message = "the simulation clock has not started";
-      return true;
+      return;
     }
     copy = session_;  // the live session is never stepped here
     epoch = epoch_;
@@ -396,7 +592,7 @@ bool DemNode::on_predict(loader_dem::Predict::Request& req, loader_dem::Predict:
   res.success = false;
   if (copy.diverged()) {
     res.message = "the live simulation was stopped by the guard; call ~reset or ~load_state";
-    return true;
+    return;
   }
   BucketCommand cmd;
   std::string why;
@@ -404,26 +600,26 @@ bool DemNode::on_predict(loader_dem::Predict::Request& req, loader_dem::Predict:
   if (!conv::command_from_msg(req.trajectory, epoch, params_.pile_frame, &cmd, &why) ||
       !(why = merge_command(copy.plan(), copy.time(), cmd, params_.limits, &merged)).empty()) {
     res.message = "rejected: " + why;
-    return true;
+    return;
   }
   if (!std::isfinite(req.extra_time) || req.extra_time < 0 || !std::isfinite(req.sample_rate) ||
       req.sample_rate < 0) {
     res.message = "extra_time and sample_rate must be finite and >= 0";
-    return true;
+    return;
   }
   const double dt = copy.model().dt;
   const double end = merged.end_time() + req.extra_time;
   if (end - copy.time() > params_.max_predict_time) {
-    res.message = "prediction of " + std::to_string(end - copy.time()) +
+    res.message = "prediction of " + conv::num(end - copy.time()) +
                   " s is longer than limits/max_predict_time";
-    return true;
+    return;
   }
   try {
     copy.set_sample_period(sample_period(req.sample_rate > 0 ? req.sample_rate : params_.force_rate, dt,
                                          "sample_rate"));
   } catch (const std::exception& e) {
     res.message = e.what();
-    return true;
+    return;
   }
   copy.set_plan(std::move(merged));
   res.start_time = copy.time();
@@ -434,7 +630,7 @@ bool DemNode::on_predict(loader_dem::Predict::Request& req, loader_dem::Predict:
   res.wall_seconds = (ros::WallTime::now() - w0).toSec();
   if (copy.diverged()) {
     res.message = "the prediction was stopped by the guard: " + copy.guard_status().message;
-    return true;
+    return;
   }
   for (const Sample& s : samples) conv::append_profile(s, copy.width_scale(), &res);
   res.predicted_seconds = copy.time() - res.start_time;
@@ -449,10 +645,9 @@ bool DemNode::on_predict(loader_dem::Predict::Request& req, loader_dem::Predict:
     last_lookahead_ = res.lookahead_ratio;
   }
   ROS_INFO("loader_dem: %s", res.message.c_str());
-  return true;
 }
 
-bool DemNode::on_get_state(loader_dem::GetState::Request&, loader_dem::GetState::Response& res) {
+void DemNode::get_state_body(loader_dem::GetState::Response& res) {
   const auto lock = callback_lock();
   const State& st = session_.state();
   res.sim_time = st.time;
@@ -461,17 +656,16 @@ bool DemNode::on_get_state(loader_dem::GetState::Request&, loader_dem::GetState:
   res.particles = uint32_t(st.size());
   res.sleeping_particles = uint32_t(session_.sleeping());
   res.ros_now = ros::Time::now();
-  res.lag = epoch_set_ ? (res.ros_now - epoch_).toSec() - st.time : 0.0;
+  res.lag = epoch_set_ ? conv::seconds_since(epoch_, res.ros_now) - st.time : 0.0;
   res.real_time_factor = rtf_;
   res.accepted_commands = accepted_;
   res.rejected_commands = rejected_;
   res.last_rejection = last_rejection_;
   res.plan_end_time = session_.plan().end_time();
   res.diverged = session_.diverged();
-  return true;
 }
 
-void DemNode::on_markers(const ros::WallTimerEvent&) {
+void DemNode::markers_body() {
   if (marker_pub_.getNumSubscribers() == 0) return;  // nobody looks: build nothing
   MarkerSnapshot snap;
   {
@@ -488,7 +682,8 @@ void DemNode::on_markers(const ros::WallTimerEvent&) {
   marker_pub_.publish(build_markers(snap, style));
 }
 
-void DemNode::on_diagnostics(const ros::WallTimerEvent&) {
+void DemNode::diagnostics_body() {
+  check_master();
   diagnostic_msgs::DiagnosticStatus st;
   st.name = names::kDiagnosticsName;
   st.hardware_id = params_.scene_path;
@@ -527,10 +722,24 @@ void DemNode::on_diagnostics(const ros::WallTimerEvent&) {
     st.values.push_back(kv("dropped_commands", dropped_));
     st.values.push_back(kv("last_rejection", last_rejection_));
     st.values.push_back(kv("tf_problems", tf_follower_.problems()));
-    st.values.push_back(kv("time_jumps", time_jumps_));
+    st.values.push_back(kv("time_jumps", time_jumps_backward_ + time_jumps_forward_));
+    st.values.push_back(kv("time_jumps_backward", time_jumps_backward_));
+    st.values.push_back(kv("time_jumps_forward", time_jumps_forward_));
+    st.values.push_back(kv("last_time_jump_s", last_time_jump_));
     st.values.push_back(kv("predict_lookahead_ratio", last_lookahead_));
+    st.values.push_back(kv("tf_future_stamps", tf_future_.load()));
+    st.values.push_back(kv("tf_last_future_ahead_s", tf_future_ahead_.load()));
     st.values.push_back(kv("plan_end_time_s", session_.plan().end_time()));
   }
+  {
+    std::lock_guard<std::mutex> lock(error_mutex_);
+    st.values.push_back(kv("callback_errors", callback_errors_));
+    st.values.push_back(kv("last_callback_error", last_callback_error_));
+  }
+  const bool master_ok = master_ok_, master_knows = master_knows_us_;
+  st.values.push_back(
+      kv("master", !master_ok ? "unreachable" : master_knows ? "reachable" : "does not know this node (restarted?)"));
+  st.values.push_back(kv("master_losses", master_losses_.load()));
   const bool keeping_up = lag <= params_.max_lag;
   // Stable: dt within the guard's safe fraction of the critical step, overlaps
   // small, and the guard running at the configured dt (not recovering).
@@ -547,6 +756,14 @@ void DemNode::on_diagnostics(const ros::WallTimerEvent&) {
     st.level = diagnostic_msgs::DiagnosticStatus::WARN;
     st.message = "stability: " + (guard_message.empty() ? std::string("dt near critical or large overlaps")
                                                          : guard_message);
+  } else if (!master_ok || !master_knows) {
+    st.level = diagnostic_msgs::DiagnosticStatus::WARN;
+    st.message = master_ok ? "the ROS master does not know this node (restarted?); restart the node"
+                           : "the ROS master is unreachable";
+  } else if (tf_future_ > 0 && params_.pose_source == PoseSource::kTf) {
+    st.level = diagnostic_msgs::DiagnosticStatus::WARN;
+    st.message = "tf stamped " + conv::num(tf_future_ahead_) + " s ahead of ROS time seen (" +
+                 std::to_string(tf_future_.load()) + " times); tf buffer cleared";
   } else if (!keeping_up) {
     st.level = diagnostic_msgs::DiagnosticStatus::WARN;
     std::ostringstream o;

@@ -1,6 +1,8 @@
 // dem_node: the loader_dem ROS node (see dem_node.h and config/node.yaml).
 #include <malloc.h>
 
+#include <iostream>
+
 #include <ros/ros.h>
 
 #include "dem_node.h"
@@ -15,14 +17,22 @@ int main(int argc, char** argv) {
   // waypoints, 320 kB) stay far below it.
   mallopt(M_MMAP_THRESHOLD, 4 << 20);
   ros::init(argc, argv, "loader_dem");
+  // Held for the whole of main: roscpp shuts down when its last NodeHandle
+  // goes, and a startup error must still reach the log after the node's
+  // own handles are gone.
+  ros::NodeHandle keep_alive;
+  int status = 0;
   try {
     loader_dem::DemNode node(ros::NodeHandle(), ros::NodeHandle("~"));
-    ros::AsyncSpinner spinner(3);  // predict and reset may take long; other callbacks go on
+    ros::AsyncSpinner spinner(4);  // slow services hold at most one thread (DemNode::busy_)
     spinner.start();
     ros::waitForShutdown();
   } catch (const std::exception& e) {
-    ROS_FATAL("loader_dem: %s", e.what());
-    return 1;
+    // On stderr whatever the log configuration says, and in the log.
+    std::cerr << "dem_node: startup failed: " << e.what() << std::endl;
+    ROS_FATAL("loader_dem: startup failed: %s", e.what());
+    status = 1;
   }
-  return 0;
+  ros::shutdown();
+  return status;
 }

@@ -1,8 +1,17 @@
 #include "params.h"
 
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
+#include <set>
+#include <sstream>
+
+#include <sys/stat.h>
 
 #include <ros/package.h>
+#include <ros/param.h>
+#include <yaml-cpp/yaml.h>
+#include <XmlRpcValue.h>
 
 #include "names.h"
 
@@ -10,21 +19,91 @@ namespace loader_dem {
 
 namespace {
 
+const char* type_name(const XmlRpc::XmlRpcValue& v) {
+  switch (v.getType()) {
+    case XmlRpc::XmlRpcValue::TypeBoolean: return "a boolean";
+    case XmlRpc::XmlRpcValue::TypeInt: return "an integer";
+    case XmlRpc::XmlRpcValue::TypeDouble: return "a number";
+    case XmlRpc::XmlRpcValue::TypeString: return "a string";
+    case XmlRpc::XmlRpcValue::TypeArray: return "a list";
+    case XmlRpc::XmlRpcValue::TypeStruct: return "a dictionary";
+    default: return "of an unknown type";
+  }
+}
+
+std::string shown(XmlRpc::XmlRpcValue v) {
+  if (v.getType() == XmlRpc::XmlRpcValue::TypeString) return " '" + std::string(v) + "'";
+  return "";
+}
+
+// The raw value of `key`, or false when it is not set.
+bool raw(const ros::NodeHandle& nh, const char* key, XmlRpc::XmlRpcValue* v) {
+  return nh.hasParam(key) && nh.getParam(key, *v);
+}
+
+// A number: int or double on the parameter server; a string ('50') is refused
+// by name rather than silently replaced by the default.
+double number(const ros::NodeHandle& nh, const char* key, double fallback) {
+  XmlRpc::XmlRpcValue v;
+  if (!raw(nh, key, &v)) return fallback;
+  if (v.getType() == XmlRpc::XmlRpcValue::TypeInt) return double(int(v));
+  if (v.getType() == XmlRpc::XmlRpcValue::TypeDouble) return double(v);
+  throw ParamError(key, std::string("must be a number, got ") + type_name(v) + shown(v));
+}
+
+int integer(const ros::NodeHandle& nh, const char* key, int fallback) {
+  XmlRpc::XmlRpcValue v;
+  if (!raw(nh, key, &v)) return fallback;
+  if (v.getType() == XmlRpc::XmlRpcValue::TypeInt) return int(v);
+  throw ParamError(key, std::string("must be an integer, got ") + type_name(v) + shown(v));
+}
+
+std::string text(const ros::NodeHandle& nh, const char* key, const std::string& fallback) {
+  XmlRpc::XmlRpcValue v;
+  if (!raw(nh, key, &v)) return fallback;
+  if (v.getType() == XmlRpc::XmlRpcValue::TypeString) return std::string(v);
+  throw ParamError(key, std::string("must be a string, got ") + type_name(v));
+}
+
 double positive(const ros::NodeHandle& nh, const char* key, double fallback) {
-  double v;
-  nh.param(key, v, fallback);
-  if (!std::isfinite(v) || !(v > 0)) throw ParamError(key, "must be a positive number");
+  const double v = number(nh, key, fallback);
+  if (!std::isfinite(v) || !(v > 0)) throw ParamError(key, "must be a positive number, got " + conv_num(v));
   return v;
 }
 
 double finite(const ros::NodeHandle& nh, const char* key, double fallback) {
-  double v;
-  nh.param(key, v, fallback);
+  const double v = number(nh, key, fallback);
   if (!std::isfinite(v)) throw ParamError(key, "must be finite");
   return v;
 }
 
+std::string ros_home() {
+  const char* home = std::getenv("ROS_HOME");
+  if (home && *home) return home;
+  const char* user = std::getenv("HOME");
+  return std::string(user && *user ? user : "/tmp") + "/.ros";
+}
+
+// mkdir -p, each new folder 0700 (checkpoints are the node's own files).
+void make_dirs(const std::string& dir) {
+  for (std::size_t k = 1; k <= dir.size(); ++k) {
+    if (k < dir.size() && dir[k] != '/') continue;
+    const std::string part = dir.substr(0, k);
+    if (::mkdir(part.c_str(), 0700) != 0 && errno != EEXIST)
+      throw ParamError(names::kParamStateDir, "cannot create '" + part + "'");
+  }
+  struct stat st;
+  if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
+    throw ParamError(names::kParamStateDir, "'" + dir + "' is not a directory");
+}
+
 }  // namespace
+
+std::string conv_num(double v) {
+  std::ostringstream o;
+  o << v;
+  return o.str();
+}
 
 std::string default_scene_path() {
   const std::string pkg = ros::package::getPath("loader_dem");
@@ -37,22 +116,78 @@ double sample_period(double rate, double dt, const char* key) {
   return 1.0 / rate;
 }
 
+void read_scene_params(const ros::NodeHandle& nh, std::string* path, std::vector<std::string>* overrides) {
+  namespace n = names;
+  *path = text(nh, n::kParamScene, default_scene_path());
+  if (path->empty()) throw ParamError(n::kParamScene, "empty, and the package path is unknown");
+  overrides->clear();
+  XmlRpc::XmlRpcValue v;
+  if (!raw(nh, n::kParamSceneOverrides, &v)) return;
+  const char* how =
+      "must be a list of \"key=value\" strings, e.g. in a launch file <rosparam param=\"scene_overrides\">"
+      "['pile.count=60']</rosparam>, or on the command line _scene_overrides:=\"['pile.count=60']\"";
+  if (v.getType() == XmlRpc::XmlRpcValue::TypeString) {
+    // rosrun stores _scene_overrides:="[pile.count=60]" as a string: read it
+    // as the YAML list it spells.
+    const std::string s = v;
+    YAML::Node list;
+    try {
+      list = YAML::Load(s);
+    } catch (const YAML::Exception& e) {
+      throw ParamError(n::kParamSceneOverrides, std::string("the string '") + s + "' is not YAML (" + e.what() +
+                                                    "); " + how);
+    }
+    if (!list.IsSequence())
+      throw ParamError(n::kParamSceneOverrides, "the string '" + s + "' is not a YAML list; " + how);
+    for (const auto& item : list) {
+      if (!item.IsScalar()) throw ParamError(n::kParamSceneOverrides, "an item of '" + s + "' is not a string; " + how);
+      overrides->push_back(item.as<std::string>());
+    }
+    return;
+  }
+  if (v.getType() != XmlRpc::XmlRpcValue::TypeArray)
+    throw ParamError(n::kParamSceneOverrides, std::string("is ") + type_name(v) + "; " + how);
+  for (int k = 0; k < v.size(); ++k) {
+    if (v[k].getType() != XmlRpc::XmlRpcValue::TypeString)
+      throw ParamError(n::kParamSceneOverrides,
+                       "item " + std::to_string(k) + " is " + type_name(v[k]) + ", not a string; " + how);
+    overrides->push_back(std::string(v[k]));
+  }
+}
+
+std::vector<std::string> unknown_params(const ros::NodeHandle& nh) {
+  namespace n = names;
+  static const std::set<std::string> known = {
+      n::kParamScene, n::kParamSceneOverrides, n::kParamPileFrame, n::kParamBucketFrame, n::kParamPoseSource,
+      n::kParamForceRate, n::kParamMarkerRate, n::kParamDiagnosticsRate, n::kParamTfRate, n::kParamTfTimeout,
+      n::kParamTfMaxFuture, n::kParamFilterCutoff, n::kParamMaxSpeed, n::kParamMaxAngularRate,
+      n::kParamMaxWaypoints, n::kParamMaxPredict, n::kParamStartTolerance, n::kParamMaxHorizon,
+      n::kParamWorkspaceXMin, n::kParamWorkspaceXMax, n::kParamWorkspaceZMin, n::kParamWorkspaceZMax,
+      n::kParamWorkspacePitchMin, n::kParamWorkspacePitchMax, n::kParamMaxLag, n::kParamMaxClockJump,
+      n::kParamStepBudget, n::kParamWarnPeriod, n::kParamMarkerSpeedMax, n::kParamMarkerForceScale,
+      n::kParamStateDir, n::kParamMaxStateBytes};
+  std::vector<std::string> all, out;
+  if (!ros::param::getParamNames(all)) return out;
+  const std::string prefix = nh.getNamespace() + "/";
+  for (const std::string& name : all) {
+    if (name.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string key = name.substr(prefix.size());
+    if (!known.count(key)) out.push_back(name);
+  }
+  return out;
+}
+
 NodeParams read_params(const ros::NodeHandle& nh) {
   namespace n = names;
   NodeParams p;
-  nh.param<std::string>(n::kParamScene, p.scene_path, default_scene_path());
-  if (p.scene_path.empty()) throw ParamError(n::kParamScene, "empty, and the package path is unknown");
-  if (nh.hasParam(n::kParamSceneOverrides) &&
-      !nh.getParam(n::kParamSceneOverrides, p.scene_overrides))
-    throw ParamError(n::kParamSceneOverrides, "must be a list of \"key=value\" strings");
-  nh.param<std::string>(n::kParamPileFrame, p.pile_frame, n::kDefaultPileFrame);
-  nh.param<std::string>(n::kParamBucketFrame, p.bucket_frame, n::kDefaultBucketFrame);
+  read_scene_params(nh, &p.scene_path, &p.scene_overrides);
+  p.pile_frame = text(nh, n::kParamPileFrame, n::kDefaultPileFrame);
+  p.bucket_frame = text(nh, n::kParamBucketFrame, n::kDefaultBucketFrame);
   if (p.pile_frame.empty()) throw ParamError(n::kParamPileFrame, "empty");
   if (p.bucket_frame.empty() || p.bucket_frame == p.pile_frame)
     throw ParamError(n::kParamBucketFrame, "empty or equal to the pile frame");
 
-  std::string source;
-  nh.param<std::string>(n::kParamPoseSource, source, n::kPoseSourceTrajectory);
+  const std::string source = text(nh, n::kParamPoseSource, n::kPoseSourceTrajectory);
   if (source == n::kPoseSourceTrajectory) p.pose_source = PoseSource::kTrajectory;
   else if (source == n::kPoseSourceTf) p.pose_source = PoseSource::kTf;
   else throw ParamError(n::kParamPoseSource, "'" + source + "' is not 'trajectory' or 'tf'");
@@ -62,18 +197,19 @@ NodeParams read_params(const ros::NodeHandle& nh) {
   p.diagnostics_rate = positive(nh, n::kParamDiagnosticsRate, p.diagnostics_rate);
   p.tf_rate = positive(nh, n::kParamTfRate, p.tf_rate);
   p.tf_timeout = positive(nh, n::kParamTfTimeout, p.tf_timeout);
-  nh.param(n::kParamFilterCutoff, p.filter_cutoff, p.filter_cutoff);
+  p.tf_max_future = positive(nh, n::kParamTfMaxFuture, p.tf_max_future);
+  p.filter_cutoff = number(nh, n::kParamFilterCutoff, p.filter_cutoff);
   if (!std::isfinite(p.filter_cutoff) || p.filter_cutoff < 0)
     throw ParamError(n::kParamFilterCutoff, "must be >= 0 (0 disables the filter)");
 
   CommandLimits& l = p.limits;
   l.max_speed = positive(nh, n::kParamMaxSpeed, l.max_speed);
   l.max_angular_rate = positive(nh, n::kParamMaxAngularRate, l.max_angular_rate);
-  int max_wp;
-  nh.param(n::kParamMaxWaypoints, max_wp, int(l.max_waypoints));
+  const int max_wp = integer(nh, n::kParamMaxWaypoints, int(l.max_waypoints));
   if (max_wp < 1) throw ParamError(n::kParamMaxWaypoints, "must be >= 1");
   l.max_waypoints = std::size_t(max_wp);
   l.start_tolerance = positive(nh, n::kParamStartTolerance, l.start_tolerance);
+  l.max_horizon = positive(nh, n::kParamMaxHorizon, l.max_horizon);
   l.x_min = finite(nh, n::kParamWorkspaceXMin, l.x_min);
   l.x_max = finite(nh, n::kParamWorkspaceXMax, l.x_max);
   l.y_min = finite(nh, n::kParamWorkspaceZMin, l.y_min);
@@ -89,10 +225,20 @@ NodeParams read_params(const ros::NodeHandle& nh) {
     throw ParamError(n::kParamWorkspacePitchMax, "must exceed workspace/pitch_min");
   p.max_predict_time = positive(nh, n::kParamMaxPredict, p.max_predict_time);
   p.max_lag = positive(nh, n::kParamMaxLag, p.max_lag);
+  p.max_clock_jump = positive(nh, n::kParamMaxClockJump, p.max_clock_jump);
   p.step_budget = positive(nh, n::kParamStepBudget, p.step_budget);
   p.warn_period = positive(nh, n::kParamWarnPeriod, p.warn_period);
   p.marker_speed_max = positive(nh, n::kParamMarkerSpeedMax, p.marker_speed_max);
   p.marker_force_scale = positive(nh, n::kParamMarkerForceScale, p.marker_force_scale);
+
+  p.state_dir = text(nh, n::kParamStateDir, "");
+  if (p.state_dir.empty()) p.state_dir = ros_home() + "/loader_dem/states";
+  if (p.state_dir[0] != '/') throw ParamError(n::kParamStateDir, "'" + p.state_dir + "' is not an absolute path");
+  while (p.state_dir.size() > 1 && p.state_dir.back() == '/') p.state_dir.pop_back();
+  const double max_bytes = positive(nh, n::kParamMaxStateBytes, double(p.max_state_bytes));
+  if (max_bytes > 1e15) throw ParamError(n::kParamMaxStateBytes, "must be at most 1e15");
+  p.max_state_bytes = std::size_t(max_bytes);
+  make_dirs(p.state_dir);
   return p;
 }
 

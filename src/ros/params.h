@@ -2,6 +2,7 @@
 // every key with its meaning, unit and default.
 #pragma once
 
+#include <cstddef>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -25,14 +26,18 @@ struct NodeParams {
   double diagnostics_rate = 1.0;   // [Hz] wall time
   double tf_rate = 200.0;          // pose_source tf: tf samples per simulated second [Hz]
   double tf_timeout = 0.25;        // pose_source tf: wait this long for tf before holding the pose [s]
+  double tf_max_future = 1.0;      // pose_source tf: a tf sample this far ahead of now poisons the buffer [s]
   double filter_cutoff = 10.0;     // low-pass cutoff for the filtered force [Hz]
   CommandLimits limits;            // in DEM terms (converted from the ROS workspace)
   double max_predict_time = 30.0;  // longest prediction [s] sim time
   double max_lag = 0.1;            // lag past which the node reports it cannot keep up [s]
+  double max_clock_jump = 10.0;    // ROS time moving forward by more than this at once is a jump [s]
   double step_budget = 0.01;       // wall time per stepping batch before services get a turn [s]
   double warn_period = 5.0;        // throttle for repeated warnings [s]
   double marker_speed_max = 0.1;   // particle speed that gets the "fast" colour [m/s]
   double marker_force_scale = 0.002;  // force arrow length per newton (width-scaled) [m/N]
+  std::string state_dir;           // folder of ~save_state / ~load_state checkpoints (absolute)
+  std::size_t max_state_bytes = std::size_t(1) << 30;  // largest checkpoint ~load_state reads [bytes]
 };
 
 class ParamError : public std::runtime_error {
@@ -42,8 +47,17 @@ class ParamError : public std::runtime_error {
 };
 
 // Reads every parameter from the private node handle, applies the defaults
-// and fails fast (ParamError) on a bad or inconsistent value.
+// and fails fast (ParamError) on a bad or inconsistent value, or one of the
+// wrong type (a string where a number belongs). Creates state_dir.
 NodeParams read_params(const ros::NodeHandle& pnh);
+// The scene path and overrides (read again on every ~reset). A string for
+// scene_overrides is read as a YAML list ("[pile.count=60]", as rosrun
+// stores it); anything else that is not a list of strings is refused.
+void read_scene_params(const ros::NodeHandle& pnh, std::string* path, std::vector<std::string>* overrides);
+// Parameters in the private namespace the node does not know (full names).
+std::vector<std::string> unknown_params(const ros::NodeHandle& pnh);
+// %g-style formatting for parameter messages.
+std::string conv_num(double v);
 
 // The package's config/paper.yaml.
 std::string default_scene_path();

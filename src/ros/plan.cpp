@@ -61,6 +61,14 @@ std::string merge_command(const Trajectory& current, double now, const BucketCom
   const std::string size = check_size(w.size(), lim);
   if (!size.empty()) return size;
   if (!cmd.start_now && !std::isfinite(cmd.start)) return "non-finite start time";
+  // A stamp far from the simulation's time is a wrong clock or a corrupted
+  // field, not a plan: refused before any time arithmetic uses it.
+  if (!cmd.start_now && !(std::abs(cmd.start - now) <= lim.max_horizon)) {
+    std::ostringstream o;
+    o << "header.stamp lies " << (cmd.start - now) << " s from the simulation's current time (more than "
+      << lim.max_horizon << " s, limits/max_horizon)";
+    return o.str();
+  }
   for (std::size_t k = 0; k < w.size(); ++k) {
     const auto& p = w[k];
     const std::string at = "waypoint " + std::to_string(k) + ": ";
@@ -71,6 +79,15 @@ std::string merge_command(const Trajectory& current, double now, const BucketCom
     if (k > 0 && !(p.t > w[k - 1].t)) return at + "time does not strictly increase";
     const std::string outside = check_pose(p.pose, lim);
     if (!outside.empty()) return at + outside;
+  }
+  {
+    const double end = (cmd.start_now ? now : cmd.start) + w.back().t;
+    if (!(end - now <= lim.max_horizon)) {
+      std::ostringstream o;
+      o << "the last waypoint is " << (end - now) << " s after the simulation's current time (more than "
+        << lim.max_horizon << " s, limits/max_horizon)";
+      return o.str();
+    }
   }
   for (std::size_t k = 1; k < w.size(); ++k) {
     const std::string why = check_move(w[k - 1], w[k], lim, ("waypoint " + std::to_string(k)).c_str());

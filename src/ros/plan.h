@@ -28,6 +28,8 @@ struct CommandLimits {
   std::size_t max_waypoints = 10000;  // longest accepted command [-]
   double start_tolerance = 1e-3;   // a waypoint exactly at the switch time may differ from the
                                    //   current pose by this much (and is then skipped) [m], [rad]
+  double max_horizon = 3600.0;     // a command's start may lie this far before or after the
+                                   //   simulation's current time, and its end this far after [s]
   double x_min = -0.5, x_max = 1.5;      // tip x [m]
   double y_min = -0.2, y_max = 1.5;      // tip height [m]
   double angle_min = -1.6, angle_max = 1.6;  // DEM angle [rad]

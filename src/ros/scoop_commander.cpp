@@ -16,6 +16,7 @@
 
 #include "loader_dem/BucketTrajectory.h"
 #include "loader_dem/ResistiveForce.h"
+#include "conversions.h"
 #include "names.h"
 
 int main(int argc, char** argv) {
@@ -56,8 +57,14 @@ int main(int argc, char** argv) {
       return 1;
     }
     if (!sent && have_plan && !last_stamp.isZero() && pub.getNumSubscribers() > 0) {
-      plan.header.stamp = last_stamp + ros::Duration(lead);
-      end_stamp = plan.header.stamp + plan.waypoints.back().time_from_start + ros::Duration(hold);
+      // Stamps come from the node's messages: checked, never thrown on.
+      const double span = plan.waypoints.back().time_from_start.toSec();
+      if (!loader_dem::conv::checked_stamp(last_stamp, lead, &plan.header.stamp) ||
+          !loader_dem::conv::checked_stamp(plan.header.stamp, span + hold, &end_stamp)) {
+        ROS_ERROR("scoop_commander: the force stamp %.3f s plus the plan (%g s) leaves ROS time's range",
+                  last_stamp.toSec(), span + lead + hold);
+        return 1;
+      }
       pub.publish(plan);
       sent = true;
       ROS_INFO("scoop_commander: sent the scene's plan (%zu waypoints, %.2f s) to start at %.3f",

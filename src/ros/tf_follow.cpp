@@ -28,6 +28,12 @@ std::string TfFollower::take_problem() {
 
 bool TfFollower::extend(const tf2::BufferCore& buffer, const ros::Time& epoch, double t_max,
                         const ros::Time& latest, Trajectory* plan) {
+  return extend(buffer, conv::nanoseconds(epoch), t_max, latest, plan);
+}
+
+bool TfFollower::extend(const tf2::BufferCore& buffer, int64_t epoch_ns, double t_max,
+                        const ros::Time& latest, Trajectory* plan) {
+  const conv::Epoch epoch{epoch_ns};
   bool extended = false;
   while (known_until_ + period_ <= t_max + 1e-9) {
     const double t = known_until_ + period_;
@@ -40,7 +46,7 @@ bool TfFollower::extend(const tf2::BufferCore& buffer, const ros::Time& epoch, d
       const auto tr = buffer.lookupTransform(pile_, bucket_, stamp);
       got = conv::pose_from_transform(tr.transform, &pose, &why);
     } catch (const tf2::TransformException& e) {
-      if (latest < stamp + ros::Duration(timeout_)) break;  // not there yet: wait for it
+      if (conv::seconds_between(stamp, latest) < timeout_) break;  // not there yet: wait for it
       why = e.what();
     }
     if (got) {

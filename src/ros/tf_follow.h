@@ -35,6 +35,10 @@ class TfFollower {
   // returns true when new samples were added.
   bool extend(const tf2::BufferCore& buffer, const ros::Time& epoch, double t_max,
               const ros::Time& latest, Trajectory* plan);
+  // The same with the epoch in signed nanoseconds (conv::Epoch: it may lie
+  // before ROS time 0 after the clock restarted).
+  bool extend(const tf2::BufferCore& buffer, int64_t epoch_ns, double t_max, const ros::Time& latest,
+              Trajectory* plan);
   double known_until() const { return known_until_; }  // sim time [s]
   uint32_t problems() const { return problems_; }       // held or limited samples [-]
   // The last problem since the previous call, then cleared; empty if none.

@@ -3,7 +3,6 @@
 test-controlled /clock: a frozen clock freezes the live simulation, so
 "unchanged" can be checked by comparing state hashes."""
 import os
-import tempfile
 import unittest
 
 import rospy
@@ -28,7 +27,7 @@ class ServicesTest(unittest.TestCase):
         cls.initial = cls.clock.settle()
         plan = scene_plan()
         cls.x0, cls.z0 = plan.waypoints[0].x, plan.waypoints[0].z
-        cls.tmp = tempfile.mkdtemp(prefix='loader_dem_test_')
+        cls.state_dir = rospy.get_param(NODE + '/state_dir')  # the node resolves and creates it
 
     def fresh(self):
         """A new pile, at sim time 0 on the current clock."""
@@ -93,7 +92,7 @@ class ServicesTest(unittest.TestCase):
         self.fresh()
         self.clock.run(0.02)
         s1 = get_state()
-        path = os.path.join(self.tmp, 'pile.ckpt')
+        path = 'pile.ckpt'  # a name inside ~state_dir
         saved = self.save(path=path)
         self.assertTrue(saved.success, saved.message)
         self.assertEqual(saved.state_hash, s1.state_hash)
@@ -111,11 +110,11 @@ class ServicesTest(unittest.TestCase):
         self.assertEqual(get_state().state_hash, s2.state_hash)
         # a missing or foreign file leaves the simulation alone
         h = get_state().state_hash
-        self.assertFalse(self.load(path=os.path.join(self.tmp, 'missing.ckpt')).success)
-        junk = os.path.join(self.tmp, 'junk.ckpt')
+        self.assertFalse(self.load(path='missing.ckpt').success)
+        junk = os.path.join(self.state_dir, 'junk.ckpt')
         with open(junk, 'wb') as f:
             f.write(b'not a checkpoint' * 10)
-        bad = self.load(path=junk)
+        bad = self.load(path='junk.ckpt')
         self.assertFalse(bad.success)
         self.assertEqual(get_state().state_hash, h)
         self.assertFalse(self.save(path='/nonexistent_dir/x.ckpt').success)
