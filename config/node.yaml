@@ -5,7 +5,13 @@
 # The scene: pile, material, bucket shape (the schema is config/paper.yaml).
 # scene: ""                 # scene YAML path, default: this package's config/paper.yaml
 scene_overrides: []         # "key=value" scene overrides, e.g. ["pile.count=60"], default []
-                            #   ~reset re-reads scene and scene_overrides
+                            #   ~reset re-reads scene and scene_overrides. A string is read as the
+                            #   YAML list it spells (rosrun stores _scene_overrides:="[pile.count=60]"
+                            #   as one); a string that is not a list, or a list item that is not a
+                            #   string, stops the node with a message saying how to pass it.
+                            # Every parameter is type-checked: a number given as a string ('50'), a
+                            # string given as a number or a bool, stops the node naming the key.
+                            # Unknown keys in the node's private namespace are warned about by name.
 
 pile_frame: pile            # frame of the DEM plane (its x-z plane; x forward, z up), default pile
 bucket_frame: bucket        # frame at the bucket tip, x from heel to tip, default bucket
@@ -19,6 +25,9 @@ marker_rate: 20             # markers per wall-clock second, built only while su
 diagnostics_rate: 1         # /diagnostics per wall-clock second (also while /clock is paused) [Hz], default 1
 tf_rate: 200                # pose_source tf: tf samples per simulated second [Hz], default 200
 tf_timeout: 0.25            # pose_source tf: wait this long for a tf sample, then hold the pose [s], default 0.25
+tf_max_future: 1.0          # pose_source tf: a pile -> bucket sample stamped more than this ahead of ROS
+                            #   time would make tf2 drop every later real one (TF_OLD_DATA); the node
+                            #   clears its tf buffer, counts it (tf_future_stamps) and warns [s], default 1.0
 filter_cutoff: 10           # cutoff f_c of the first-order low-pass on the force [Hz], default 10;
                             #   0 = no filtering (filtered = raw per step). See msg/ResistiveForce.msg
 
@@ -29,6 +38,9 @@ limits:                     # a bucket_trajectory (or predict request) breaking 
   start_tolerance: 0.001    # a waypoint exactly at the switch time may differ from the current
                             #   pose by this much [m] / [rad] (else it is a jump), default 0.001
   max_predict_time: 30      # longest ~predict run [s] of sim time, default 30
+  max_horizon: 3600         # a command's header.stamp may lie at most this far before or after the
+                            #   simulation's current time, and its last waypoint at most this far after;
+                            #   beyond, it is rejected (a wrong clock or a corrupted stamp) [s], default 3600
 
 workspace:                  # every waypoint's tip pose must lie inside, pile frame
   x_min: -0.5               # [m], default -0.5
@@ -40,7 +52,21 @@ workspace:                  # every waypoint's tip pose must lie inside, pile fr
 
 max_lag: 0.1                # behind ROS time by more than this = "cannot keep up": diagnostics WARN
                             #   and a throttled warning [s], default 0.1
+max_clock_jump: 10          # ROS time moving forward by more than this between two readings of the
+                            #   stepping thread (a simulator restarted far ahead, a bag skipped) re-anchors
+                            #   the sim clock instead of simulating the gap, as a backward jump always does;
+                            #   both counted in /diagnostics (time_jumps_forward / _backward) [s], default 10
 step_budget: 0.01           # wall time per stepping batch before other callbacks get the lock [s], default 0.01
 warn_period: 5              # repeated warnings are throttled to one per this period [s], default 5
 marker_speed_max: 0.1       # particle speed drawn fully red (slow ones are sand) [m/s], default 0.1
 marker_force_scale: 0.002   # force arrow length per newton of width-scaled force [m/N], default 0.002
+
+# Checkpoints. ~save_state and ~load_state take a NAME (the srv field `path`), a
+# plain file name inside state_dir: absolute paths, '/', '.', '..' and control
+# characters are refused; a link, FIFO, device or directory is neither read nor
+# replaced; writes are atomic (temporary + rename). Anything that cannot be read
+# gets one answer, "no readable checkpoint named NAME in state_dir".
+# state_dir: ""             # absolute folder of the checkpoints, created (0700) at startup if
+                            #   missing; default "" = $ROS_HOME/loader_dem/states ($HOME/.ros without
+                            #   ROS_HOME). The node sets ~state_dir to the folder it uses.
+max_state_bytes: 1073741824 # largest checkpoint ~load_state reads [bytes], default 1073741824 (1 GiB)
