@@ -11,10 +11,11 @@
   <arg name="node_name" default="loader_dem" doc="name of the DEM node"/>
   <arg name="use_sim_time" default="false" doc="follow /clock instead of wall time"/>
   <arg name="pose_source" default="trajectory" doc="trajectory: follow bucket_trajectory; tf: follow pile -> bucket on tf"/>
+  <arg name="required" default="true" doc="end the launch when the node exits (tests that must see a crash set false)"/>
 
   <param if="$(arg use_sim_time)" name="/use_sim_time" value="true"/>
 
-  <node pkg="loader_dem" type="dem_node" name="$(arg node_name)" output="screen" required="true">
+  <node pkg="loader_dem" type="dem_node" name="$(arg node_name)" output="screen" required="$(arg required)">
     <rosparam command="load" file="$(find loader_dem)/config/node.yaml"/>
     <param name="scene" value="$(arg scene)"/>
     <param name="pose_source" value="$(arg pose_source)"/>
