@@ -9,6 +9,7 @@ import rosgraph
 import rospy
 import rostest
 from geometry_msgs.msg import TransformStamped
+from diagnostic_msgs.msg import DiagnosticArray
 from tf2_msgs.msg import TFMessage
 
 from loader_dem.msg import ResistiveForce
@@ -66,6 +67,57 @@ class TfFollowTest(unittest.TestCase):
         subscribed = {t for t, nodes in subs if '/loader_dem' in nodes}
         self.assertNotIn('/bucket_trajectory', subscribed)
         self.assertIn('/tf', subscribed)
+
+    def test_future_stamp_does_not_poison_the_buffer(self):
+        """One pile -> bucket sample stamped far ahead would make tf2 drop every
+        later real one (TF_OLD_DATA); the node clears its buffer, says so in
+        /diagnostics, and follows the real samples again."""
+        get_state()
+        pub = rospy.Publisher('/tf', TFMessage, queue_size=100)
+        forces = []
+        sub = rospy.Subscriber('/resistive_force', ResistiveForce, forces.append, queue_size=1000)
+        wait_for(lambda: pub.get_num_connections() > 0, 10, 'the node to listen to /tf')
+
+        def sample(stamp, x):
+            ts = TransformStamped()
+            ts.header.stamp = stamp
+            ts.header.frame_id = 'pile'
+            ts.child_frame_id = 'bucket'
+            ts.transform.translation.x = x
+            ts.transform.rotation.w = 1.0
+            return TFMessage(transforms=[ts])
+
+        wait_for(lambda: forces, 10, 'forces')
+        start_x = forces[-1].bucket_x
+        pub.publish(sample(rospy.Time.now() + rospy.Duration(1e6), start_x))
+        target = start_x - 0.02
+        stop = threading.Event()
+
+        def loader():
+            t0 = rospy.Time.now()
+            r = rospy.Rate(100)
+            while not stop.is_set() and not rospy.is_shutdown():
+                now = rospy.Time.now()
+                s = (now - t0).to_sec()
+                pub.publish(sample(now, max(target, start_x - 0.05 * max(0.0, s - 0.3))))
+                r.sleep()
+
+        th = threading.Thread(target=loader)
+        th.start()
+        try:
+            wait_for(lambda: forces and abs(forces[-1].bucket_x - target) < 1e-6, 30, 'the bucket to follow tf again')
+        finally:
+            stop.set()
+            th.join()
+            sub.unregister()
+        def counted():
+            msg = rospy.wait_for_message('/diagnostics', DiagnosticArray, timeout=10)
+            for st in msg.status:
+                if st.name.startswith('loader_dem'):
+                    d = {kv.key: kv.value for kv in st.values}
+                    return d if int(d['tf_future_stamps']) >= 1 else None
+        d = wait_for(counted, 10, 'tf_future_stamps in /diagnostics')
+        self.assertAlmostEqual(float(d['tf_last_future_ahead_s']), 1e6, delta=10.0)
 
 
 if __name__ == '__main__':
