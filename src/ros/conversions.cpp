@@ -109,8 +109,9 @@ bool checked_duration(double seconds, ros::Duration* out) {
 }
 
 namespace {
-// Largest |sim time| turned into nanoseconds: int64 holds 9.2e9 s.
-constexpr double kEpochMaxSeconds = 9.0e9;
+// Largest |sim time| turned into nanoseconds: now (up to 4.3e9 s) minus it
+// stays inside int64's 9.2e9 s.
+constexpr double kEpochMaxSeconds = 4.5e9;
 }  // namespace
 
 bool epoch_at(const ros::Time& now, double sim_time, Epoch* out) {
@@ -122,24 +123,25 @@ bool epoch_at(const ros::Time& now, double sim_time, Epoch* out) {
 }
 
 double seconds_since(const Epoch& epoch, const ros::Time& t) {
-  // Both in [-9.2e18, 9.2e18] ns: now in [0, 4.3e18], the epoch at most
-  // kEpochMaxSeconds from a ros::Time, so the difference cannot overflow.
-  return double(nanoseconds(t) - epoch.ns) * 1e-9;
+  // 128-bit: exact for any epoch, however it was made.
+  return double(__int128(nanoseconds(t)) - __int128(epoch.ns)) * 1e-9;
 }
 
 bool checked_stamp(const Epoch& epoch, double sim_time, ros::Time* out) {
   if (!std::isfinite(sim_time) || std::abs(sim_time) > kEpochMaxSeconds) return false;
   const double whole = std::floor(sim_time);
-  const int64_t t = epoch.ns + int64_t(whole) * 1000000000LL + std::llround((sim_time - whole) * 1e9);
-  if (t < 0 || t / 1000000000LL > int64_t(UINT32_MAX)) return false;
-  *out = ros::Time(uint32_t(t / 1000000000LL), uint32_t(t % 1000000000LL));
+  const __int128 t = __int128(epoch.ns) + __int128(int64_t(whole)) * 1000000000 +
+                     std::llround((sim_time - whole) * 1e9);
+  if (t < 0 || t / 1000000000 > __int128(UINT32_MAX)) return false;
+  *out = ros::Time(uint32_t(t / 1000000000), uint32_t(t % 1000000000));
   return true;
 }
 
 ros::Time stamp_of(const Epoch& epoch, double sim_time) {
   ros::Time t;
   if (checked_stamp(epoch, sim_time, &t)) return t;
-  return sim_time > 0 ? ros::TIME_MAX : ros::Time(0, 0);
+  // Out of range: the end it left by (NaN counts as below).
+  return double(epoch.ns) * 1e-9 + sim_time > 0 ? ros::TIME_MAX : ros::Time(0, 0);
 }
 
 std::string num(double v) {

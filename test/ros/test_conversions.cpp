@@ -147,6 +147,84 @@ ReceivedTrajectory received(std::vector<uint8_t> buf, std::size_t max_waypoints)
   return r;
 }
 
+// Time arithmetic on stamps from outside never throws: every value ros::Time
+// can hold, every epoch, every sim time, including a clock restarted below
+// the sim time (a negative epoch) and non-finite inputs.
+TEST(Conversions, TimeArithmeticIsCheckedAndNeverThrows) {
+  const ros::Time zero(0, 0), max = ros::TIME_MAX, mid(2000000000, 5);
+  EXPECT_DOUBLE_EQ(conv::seconds_between(zero, max), 4294967295.999999999);
+  EXPECT_DOUBLE_EQ(conv::seconds_between(max, zero), -4294967295.999999999);
+  EXPECT_NEAR(conv::seconds_between(mid, ros::Time(2000000001, 0)), 1.0 - 5e-9, 1e-12);
+  ros::Time t;
+  EXPECT_TRUE(conv::checked_stamp(ros::Time(100, 0), -100.0, &t));
+  EXPECT_EQ(t, zero);
+  EXPECT_FALSE(conv::checked_stamp(ros::Time(100, 0), -100.5, &t));
+  EXPECT_FALSE(conv::checked_stamp(max, 1.0, &t));
+  EXPECT_FALSE(conv::checked_stamp(zero, NAN, &t));
+  EXPECT_FALSE(conv::checked_stamp(zero, 1e300, &t));
+  ros::Duration d;
+  EXPECT_FALSE(conv::checked_duration(1e10, &d));
+  EXPECT_FALSE(conv::checked_duration(-1e10, &d));
+  EXPECT_FALSE(conv::checked_duration(NAN, &d));
+  EXPECT_TRUE(conv::checked_duration(-2.5, &d));
+  EXPECT_EQ(d, ros::Duration(-2.5));
+
+  // A clock restarted at 1 s with the simulation at 3 s: sim time 0 is ROS
+  // time -2 s, and the sim time 3 s is stamped 1 s.
+  conv::Epoch e;
+  ASSERT_TRUE(conv::epoch_at(ros::Time(1, 0), 3.0, &e));
+  EXPECT_EQ(e.ns, -2000000000LL);
+  EXPECT_DOUBLE_EQ(conv::seconds_since(e, ros::Time(1, 0)), 3.0);
+  EXPECT_DOUBLE_EQ(conv::seconds_since(e, ros::Time(1, 500000000)), 3.5);
+  ASSERT_TRUE(conv::checked_stamp(e, 3.25, &t));
+  EXPECT_EQ(t, ros::Time(1, 250000000));
+  EXPECT_FALSE(conv::checked_stamp(e, 1.0, &t));     // before ROS time 0
+  EXPECT_EQ(conv::stamp_of(e, 1.0), zero);            // clamped for outputs
+  EXPECT_EQ(conv::stamp_of(e, 1e300), max);
+  EXPECT_EQ(conv::stamp_of(e, NAN), zero);
+  EXPECT_FALSE(conv::epoch_at(ros::Time(1, 0), NAN, &e));
+  EXPECT_FALSE(conv::epoch_at(ros::Time(1, 0), 1e300, &e));
+  // Extremes: the largest stamp against the most negative epoch the node
+  // can make, and nanosecond accuracy near 1e9 s.
+  ASSERT_TRUE(conv::epoch_at(zero, 4.5e9, &e));
+  EXPECT_NEAR(conv::seconds_since(e, max), 4.5e9 + 4294967295.999999999, 1e-3);
+  ASSERT_TRUE(conv::epoch_at(max, -4.5e9, &e));
+  EXPECT_NEAR(conv::seconds_since(e, zero), -4.5e9 - 4294967295.999999999, 1e-3);
+  EXPECT_FALSE(conv::epoch_at(zero, 5e9, &e));
+  EXPECT_NEAR(conv::seconds_since(conv::Epoch{INT64_MIN}, max), 9223372036.854775808 + 4294967295.999999999, 1e-3);
+  EXPECT_EQ(conv::stamp_of(conv::Epoch{INT64_MAX}, 4.4e9), max);
+  EXPECT_EQ(conv::stamp_of(conv::Epoch{INT64_MIN}, -4.4e9), zero);
+  ASSERT_TRUE(conv::epoch_at(ros::Time(1000000000, 0), 0.123456789, &e));
+  ASSERT_TRUE(conv::checked_stamp(e, 0.123456789, &t));
+  EXPECT_EQ(t, ros::Time(1000000000, 0));
+
+  // Commands stamped anywhere convert without throwing; the start is the
+  // exact difference (the horizon check in merge_command refuses it later).
+  loader_dem::BucketTrajectory msg;
+  msg.header.frame_id = "pile";
+  loader_dem::BucketWaypoint w;
+  w.time_from_start = ros::Duration(0.5);
+  msg.waypoints.push_back(w);
+  BucketCommand cmd;
+  std::string why;
+  msg.header.stamp = ros::Time(4000000000u, 0);
+  ASSERT_TRUE(conv::command_from_msg(msg, conv::Epoch{-2000000000LL}, "pile", &cmd, &why));
+  EXPECT_DOUBLE_EQ(cmd.start, 4000000002.0);
+  ASSERT_TRUE(conv::command_from_msg(msg, ros::Time(100, 0), "pile", &cmd, &why));
+  EXPECT_DOUBLE_EQ(cmd.start, 4000000000.0 - 100.0);
+  msg.header.stamp = ros::Time(1, 0);
+  ASSERT_TRUE(conv::command_from_msg(msg, ros::TIME_MAX, "pile", &cmd, &why));
+  EXPECT_LT(cmd.start, -4.2e9);
+}
+
+TEST(Conversions, NumbersInMessagesArePrintfG) {
+  EXPECT_EQ(conv::num(1e300), "1e+300");
+  EXPECT_EQ(conv::num(0.25), "0.25");
+  EXPECT_EQ(conv::num(-3.0), "-3");
+  EXPECT_EQ(conv::num(123456789.0), "1.23457e+08");
+  EXPECT_EQ(conv::num(NAN).find("nan") != std::string::npos, true);
+}
+
 TEST(ReceivedTrajectory, SameTypeOnTheWire) {
   namespace mt = ros::message_traits;
   EXPECT_STREQ(mt::md5sum<ReceivedTrajectory>(), mt::md5sum<loader_dem::BucketTrajectory>());

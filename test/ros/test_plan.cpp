@@ -111,6 +111,33 @@ TEST(Plan, RejectsBadCommandsAndLeavesThePlan) {
   EXPECT_EQ(merge_command(cur, 1.0, command({{0.0, kHome}, {1.0, {0.0, 0.0, 0.0}}}), lim, &out), "");
 }
 
+// A start stamp far from the simulation's time (a wrong clock, a corrupted
+// field) or an end far ahead is refused by limits/max_horizon, naming it; a
+// start within the horizon either side is fine.
+TEST(Plan, StampsBeyondTheHorizonAreRejected) {
+  const Trajectory cur = hold_plan(5.0, kHome);
+  CommandLimits lim;
+  lim.max_horizon = 100.0;
+  const std::vector<Waypoint> w = {{0.1, kHome}, {0.2, {-0.02, 0.0, 0.0}}};
+  Trajectory out;
+  for (double start : {5.0 + 100.5, 5.0 - 100.5, 4e9, -4e9, 1e300, -1e300}) {
+    const std::string why = merge_command(cur, 5.0, command(w, false, start), lim, &out);
+    EXPECT_NE(why.find("limits/max_horizon"), std::string::npos) << start << ": " << why;
+  }
+  EXPECT_EQ(merge_command(cur, 5.0, command(w, false, 5.0 + 99.0), lim, &out), "");
+  // Far past but within the horizon: refused for ending before now, not for the horizon.
+  const std::string past = merge_command(cur, 5.0, command(w, false, 5.0 - 99.0), lim, &out);
+  EXPECT_NE(past.find("ends before"), std::string::npos) << past;
+  // The last waypoint too far ahead, from now or from a stamp.
+  const std::vector<Waypoint> far = {{0.1, kHome}, {150.0, kHome}};
+  EXPECT_NE(merge_command(cur, 5.0, command(far), lim, &out).find("limits/max_horizon"), std::string::npos);
+  EXPECT_NE(merge_command(cur, 5.0, command(w, false, 5.0 + 99.9), lim, &out), "");
+  // The messages print large numbers compactly.
+  const std::string big = merge_command(cur, 5.0, command(w, false, 1e300), lim, &out);
+  EXPECT_NE(big.find("1e+300"), std::string::npos) << big;
+  EXPECT_LT(big.size(), 200u);
+}
+
 TEST(Plan, SizeCheckNamesTheLimit) {
   CommandLimits lim;
   lim.max_waypoints = 5;
