@@ -312,6 +312,67 @@ class HostileTest(unittest.TestCase):
             self.assertIn(key, d)
         self.assertEqual(int(d['callback_errors']), 0, d.get('last_callback_error'))
 
+    # the master is watched: a lost and a restarted master are both reported
+
+    def test_lost_and_restarted_master_are_reported(self):
+        import socket
+        sock = socket.socket()
+        sock.bind(('localhost', 0))
+        port = sock.getsockname()[1]
+        sock.close()
+        env = dict(os.environ)
+        env['ROS_MASTER_URI'] = 'http://localhost:%d' % port
+        env.pop('ROS_IP', None)
+        env['ROSCONSOLE_STDOUT_LINE_BUFFERED'] = '1'  # the log is read while the node runs
+
+        def roscore():
+            return subprocess.Popen(['rosmaster', '--core', '-p', str(port)], env=env,
+                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+        def master_up():
+            try:
+                import xmlrpc.client
+                xmlrpc.client.ServerProxy(env['ROS_MASTER_URI']).getPid('/test')
+                return True
+            except Exception:
+                return False
+
+        core = roscore()
+        out = tempfile.NamedTemporaryFile(delete=False)
+        node = None
+        try:
+            wait_for(master_up, 20, 'a private master')
+            node = subprocess.Popen([dem_node_binary(), '__name:=watched',
+                                     '_scene_overrides:=[pile.count=20, pile.settle_time=0.05]',
+                                     '_warn_period:=0.5', '_diagnostics_rate:=5'],
+                                    env=env, stdout=out, stderr=subprocess.STDOUT)
+
+            def log():
+                with open(out.name, 'rb') as f:
+                    return f.read().decode(errors='replace')
+            wait_for(lambda: 'particles' in log(), 30, 'the watched node to start')
+            core.send_signal(2)
+            core.wait(20)
+            wait_for(lambda: 'is unreachable' in log(), 15, 'the unreachable-master warning')
+            self.assertIsNone(node.poll())  # still running
+            core = roscore()
+            wait_for(master_up, 20, 'the restarted master')
+            wait_for(lambda: 'does not know this node' in log(), 15, 'the restarted-master warning')
+            self.assertIsNone(node.poll())
+        finally:
+            if node is not None:
+                node.send_signal(2)
+                try:
+                    node.wait(20)
+                except subprocess.TimeoutExpired:
+                    node.kill()
+            core.send_signal(2)
+            try:
+                core.wait(20)
+            except subprocess.TimeoutExpired:
+                core.kill()
+            os.unlink(out.name)
+
 
 if __name__ == '__main__':
     rospy.init_node('test_hostile')
