@@ -12,6 +12,7 @@
 #include <sstream>
 #include <string>
 
+#include "../../fuzz/fuzz_model.h"
 #include "loader_dem/checkpoint.h"
 #include "loader_dem/guard.h"
 #include "loader_dem/safe_file.h"
@@ -242,6 +243,30 @@ TEST(Checkpoint, FilesAreRegularAndBounded) {
   EXPECT_EQ(path_kind(link), PathKind::kSymlink);
   for (const char* f : {"good.ckp", "fifo.ckp", "link.ckp"}) ::unlink((dir + "/" + f).c_str());
   ::rmdir(dir.c_str());
+}
+
+// The fuzzer's seed corpus: the valid seeds still load into fuzz_model()
+// (the range checks refuse nothing the stepper makes), every bad one and
+// every regression throws CheckpointError.
+TEST(Checkpoint, FuzzCorpusSeedsLoadOrAreRefused) {
+  const Model m = fuzz_model();
+  const std::string dir = std::string(LOADER_DEM_SOURCE_DIR) + "/fuzz/corpus/checkpoint/";
+  for (const char* good : {"empty.ckp", "heap3.ckp", "bucket_contact.ckp", "asleep.ckp"}) {
+    std::ifstream in(dir + good, std::ios::binary);
+    ASSERT_TRUE(in.good()) << good;
+    EXPECT_NO_THROW(read_checkpoint(in, m)) << good;
+  }
+  for (const char* bad : {"truncated.ckp", "other_model.ckp", "regress_absurd_pairs_count.ckp",
+                          "regress_grid_overflow.ckp", "regress_wall_contact_on_bucket_segment.ckp",
+                          "regress_time_1e10.ckp", "regress_time_exponent_flip.ckp", "regress_negative_time.ckp",
+                          "regress_negative_step.ckp", "regress_negative_removed.ckp",
+                          "regress_disc_far_away.ckp"}) {
+    std::ifstream in(dir + bad, std::ios::binary);
+    ASSERT_TRUE(in.good()) << bad;
+    std::ostringstream bytes;
+    bytes << in.rdbuf();
+    expect_rejected(m, bytes.str(), bad);
+  }
 }
 
 }  // namespace
