@@ -150,6 +150,21 @@ std::string num(double v) {
   return buf;
 }
 
+std::string printable(const std::string& s, std::size_t max_chars) {
+  std::string out;
+  for (unsigned char c : s) {
+    if (out.size() >= max_chars) return out + "...";
+    if (c >= 0x20 && c < 0x7f) {
+      out += char(c);
+    } else {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      out += buf;
+    }
+  }
+  return out;
+}
+
 bool command_from_msg(const loader_dem::BucketTrajectory& msg, const ros::Time& epoch,
                       const std::string& pile_frame, BucketCommand* cmd, std::string* why) {
   return command_from_msg(msg, epoch_of(epoch), pile_frame, cmd, why);
@@ -158,7 +173,7 @@ bool command_from_msg(const loader_dem::BucketTrajectory& msg, const ros::Time& 
 bool command_from_msg(const loader_dem::BucketTrajectory& msg, const Epoch& epoch,
                       const std::string& pile_frame, BucketCommand* cmd, std::string* why) {
   if (msg.header.frame_id != pile_frame) {
-    *why = "frame_id '" + msg.header.frame_id + "' is not the pile frame '" + pile_frame + "'";
+    *why = "frame_id '" + printable(msg.header.frame_id, 100) + "' is not the pile frame '" + pile_frame + "'";
     return false;
   }
   cmd->start_now = msg.header.stamp.isZero();

@@ -103,6 +103,9 @@ bool command_from_msg(const loader_dem::BucketTrajectory& msg, const Epoch& epoc
 // A number for a message a person reads: printf's %g (six significant
 // digits, exponent when large or small), so 1e300 is "1e+300".
 std::string num(double v);
+// A string from outside for a message: control and non-ASCII bytes as \xNN,
+// cut to max_chars with "...".
+std::string printable(const std::string& s, std::size_t max_chars = 200);
 
 // What a force message needs beyond the sample.
 struct ForceContext {

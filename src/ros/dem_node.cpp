@@ -199,7 +199,7 @@ void DemNode::note_callback_error(const std::string& why) {
 std::string DemNode::state_path(const std::string& name, std::string* why) const {
   const std::string bad = check_plain_name(name);
   if (!bad.empty()) {
-    *why = "refused: '" + name + "' is not a checkpoint name (" + bad +
+    *why = "refused: '" + conv::printable(name) + "' is not a checkpoint name (" + bad +
            "); give a plain file name, kept in ~state_dir";
     return {};
   }
@@ -390,9 +390,9 @@ void DemNode::publish(const std::vector<Sample>& samples, const conv::Epoch& epo
 
 void DemNode::reject(const std::string& why) {
   ++rejected_;
-  last_rejection_ = why;
+  last_rejection_ = why.size() > 1000 ? why.substr(0, 1000) + "..." : why;
   ROS_WARN_THROTTLE(params_.warn_period, "loader_dem: rejected %s (%u so far): %s",
-                    names::kTrajectoryTopic, rejected_, why.c_str());
+                    names::kTrajectoryTopic, rejected_, last_rejection_.c_str());
 }
 
 void DemNode::on_trajectory(const ros::MessageEvent<const ReceivedTrajectory>& event) {
@@ -513,12 +513,12 @@ void DemNode::save_body(loader_dem::SaveState::Request& req, loader_dem::SaveSta
   try {
     save_checkpoint(path, model, state);  // AtomicFile: no links, no special files, all or nothing
   } catch (const std::exception& e) {
-    res.message = "save failed: checkpoint '" + req.path + "' in state_dir: " + e.what();
+    res.message = "save failed: checkpoint '" + conv::printable(req.path) + "' in state_dir: " + e.what();
     return;
   }
   res.success = true;
   res.message = "saved " + std::to_string(state.size()) + " particles at t = " + conv::num(state.time) +
-                " s as '" + req.path + "' in state_dir";
+                " s as '" + conv::printable(req.path) + "' in state_dir";
 }
 
 void DemNode::load_body(loader_dem::LoadState::Request& req, loader_dem::LoadState::Response& res) {
@@ -540,11 +540,11 @@ void DemNode::load_body(loader_dem::LoadState::Request& req, loader_dem::LoadSta
   } catch (const FileError&) {
     // Missing, unreadable, a link, a FIFO, too large: one answer for all, so
     // the service tells nobody what exists.
-    res.message = "load failed, simulation unchanged: no readable checkpoint named '" + req.path +
+    res.message = "load failed, simulation unchanged: no readable checkpoint named '" + conv::printable(req.path) +
                   "' in state_dir";
     return;
   } catch (const std::exception& e) {
-    res.message = "load failed, simulation unchanged: checkpoint '" + req.path + "': " + e.what();
+    res.message = "load failed, simulation unchanged: checkpoint '" + conv::printable(req.path) + "': " + e.what();
     return;
   }
   // Everything that can fail is computed before the swap: the epoch of the
@@ -553,7 +553,7 @@ void DemNode::load_body(loader_dem::LoadState::Request& req, loader_dem::LoadSta
   conv::Epoch epoch;
   ros::Time stamp;
   if (!conv::epoch_at(now, state.time, &epoch) || !conv::checked_stamp(epoch, state.time, &stamp)) {
-    res.message = "load failed, simulation unchanged: checkpoint '" + req.path + "' time " + conv::num(state.time) +
+    res.message = "load failed, simulation unchanged: checkpoint '" + conv::printable(req.path) + "' time " + conv::num(state.time) +
                   " s cannot be mapped onto ROS time";
     return;
   }
@@ -568,7 +568,7 @@ void DemNode::load_body(loader_dem::LoadState::Request& req, loader_dem::LoadSta
     restart_clock(now);
   }
   res.success = true;
-  res.message = "loaded '" + req.path + "' from state_dir";
+  res.message = "loaded '" + conv::printable(req.path) + "' from state_dir";
 }
 
 void DemNode::predict_body(loader_dem::Predict::Request& req, loader_dem::Predict::Response& res) {

@@ -217,6 +217,18 @@ TEST(Conversions, TimeArithmeticIsCheckedAndNeverThrows) {
   EXPECT_LT(cmd.start, -4.2e9);
 }
 
+TEST(Conversions, StringsFromOutsideArePrintableInMessages) {
+  EXPECT_EQ(conv::printable("pile"), "pile");
+  EXPECT_EQ(conv::printable(std::string("a\nb\x01\xff", 5)), "a\\x0ab\\x01\\xff");
+  EXPECT_EQ(conv::printable(std::string(1000000, 'x'), 10), "xxxxxxxxxx...");
+  loader_dem::BucketTrajectory msg;
+  msg.header.frame_id = std::string(100000, 'f') + "\n";
+  BucketCommand cmd;
+  std::string why;
+  EXPECT_FALSE(conv::command_from_msg(msg, ros::Time(0, 0), "pile", &cmd, &why));
+  EXPECT_LT(why.size(), 200u);
+}
+
 TEST(Conversions, NumbersInMessagesArePrintfG) {
   EXPECT_EQ(conv::num(1e300), "1e+300");
   EXPECT_EQ(conv::num(0.25), "0.25");
