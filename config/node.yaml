@@ -21,9 +21,11 @@ pose_source: trajectory     # trajectory | tf, default trajectory:
 
 force_rate: 100             # ResistiveForce / wrench / tf samples per SIMULATED second [Hz], default 100;
                             #   1/(force_rate*dt) must be a whole number of DEM steps (rounded)
-marker_rate: 20             # markers per wall-clock second, built only while subscribed [Hz], default 20
-diagnostics_rate: 1         # /diagnostics per wall-clock second (also while /clock is paused) [Hz], default 1
-tf_rate: 200                # pose_source tf: tf samples per simulated second [Hz], default 200
+marker_rate: 20             # markers per wall-clock second, built only while subscribed [Hz], default 20,
+                            #   within [0.001, 1000]
+diagnostics_rate: 1         # /diagnostics per wall-clock second (also while /clock is paused) [Hz], default 1,
+                            #   within [0.001, 1000]; the master is checked at the same rate
+tf_rate: 200                # pose_source tf: tf samples per simulated second [Hz], default 200, within [0.001, 1e5]
 tf_timeout: 0.25            # pose_source tf: wait this long for a tf sample, then hold the pose [s], default 0.25
 tf_max_future: 1.0          # pose_source tf: a pile -> bucket sample stamped more than this ahead of ROS
                             #   time would make tf2 drop every later real one (TF_OLD_DATA); the node
@@ -55,8 +57,10 @@ max_lag: 0.1                # behind ROS time by more than this = "cannot keep u
 max_clock_jump: 10          # ROS time moving forward by more than this between two readings of the
                             #   stepping thread (a simulator restarted far ahead, a bag skipped) re-anchors
                             #   the sim clock instead of simulating the gap, as a backward jump always does;
-                            #   both counted in /diagnostics (time_jumps_forward / _backward) [s], default 10
-step_budget: 0.01           # wall time per stepping batch before other callbacks get the lock [s], default 0.01
+                            #   both counted in /diagnostics (time_jumps_forward / _backward) [s], default 10;
+                            #   at least 10 x step_budget
+step_budget: 0.01           # wall time per stepping batch before other callbacks get the lock [s], default 0.01,
+                            #   within [1e-4, 1]
 warn_period: 5              # repeated warnings are throttled to one per this period [s], default 5
 marker_speed_max: 0.1       # particle speed drawn fully red (slow ones are sand) [m/s], default 0.1
 marker_force_scale: 0.002   # force arrow length per newton of width-scaled force [m/N], default 0.002

@@ -71,6 +71,15 @@ double positive(const ros::NodeHandle& nh, const char* key, double fallback) {
   return v;
 }
 
+// A positive number within [lo, hi] (e.g. a rate whose period must fit a
+// ros::WallDuration and not spin a timer).
+double bounded(const ros::NodeHandle& nh, const char* key, double fallback, double lo, double hi) {
+  const double v = positive(nh, key, fallback);
+  if (!(v >= lo && v <= hi))
+    throw ParamError(key, "must lie in [" + conv_num(lo) + ", " + conv_num(hi) + "], got " + conv_num(v));
+  return v;
+}
+
 double finite(const ros::NodeHandle& nh, const char* key, double fallback) {
   const double v = number(nh, key, fallback);
   if (!std::isfinite(v)) throw ParamError(key, "must be finite");
@@ -193,9 +202,9 @@ NodeParams read_params(const ros::NodeHandle& nh) {
   else throw ParamError(n::kParamPoseSource, "'" + source + "' is not 'trajectory' or 'tf'");
 
   p.force_rate = positive(nh, n::kParamForceRate, p.force_rate);
-  p.marker_rate = positive(nh, n::kParamMarkerRate, p.marker_rate);
-  p.diagnostics_rate = positive(nh, n::kParamDiagnosticsRate, p.diagnostics_rate);
-  p.tf_rate = positive(nh, n::kParamTfRate, p.tf_rate);
+  p.marker_rate = bounded(nh, n::kParamMarkerRate, p.marker_rate, 1e-3, 1e3);
+  p.diagnostics_rate = bounded(nh, n::kParamDiagnosticsRate, p.diagnostics_rate, 1e-3, 1e3);
+  p.tf_rate = bounded(nh, n::kParamTfRate, p.tf_rate, 1e-3, 1e5);
   p.tf_timeout = positive(nh, n::kParamTfTimeout, p.tf_timeout);
   p.tf_max_future = positive(nh, n::kParamTfMaxFuture, p.tf_max_future);
   p.filter_cutoff = number(nh, n::kParamFilterCutoff, p.filter_cutoff);
@@ -226,7 +235,10 @@ NodeParams read_params(const ros::NodeHandle& nh) {
   p.max_predict_time = positive(nh, n::kParamMaxPredict, p.max_predict_time);
   p.max_lag = positive(nh, n::kParamMaxLag, p.max_lag);
   p.max_clock_jump = positive(nh, n::kParamMaxClockJump, p.max_clock_jump);
-  p.step_budget = positive(nh, n::kParamStepBudget, p.step_budget);
+  p.step_budget = bounded(nh, n::kParamStepBudget, p.step_budget, 1e-4, 1.0);
+  // Below a few stepping batches, every reading of the clock would count as a jump.
+  if (p.max_clock_jump < 10 * p.step_budget)
+    throw ParamError(n::kParamMaxClockJump, "must be at least 10 x step_budget (" + conv_num(10 * p.step_budget) + " s)");
   p.warn_period = positive(nh, n::kParamWarnPeriod, p.warn_period);
   p.marker_speed_max = positive(nh, n::kParamMarkerSpeedMax, p.marker_speed_max);
   p.marker_force_scale = positive(nh, n::kParamMarkerForceScale, p.marker_force_scale);

@@ -280,6 +280,10 @@ class HostileTest(unittest.TestCase):
             ('bad_scene', ['_scene:=/nonexistent/scene.yaml'], {}, '/nonexistent/scene.yaml'),
             ('bad_override', [], {'scene_overrides': ['pile.count=-60']}, 'pile.count'),
             ('bad_dir', [], {'state_dir': 'relative/dir'}, 'state_dir'),
+            ('tiny_rate', [], {'diagnostics_rate': 1e-300}, 'diagnostics_rate'),
+            ('huge_rate', [], {'marker_rate': 1e300}, 'marker_rate'),
+            ('tiny_jump', [], {'max_clock_jump': 1e-9}, 'max_clock_jump'),
+            ('int_for_list', [], {'limits/max_waypoints': 2.5}, 'limits/max_waypoints'),
         ]
         for name, args, params, key in cases:
             p, out, err = self.start_node(name, args, params)
