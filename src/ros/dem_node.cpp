@@ -663,6 +663,8 @@ void DemNode::get_state_body(loader_dem::GetState::Response& res) {
   res.last_rejection = last_rejection_;
   res.plan_end_time = session_.plan().end_time();
   res.diverged = session_.diverged();
+  res.time_jumps_backward = time_jumps_backward_;
+  res.time_jumps_forward = time_jumps_forward_;
 }
 
 void DemNode::markers_body() {

@@ -111,6 +111,8 @@ class HostileTest(unittest.TestCase):
         d1 = wait_for(lambda: (lambda d: d if int(d['time_jumps_backward']) > int(d0['time_jumps_backward'])
                                else None)(diagnostics()), 10, 'the backward jump in diagnostics')
         self.assertEqual(int(d1['time_jumps_forward']), int(d0['time_jumps_forward']))
+        self.assertEqual(get_state().time_jumps_backward, s0.time_jumps_backward + 1)
+        self.assertEqual(get_state().time_jumps_forward, s0.time_jumps_forward)
         # a forward leap: re-anchored too, not simulated
         self.clock.now = rospy.Time.from_sec(1e5)
         self.clock.publish()
@@ -119,6 +121,7 @@ class HostileTest(unittest.TestCase):
         d2 = wait_for(lambda: (lambda d: d if int(d['time_jumps_forward']) > int(d1['time_jumps_forward'])
                                else None)(diagnostics()), 10, 'the forward jump in diagnostics')
         self.assertAlmostEqual(float(d2['last_time_jump_s']), 1e5 - 0.03, delta=1.0)
+        self.assertEqual(get_state().time_jumps_forward, s0.time_jumps_forward + 1)
         self.clock.run(0.02)
         self.assertAlmostEqual(get_state().sim_time - s3.sim_time, 0.02, delta=1e-4)
 
