@@ -17,6 +17,7 @@ endif()
 
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 
 # ---------------------------------------------------------------- ROS-free core
@@ -63,7 +64,7 @@ add_library(loader_dem_io STATIC
   src/io/scene_schema.cpp
   src/io/run_output.cpp
 )
-target_link_libraries(loader_dem_io PUBLIC loader_dem_core yaml-cpp)
+target_link_libraries(loader_dem_io PUBLIC loader_dem_core yaml-cpp nlohmann_json::nlohmann_json)
 set_target_properties(loader_dem_io PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 if(LOADER_DEM_ROS)
@@ -81,7 +82,7 @@ set_target_properties(dem_run PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${LOADER_DEM_B
 include(CTest)
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)
-  set(CORE_TESTS safe_file checkpoint contact_law forces integrate neighbours contacts sleep trajectory scoop pile scene state)
+  set(CORE_TESTS safe_file checkpoint contact_law forces integrate neighbours contacts sleep trajectory scoop pile scene state run_output)
   foreach(t ${CORE_TESTS})
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test/core/test_${t}.cpp)
       add_executable(test_${t} test/core/test_${t}.cpp)

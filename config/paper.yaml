@@ -20,6 +20,9 @@ material:
   mass_model: sphere        # sphere | disc, default sphere: each disc weighs as a sphere of its
                             #   diameter in a slice of thickness d; disc: a disc of thickness `thickness`
   thickness: 0.012          # slice thickness for mass_model disc [m], default 0.012
+  slice_thickness: auto     # t in F_W = F_slice * W / t, the slice the 2D run stands for [m], default auto:
+                            #   material.thickness for mass_model disc; for sphere pile.diameter (a generated
+                            #   pile) or the mean diameter of particles.list; a number sets t directly
 gravity: 9.81               # gravity along -y [m/s^2], default 9.81
 time:
   dt: 1.0e-5                # time step [s], default 1e-5 (Table 1); auto = a tenth of the lightest
@@ -83,6 +86,9 @@ guard:                      # blow-up detection and recovery (include/loader_dem
   max_overlap_ratio: 0.2    # overlap / radius beyond this is a blow-up [-], default 0.2
   max_bucket_speed: 2.0     # bucket commands are followed at most this fast [m/s], default 2
   max_bucket_rate: 10.0     # and turned at most this fast [rad/s], default 10
+  max_removed_fraction: 0.5 # a run that loses more than this fraction of its discs through the domain's
+                            #   bounds, or all of them, is an error (dem_run exits 1, summary.json says so)
+                            #   [-], default 0.5
 parallel:
   threads: 1                # worker threads for the step [-], default 1; results are the same bytes
                             #   for any count (fixed chunks, sums in a fixed order)

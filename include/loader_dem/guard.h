@@ -169,11 +169,19 @@ class GuardedStepper {
   const GuardStatus& status() const { return status_; }
   const Model& model() const { return model_; }
   Scratch& scratch() { return scratch_; }
+  // Neighbour-list rebuilds over this stepper's life [-]: a rollback starts
+  // a fresh scratch, whose own count restarts.
+  int64_t rebuilds() const { return rebuilds_before_ + scratch_.rebuilds; }
   // Steps stepped but not yet released (kAtChecks) [-].
   std::size_t pending() const { return pending_.size(); }
   // Forget the in-memory checkpoint and the pending steps (after the state
   // was replaced).
-  void reset() { have_good_ = false; scratch_ = Scratch{}; pending_.clear(); }
+  void reset() {
+    have_good_ = false;
+    rebuilds_before_ += scratch_.rebuilds;
+    scratch_ = Scratch{};
+    pending_.clear();
+  }
 
  private:
   enum class Outcome { kPending, kChecked, kRolledBack, kStopped };
@@ -190,6 +198,7 @@ class GuardedStepper {
   GuardParams params_;
   GuardStatus status_;
   Scratch scratch_;
+  int64_t rebuilds_before_ = 0;  // rebuilds of the scratches before this one
   State good_;                 // last state that passed the checks
   int64_t good_removed_ = 0, good_limited_ = 0;  // status counts at good_
   bool have_good_ = false;

@@ -1,10 +1,14 @@
 // The offline run: steps a prepared scene to its end and writes
 // forces.csv, particles.csv and summary.json into a folder. Files are written
-// under temporary names and renamed only when the run succeeds, so a failed
-// run leaves nothing half-written.
+// through AtomicFile (safe_file.h): a temporary in the folder, renamed only
+// when the run ends, never through a planted link or over a non-regular
+// file; a failed or interrupted run leaves no temporary behind.
 #pragma once
 
+#include <cstdint>
+#include <functional>
 #include <string>
+#include <vector>
 
 #include "loader_dem/guard.h"
 #include "loader_dem/scene.h"
@@ -26,11 +30,41 @@ struct RunSummary {
   double x_over_l_end = 0;    // X/L at the end of penetration [-]
   double mean_awake = 0;      // integrated particles per step, mean [-]
   double mean_contacts = 0;   // touching contacts per step, mean [-]
+  int64_t neighbour_rebuilds = 0;  // over the whole run, rollbacks included [-]
   GuardStatus guard;          // recoveries, removals, failure
+  bool failed = false;        // the guard stopped, or too many discs were lost
+  std::string error;          // why, when failed
 };
 
-// Runs the scene; writes into out_dir when it is not empty.
+// Where a run came from, for summary.json, and what it reports as it goes.
+struct RunInfo {
+  std::string scene_path;
+  std::string scene_hash;              // of the scene file's bytes, e.g. "fnv1a64:..."
+  std::vector<std::string> command;    // the full command line
+  std::vector<std::string> overrides;  // the key=value overrides, in order
+  // Called after each released step with its sim time [s] and the steps so far.
+  std::function<void(double, int64_t)> progress;
+};
+
+// The output files of a run in `dir`.
+constexpr const char* kRunOutputs[] = {"forces.csv", "particles.csv", "summary.json"};
+
+// Makes `dir` ready for a run, before anything is built: creates it, checks
+// that each output can be written there (a probe temporary), refuses an
+// output name taken by a directory, link or special file, then removes the
+// previous run's outputs and stale temporaries, so no file from an earlier
+// run is left to be taken for this one. Throws FileError.
+void prepare_output_dir(const std::string& dir);
+
+// Runs the scene; writes into out_dir when it is not empty. A run that loses
+// more than scene.max_removed_fraction of its discs (or all) stops there,
+// with failed set; its outputs are written up to that point.
+RunSummary run_scene(const Scene& scene, PreparedScene& prepared, const std::string& out_dir,
+                     const RunInfo& info);
 RunSummary run_scene(const Scene& scene, PreparedScene& prepared, const std::string& out_dir,
                      const std::string& scene_path);
+
+// FNV-1a, 64 bit, of `bytes`, as "fnv1a64:" and 16 hex digits.
+std::string fnv1a64_text(const std::string& bytes);
 
 }  // namespace loader_dem

@@ -37,6 +37,8 @@ struct Scene {
   bool allow_unsafe_dt = false; // accept dt above the guard's limit
   std::string dt_warning;       // set when an unsafe dt was accepted
   GuardParams guard;
+  // A run that loses more discs than this fraction, or all of them, fails [-].
+  double max_removed_fraction = 0.5;
   double force_rate = 1000.0;   // force samples per simulated second [Hz]
   double particle_rate = 20.0;  // particle snapshots per simulated second [Hz]
 };
@@ -52,7 +54,14 @@ struct PreparedScene {
 };
 
 // Builds the pile (or the listed particles), settles it and plans the scoop.
+// Throws std::invalid_argument when, before the first step, more discs lie
+// outside the domain than scene.max_removed_fraction allows.
 PreparedScene prepare_scene(const Scene& scene);
+
+// The run's simulated time [s] as far as it is known before the pile is
+// built (a scoop is planned on the designed pile; prepare_scene's
+// PreparedScene::duration is the exact one).
+double planned_duration(const Scene& scene);
 
 // Horizontal penetration X [m] of the bucket tip past the toe.
 inline double penetration(const PreparedScene& p, const BucketPose& b) {

@@ -22,7 +22,9 @@ class SceneError : public std::runtime_error {
   std::string key_;
 };
 
-enum class KeyType { kNumber, kInteger, kBool, kChoice, kList };
+// kNumberOrAuto: a number, or "auto" (the fallback) for a value derived from
+// the rest of the scene.
+enum class KeyType { kNumber, kInteger, kBool, kChoice, kList, kNumberOrAuto };
 
 struct SchemaKey {
   const char* key;      // dotted path, e.g. "material.k_n"
@@ -37,9 +39,18 @@ struct SchemaKey {
 // Every key a scene may hold.
 const std::vector<SchemaKey>& scene_schema();
 
+// Largest scene file read [bytes]: a list of 2e6 discs (pile.count's
+// bound) takes about 70 MB.
+constexpr std::size_t kMaxSceneBytes = std::size_t(256) << 20;
+
+// The bytes of a scene file: a regular file (no symlink, directory, FIFO or
+// device) of at most kMaxSceneBytes. Throws FileError (safe_file.h).
+std::string read_scene_file(const std::string& path);
+
 // Loads a scene file, applying "key=value" overrides (value is YAML) on top.
-// Throws SceneError for a bad key or value, std::runtime_error if the file
-// cannot be read.
+// The root must be a mapping; a key given twice in one mapping is an error.
+// Throws SceneError for a bad key or value, FileError (a std::runtime_error)
+// if the file cannot be read.
 Scene load_scene_file(const std::string& path, const std::vector<std::string>& overrides = {});
 // Same, from YAML text (used by tests and the node's parameter string).
 Scene load_scene_text(const std::string& yaml, const std::vector<std::string>& overrides = {});

@@ -240,6 +240,7 @@ GuardedStepper::Outcome GuardedStepper::roll_back(State& s, const std::string& w
   // The counts describe the accepted run: the re-run repeats these steps.
   status_.removed = good_removed_;
   status_.bucket_limited = good_limited_;
+  rebuilds_before_ += scratch_.rebuilds;
   scratch_ = Scratch{};
   reset_budget(s);
   next_check_ = s.time + params_.check_interval;

@@ -6,6 +6,39 @@
 
 namespace loader_dem {
 
+namespace {
+
+ScoopPlan make_plan(const Scene& scene, double alpha_deg, double toe_x, double leftmost, double bucket_area) {
+  ScoopPlan plan;
+  plan.alpha = alpha_deg * M_PI / 180.0;
+  plan.toe_x = toe_x;
+  plan.floor_y = scene.pile.floor_y;
+  plan.theta = scene.lift_angle_deg * M_PI / 180.0;
+  plan.penetration_speed = scene.penetration_speed;
+  plan.lift_speed = scene.lift_speed;
+  plan.start_x = leftmost - scene.start_gap;
+  plan.depth = scene.depth > 0 ? scene.depth : depth_for_area(bucket_area, plan.alpha, plan.theta);
+  return plan;
+}
+
+}  // namespace
+
+double planned_duration(const Scene& scene) {
+  if (scene.duration > 0) return scene.duration;
+  if (!scene.model.has_bucket) return 0.0;
+  switch (scene.motion) {
+    case MotionKind::kWaypoints: return Trajectory(scene.waypoints).end_time();
+    case MotionKind::kNone: return 0.0;
+    case MotionKind::kScoop: break;
+  }
+  double leftmost = scene.pile.toe_x;
+  if (!scene.use_pile)
+    for (const auto& q : scene.particles) leftmost = std::min(leftmost, q[0] - q[2]);
+  return scoop_trajectory(make_plan(scene, scene.pile.slope_deg, scene.pile.toe_x, leftmost,
+                                    scene.model.bucket.area()))
+      .end_time();
+}
+
 PreparedScene prepare_scene(const Scene& scene) {
   PreparedScene out;
   out.model = scene.model;
@@ -37,19 +70,25 @@ PreparedScene prepare_scene(const Scene& scene) {
   // the first step: push the discs apart first (positions only).
   if (!scene.use_pile) out.relax = relax_overlaps(settle_model, st);
 
-  ScoopPlan& plan = out.plan;
+  // Discs the settling carried out of the domain (no floor under them, say)
+  // are removed on the first step: a start that loses too many is no run.
+  const Domain& d = model.domain;
+  int outside = 0;
+  for (int i = 0; i < st.size(); ++i)
+    if (!(st.x[i] >= d.x_min && st.x[i] <= d.x_max && st.y[i] >= d.y_min && st.y[i] <= d.y_max)) ++outside;
+  if (st.size() == 0 || outside == st.size() || outside > scene.max_removed_fraction * st.size())
+    throw std::invalid_argument(
+        std::to_string(outside) + " of " + std::to_string(st.size()) +
+        " discs lie outside the domain before the first step (is there a floor under them? walls, domain.*), "
+        "more than guard.max_removed_fraction allows: the run would mean nothing");
+
   const bool measured = scene.use_pile && out.pile.slope_deg > 0.5;
-  plan.alpha = (measured ? out.pile.slope_deg : scene.pile.slope_deg) * M_PI / 180.0;
-  plan.toe_x = measured ? out.pile.toe_x : scene.pile.toe_x;
-  plan.floor_y = floor_y;
-  plan.theta = scene.lift_angle_deg * M_PI / 180.0;
-  plan.penetration_speed = scene.penetration_speed;
-  plan.lift_speed = scene.lift_speed;
-  double leftmost = plan.toe_x;
+  const double toe_x = measured ? out.pile.toe_x : scene.pile.toe_x;
+  double leftmost = toe_x;
   for (int i = 0; i < st.size(); ++i) leftmost = std::min(leftmost, st.x[i] - st.radius[i]);
-  plan.start_x = leftmost - scene.start_gap;
-  plan.depth = scene.depth > 0 ? scene.depth
-                               : depth_for_area(model.bucket.area(), plan.alpha, plan.theta);
+  out.plan = make_plan(scene, measured ? out.pile.slope_deg : scene.pile.slope_deg, toe_x, leftmost,
+                       model.bucket.area());
+  ScoopPlan& plan = out.plan;
 
   switch (scene.motion) {
     case MotionKind::kScoop: out.trajectory = scoop_trajectory(plan); break;

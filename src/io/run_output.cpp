@@ -10,7 +10,15 @@
 #include <stdexcept>
 #include <string>
 
+#include <errno.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <memory>
+#include <nlohmann/json.hpp>
+
 #include "loader_dem/guard.h"
+#include "loader_dem/safe_file.h"
 #include "loader_dem/step.h"
 
 namespace loader_dem {
@@ -19,51 +27,105 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// One output: an AtomicFile in `dir`, or nothing when dir is empty.
 class StagedFile {
  public:
   StagedFile(const std::string& dir, const std::string& name) {
     if (dir.empty()) return;
-    final_ = (fs::path(dir) / name).string();
-    temp_ = final_ + ".partial";
-    out_.open(temp_);
-    if (!out_) throw std::runtime_error("cannot write '" + temp_ + "'");
-    out_.precision(9);
+    file_ = std::make_unique<AtomicFile>((fs::path(dir) / name).string());
+    file_->out().precision(9);
   }
-  ~StagedFile() {
-    if (!temp_.empty() && !committed_) {
-      out_.close();
-      std::remove(temp_.c_str());
-    }
-  }
-  std::ostream& out() { return out_; }
-  bool active() const { return !temp_.empty(); }
+  std::ostream& out() { return file_->out(); }
+  bool active() const { return bool(file_); }
   void commit() {
-    if (temp_.empty()) return;
-    out_.close();
-    if (!out_) throw std::runtime_error("write failed for '" + temp_ + "'");
-    fs::rename(temp_, final_);
-    committed_ = true;
+    if (file_) file_->commit();
   }
 
  private:
-  std::string final_, temp_;
-  std::ofstream out_;
-  bool committed_ = false;
+  std::unique_ptr<AtomicFile> file_;
 };
 
-// JSON has no inf or nan.
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream os;
-  os.precision(9);
-  os << v;
-  return os.str();
+// JSON has no inf or nan: a non-finite number is null.
+nlohmann::ordered_json number(double v) {
+  return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
+}
+
+// A run that lost too many discs: ends advance() from inside its callback.
+struct TooManyRemoved {
+  std::string why;
+};
+
+bool starts_with(const std::string& s, const std::string& p) { return s.compare(0, p.size(), p) == 0; }
+bool ends_with(const std::string& s, const std::string& p) {
+  return s.size() >= p.size() && s.compare(s.size() - p.size(), p.size(), p) == 0;
 }
 
 }  // namespace
 
+std::string fnv1a64_text(const std::string& bytes) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : bytes) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "fnv1a64:%016llx", (unsigned long long)h);
+  return buf;
+}
+
+void prepare_output_dir(const std::string& dir) {
+  using K = FileError::Kind;
+  if (dir.empty()) throw FileError(K::kBadName, "--out: empty folder name");
+  const PathKind kind = path_kind(dir);
+  if (kind == PathKind::kSymlink) {
+    // A link to a folder the user made is theirs to use; a link to anything else is refused below.
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) throw FileError(K::kUnwritable, "--out '" + dir + "' is a link, not to a folder");
+  } else if (kind == PathKind::kRegular || kind == PathKind::kOther) {
+    throw FileError(K::kUnwritable, "--out '" + dir + "' exists and is not a folder");
+  } else if (kind == PathKind::kMissing) {
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec) throw FileError(K::kUnwritable, "--out: cannot create the folder '" + dir + "': " + ec.message());
+  }
+  // Every output must be writable before a pile is built: each probe makes
+  // (and removes) the temporary its file would be written through.
+  for (const char* name : kRunOutputs) {
+    const std::string path = (fs::path(dir) / name).string();
+    try {
+      AtomicFile probe(path);
+      probe.discard();
+    } catch (const FileError& e) {
+      throw FileError(e.kind(), std::string("--out: ") + e.what());
+    }
+  }
+  // The previous run's outputs (regular files: the probes refused anything
+  // else) and temporaries left by a run that was killed outright.
+  for (const char* name : kRunOutputs) {
+    const std::string path = (fs::path(dir) / name).string();
+    if (path_kind(path) == PathKind::kRegular && ::unlink(path.c_str()) != 0 && errno != ENOENT)
+      throw FileError(K::kUnwritable, "--out: cannot remove the previous '" + path + "': " + std::strerror(errno));
+  }
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string f = it->path().filename().string();
+    for (const char* name : kRunOutputs) {
+      const bool temp = (starts_with(f, std::string(".") + name + ".") && ends_with(f, ".partial")) ||
+                        f == std::string(name) + ".partial";
+      if (temp && path_kind(it->path().string()) == PathKind::kRegular) ::unlink(it->path().c_str());
+    }
+  }
+}
+
 RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& dir,
                      const std::string& scene_path) {
+  RunInfo info;
+  info.scene_path = scene_path;
+  return run_scene(scene, p, dir, info);
+}
+
+RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& dir,
+                     const RunInfo& info) {
   if (!dir.empty()) fs::create_directories(dir);
   StagedFile forces(dir, "forces.csv"), parts(dir, "particles.csv"), summary(dir, "summary.json");
   const Model& model = p.model;
@@ -119,8 +181,11 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
     next_part_staged = next_part;
   };
   GuardedStepper stepper(model, scene.guard);
+  const int start_count = st.size();
+  std::string removed_error;
   const auto t0 = std::chrono::steady_clock::now();
   // Output times are in simulated time, so they hold while the guard shrinks dt.
+  try {
   stepper.advance(st, steps * dt, [&](double t) { return p.trajectory.pose_at(t); },
                   [&](const StepRecord& s) {
     const StepReport& r = s.report;
@@ -145,8 +210,23 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
       parts.out() << snap.rows;
       next_part = snap.next;
     });
+    const int lost = start_count - s.particles;
+    if (lost > 0 && (s.particles == 0 || lost > scene.max_removed_fraction * start_count)) {
+      std::ostringstream os;
+      os << "run failed at t = " << s.time << " s: " << lost << " of " << start_count
+         << " discs left the domain (guard.max_removed_fraction " << scene.max_removed_fraction
+         << "); the forces mean nothing";
+      throw TooManyRemoved{os.str()};
+    }
+    if (info.progress) info.progress(s.time, taken);
   }, stage, discard);
+  } catch (const TooManyRemoved& e) {
+    removed_error = e.why;
+  }
   sum.guard = stepper.status();
+  sum.neighbour_rebuilds = stepper.rebuilds();
+  sum.failed = sum.guard.failed || !removed_error.empty();
+  sum.error = !removed_error.empty() ? removed_error : sum.guard.failed ? sum.guard.message : "";
   sum.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   sum.particles = st.size();
   sum.removed = int(st.removed);
@@ -160,52 +240,58 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
   sum.x_over_l_end = (p.plan.toe_x + p.plan.depth - p.plan.toe_x) / L;
 
   if (summary.active()) {
-    std::ostream& o = summary.out();
-    o << "{\n"
-      << "  \"scene\": \"" << scene_path << "\",\n"
-      << "  \"particle_count\": " << sum.particles << ",\n"
-      << "  \"particles_removed\": " << sum.removed << ",\n"
-      << "  \"designed_slope_deg\": " << scene.pile.slope_deg << ",\n"
-      << "  \"realized_slope_deg\": " << p.pile.slope_deg << ",\n"
-      << "  \"packing_fraction\": " << p.pile.packing_fraction << ",\n"
-      << "  \"pile_settled\": " << (p.pile.settled ? "true" : "false") << ",\n"
-      << "  \"pile_settle_s\": " << p.pile.settle_seconds << ",\n"
-      << "  \"toe_x_m\": " << p.plan.toe_x << ",\n"
-      << "  \"bucket_bottom_length_L_m\": " << L << ",\n"
-      << "  \"bucket_area_m2\": " << model.bucket.area() << ",\n"
-      << "  \"bucket_width_m\": " << model.bucket.width << ",\n"
-      << "  \"slice_thickness_m\": " << model.slice_thickness << ",\n"
-      << "  \"D_m\": " << p.plan.depth << ",\n"
-      << "  \"D_over_L\": " << p.plan.depth / L << ",\n"
-      << "  \"lift_length_m\": " << lift_length(p.plan.depth, p.plan.alpha, p.plan.theta) << ",\n"
-      << "  \"penetration_end_s\": " << t_pen << ",\n"
-      << "  \"dt_s\": " << dt << ",\n"
-      << "  \"critical_dt_s\": " << lim.critical << ",\n"
-      << "  \"safe_dt_s\": " << lim.safe << ",\n"
-      << "  \"rotational_dt_s\": " << json_number(lim.rotational) << ",\n"
-      << "  \"contact_time_s\": " << json_number(lim.contact_time) << ",\n"
-      << "  \"jammed_start_relaxed\": " << (p.relax.relaxed ? "true" : "false") << ",\n"
-      << "  \"relax_initial_overlap_ratio\": " << p.relax.initial_overlap << ",\n"
-      << "  \"relax_final_overlap_ratio\": " << p.relax.final_overlap << ",\n"
-      << "  \"steps\": " << sum.steps << ",\n"
-      << "  \"sim_time_s\": " << sum.sim_time << ",\n"
-      << "  \"wall_time_s\": " << sum.wall_time << ",\n"
-      << "  \"real_time_factor\": " << sum.real_time_factor << ",\n"
-      << "  \"us_per_step\": " << (sum.steps ? 1e6 * sum.wall_time / sum.steps : 0) << ",\n"
-      << "  \"neighbour_rebuilds\": " << stepper.scratch().rebuilds << ",\n"
-      << "  \"mean_awake_particles\": " << sum.mean_awake << ",\n"
-      << "  \"mean_contacts\": " << sum.mean_contacts << ",\n"
-      << "  \"guard_failed\": " << (sum.guard.failed ? "true" : "false") << ",\n"
-      << "  \"guard_message\": \"" << sum.guard.message << "\",\n"
-      << "  \"guard_recoveries\": " << sum.guard.recoveries << ",\n"
-      << "  \"guard_bucket_limited_steps\": " << sum.guard.bucket_limited << ",\n"
-      << "  \"dt_warning\": \"" << scene.dt_warning << "\",\n"
-      << "  \"peak_resistive_force_width_N\": " << sum.peak_resistive_width << ",\n"
-      << "  \"peak_fx_width_N\": " << sum.peak_fx_width << ",\n"
-      << "  \"mean_fx_penetration_width_N\": " << sum.mean_fx_width << ",\n"
-      << "  \"peak_fy_width_N\": " << sum.peak_fy_width << ",\n"
-      << "  \"mean_fy_penetration_width_N\": " << sum.mean_fy_width << "\n"
-      << "}\n";
+    nlohmann::ordered_json o;
+    o["scene"] = info.scene_path;
+    o["scene_hash"] = info.scene_hash;
+    o["command_line"] = info.command;
+    o["overrides"] = info.overrides;
+    o["run_failed"] = sum.failed;
+    o["error"] = sum.error;
+    o["particle_count"] = sum.particles;
+    o["particle_count_start"] = start_count;
+    o["particles_removed"] = sum.removed;
+    o["designed_slope_deg"] = number(scene.pile.slope_deg);
+    o["realized_slope_deg"] = number(p.pile.slope_deg);
+    o["packing_fraction"] = number(p.pile.packing_fraction);
+    o["pile_settled"] = p.pile.settled;
+    o["pile_settle_s"] = number(p.pile.settle_seconds);
+    o["toe_x_m"] = number(p.plan.toe_x);
+    o["bucket_bottom_length_L_m"] = number(L);
+    o["bucket_area_m2"] = number(model.bucket.area());
+    o["bucket_width_m"] = number(model.bucket.width);
+    o["slice_thickness_m"] = number(model.slice_thickness);
+    o["D_m"] = number(p.plan.depth);
+    o["D_over_L"] = number(p.plan.depth / L);
+    o["lift_length_m"] = number(lift_length(p.plan.depth, p.plan.alpha, p.plan.theta));
+    o["penetration_end_s"] = number(t_pen);
+    o["dt_s"] = number(dt);
+    o["critical_dt_s"] = number(lim.critical);
+    o["safe_dt_s"] = number(lim.safe);
+    o["rotational_dt_s"] = number(lim.rotational);
+    o["contact_time_s"] = number(lim.contact_time);
+    o["jammed_start_relaxed"] = p.relax.relaxed;
+    o["relax_initial_overlap_ratio"] = number(p.relax.initial_overlap);
+    o["relax_final_overlap_ratio"] = number(p.relax.final_overlap);
+    o["steps"] = sum.steps;
+    o["sim_time_s"] = number(sum.sim_time);
+    o["wall_time_s"] = number(sum.wall_time);
+    o["real_time_factor"] = number(sum.real_time_factor);
+    o["us_per_step"] = number(sum.steps ? 1e6 * sum.wall_time / sum.steps : 0);
+    o["neighbour_rebuilds"] = sum.neighbour_rebuilds;
+    o["mean_awake_particles"] = number(sum.mean_awake);
+    o["mean_contacts"] = number(sum.mean_contacts);
+    o["guard_failed"] = sum.guard.failed;
+    o["guard_message"] = sum.guard.message;
+    o["guard_recoveries"] = sum.guard.recoveries;
+    o["guard_bucket_limited_steps"] = sum.guard.bucket_limited;
+    o["dt_warning"] = scene.dt_warning;
+    o["peak_resistive_force_width_N"] = number(sum.peak_resistive_width);
+    o["peak_fx_width_N"] = number(sum.peak_fx_width);
+    o["mean_fx_penetration_width_N"] = number(sum.mean_fx_width);
+    o["peak_fy_width_N"] = number(sum.peak_fy_width);
+    o["mean_fy_penetration_width_N"] = number(sum.mean_fy_width);
+    // Invalid UTF-8 (a path is bytes) is replaced, not thrown on.
+    summary.out() << o.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
   }
   forces.commit();
   parts.commit();

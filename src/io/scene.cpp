@@ -1,13 +1,18 @@
 // YAML scene loading. All checking happens here, before anything is built:
 // a bad scene is rejected whole with the key that is wrong.
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
-#include <fstream>
+#include <cstdlib>
 #include <map>
 #include <sstream>
+#include <unordered_map>
+#include <unordered_set>
 
+#include "loader_dem/safe_file.h"
 #include "loader_dem/scene_file.h"
 
 namespace loader_dem {
@@ -34,10 +39,257 @@ std::string text_of(const YAML::Node& n) {
   return s.size() > 60 ? s.substr(0, 57) + "..." : s;
 }
 
+// A YAML scalar as a number, as yaml-cpp's as<double>() reads it (no
+// leading blanks, trailing blanks allowed, no hex); false if it is none.
+bool parse_double(const std::string& s, double* out) {
+  if (s.empty() || std::isspace((unsigned char)s[0]) || s.find_first_of("xX") != std::string::npos) return false;
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (end == s.c_str()) return false;
+  while (*end && std::isspace((unsigned char)*end)) ++end;
+  if (*end) return false;
+  *out = v;
+  return true;
+}
+
+// Builds a YAML::Node tree from parser events. Unlike YAML::Load it rejects
+// a key given twice in one mapping (yaml-cpp keeps both and the first wins,
+// PyYAML and rosparam take the last: either way one is silently dropped),
+// and it reads `particles.list` rows straight into numbers: a tree node
+// costs hundreds of bytes, and a list of a million discs would not fit.
+class TreeBuilder : public YAML::EventHandler {
+ public:
+  // fast_list: collect particles.list rows into list() instead of the tree.
+  // base: the key this text is the value of (for an override), "" for a file.
+  TreeBuilder(bool fast_list, std::string base) : fast_list_(fast_list), base_(std::move(base)) {}
+
+  YAML::Node root() const { return root_; }
+  bool has_list() const { return list_found_; }
+  std::vector<std::array<double, 6>>& list() { return list_; }
+  // The first bad row of the fast list, thrown only if the list is read.
+  const std::string& list_error_key() const { return list_error_key_; }
+  const std::string& list_error() const { return list_error_; }
+
+  void OnDocumentStart(const YAML::Mark&) override {}
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t anchor) override {
+    if (in_list_) return list_value(nullptr);
+    add(YAML::Node(YAML::NodeType::Null), anchor, "null");
+  }
+  void OnAlias(const YAML::Mark&, YAML::anchor_t anchor) override {
+    if (in_list_) return list_value(nullptr);
+    const auto it = anchors_.find(anchor);
+    if (it == anchors_.end()) throw SceneError(where(), "alias to an unknown anchor");
+    add(it->second, 0, it->second.IsScalar() ? it->second.Scalar() : std::string());
+  }
+  void OnScalar(const YAML::Mark&, const std::string& tag, YAML::anchor_t anchor,
+                const std::string& value) override {
+    if (in_list_) return list_value(&value);
+    YAML::Node n(value);
+    if (!tag.empty()) n.SetTag(tag);
+    add(n, anchor, value);
+  }
+  void OnSequenceStart(const YAML::Mark&, const std::string& tag, YAML::anchor_t anchor,
+                       YAML::EmitterStyle::value) override {
+    if (in_list_) return list_open();
+    if (fast_list_ && anchor == 0 && value_path() == "particles.list") {
+      key_check();
+      in_list_ = true;
+      list_found_ = true;
+      list_depth_ = 1;
+      list_.clear();
+      return;
+    }
+    open(YAML::NodeType::Sequence, tag, anchor);
+  }
+  void OnSequenceEnd() override {
+    if (in_list_) return list_close();
+    close();
+  }
+  void OnMapStart(const YAML::Mark&, const std::string& tag, YAML::anchor_t anchor,
+                  YAML::EmitterStyle::value) override {
+    if (in_list_) {
+      list_open();
+      ++list_depth_;  // a mapping is never a row; its end closes it like a sequence
+      return;
+    }
+    open(YAML::NodeType::Map, tag, anchor);
+  }
+  void OnMapEnd() override {
+    if (in_list_) return list_close();
+    close();
+  }
+
+ private:
+  struct Frame {
+    YAML::Node node;
+    bool is_map = false;
+    bool have_key = false;       // a key was read, its value is next
+    std::string key;             // that key
+    std::string path;            // dotted path of this collection ("" at the root)
+    std::size_t index = 0;       // next sequence index
+    std::unordered_set<std::string> keys;
+    YAML::anchor_t anchor = 0;
+  };
+
+  // Path of the value about to be read.
+  std::string value_path() const {
+    if (stack_.empty()) return base_;
+    const Frame& f = stack_.back();
+    if (f.is_map) return f.have_key ? (f.path.empty() ? f.key : f.path + "." + f.key) : f.path;
+    return f.path + "[" + std::to_string(f.index) + "]";
+  }
+  std::string where() const {
+    const std::string p = value_path();
+    return p.empty() ? "<root>" : p;
+  }
+  // A collection may not be a key: scene keys are names.
+  void key_check() const {
+    if (!stack_.empty() && stack_.back().is_map && !stack_.back().have_key)
+      throw SceneError(stack_.back().path.empty() ? "<root>" : stack_.back().path,
+                       "a key must be a plain name, got a list or mapping");
+  }
+  void open(YAML::NodeType::value type, const std::string& tag, YAML::anchor_t anchor) {
+    key_check();
+    Frame f;
+    f.node = YAML::Node(type);
+    if (!tag.empty()) f.node.SetTag(tag);
+    f.is_map = type == YAML::NodeType::Map;
+    f.path = value_path();
+    f.anchor = anchor;
+    if (anchor) anchors_[anchor] = f.node;
+    stack_.push_back(std::move(f));
+  }
+  void close() {
+    Frame f = std::move(stack_.back());
+    stack_.pop_back();
+    if (f.is_map && f.have_key) throw SceneError(where(), "mapping ends after a key");
+    add(f.node, 0, "");
+  }
+  // A finished node: the root, a sequence item, a key or a key's value.
+  void add(const YAML::Node& n, YAML::anchor_t anchor, const std::string& scalar) {
+    if (anchor) anchors_[anchor] = n;
+    if (stack_.empty()) {
+      root_ = n;
+      return;
+    }
+    Frame& f = stack_.back();
+    if (!f.is_map) {
+      f.node.push_back(n);
+      ++f.index;
+      return;
+    }
+    if (!f.have_key) {
+      if (!n.IsScalar())
+        throw SceneError(f.path.empty() ? "<root>" : f.path, "a key must be a plain name, got '" +
+                                                                  (n.IsNull() ? std::string("null") : scalar) + "'");
+      if (!f.keys.insert(scalar).second)
+        throw SceneError(f.path.empty() ? scalar : f.path + "." + scalar,
+                         "duplicate key (given twice in one mapping)");
+      f.key = scalar;
+      f.have_key = true;
+      return;
+    }
+    f.node.force_insert(f.key, n);
+    f.have_key = false;
+  }
+
+  // --- particles.list rows, straight to numbers
+  void list_bad(const std::string& msg) {
+    if (list_error_.empty()) {
+      list_error_key_ = "particles.list[" + std::to_string(list_.size()) + "]";
+      list_error_ = msg;
+    }
+    row_bad_ = true;
+  }
+  void list_value(const std::string* value) {
+    if (list_depth_ == 1) {  // an item that is not a row
+      list_bad(std::string("expected ") + kRowWhat + ", got '" + (value ? *value : std::string("null")) + "'");
+      list_.push_back({});  // keeps the index of later rows right
+      return;
+    }
+    if (list_depth_ > 2) return;  // inside a nested collection: already bad
+    if (row_text_.size() < 64) row_text_ += (row_n_ ? ", " : "") + (value ? *value : std::string("null"));
+    double v = NAN;
+    if (!(value && parse_double(*value, &v))) row_nonnumber_ = true;
+    if (row_n_ < 6) row_[row_n_] = v;
+    ++row_n_;
+  }
+  void list_open() {
+    ++list_depth_;
+    if (list_depth_ == 2) {
+      row_n_ = 0;
+      row_text_.clear();
+      row_bad_ = row_nonnumber_ = false;
+      row_nested_ = false;
+    } else {
+      row_nested_ = true;
+    }
+  }
+  void list_close() {
+    --list_depth_;
+    if (list_depth_ == 0) {
+      in_list_ = false;
+      add(YAML::Node(YAML::NodeType::Sequence), 0, "");
+      return;
+    }
+    if (list_depth_ != 1) return;
+    const std::string got = "[" + (row_text_.size() > 57 ? row_text_.substr(0, 57) + "..." : row_text_) + "]";
+    if (row_nested_ || row_n_ != 6)
+      list_bad(std::string("expected ") + kRowWhat + ", got '" + got + "'");
+    else if (row_nonnumber_ || !std::all_of(row_.begin(), row_.end(), [](double x) { return std::isfinite(x); }))
+      list_bad(std::string("expected finite numbers: ") + kRowWhat + ", got '" + got + "'");
+    list_.push_back(row_);
+  }
+
+  static constexpr const char* kRowWhat = "[x, y, r, vx, vy, omega]";
+  bool fast_list_;
+  std::string base_;
+  YAML::Node root_;
+  std::vector<Frame> stack_;
+  std::unordered_map<YAML::anchor_t, YAML::Node> anchors_;
+  bool in_list_ = false, list_found_ = false;
+  int list_depth_ = 0;
+  std::vector<std::array<double, 6>> list_;
+  std::array<double, 6> row_{};
+  int row_n_ = 0;
+  bool row_bad_ = false, row_nonnumber_ = false, row_nested_ = false;
+  std::string row_text_, list_error_key_, list_error_;
+};
+
+struct Document {
+  YAML::Node root;
+  bool fast_list = false;  // particles.list came through TreeBuilder's fast path
+  std::vector<std::array<double, 6>> list;
+  std::string list_error_key, list_error;
+};
+
+// One YAML document (the first, as YAML::Load); an empty text is a null root.
+Document parse_yaml(const std::string& text, bool fast_list, const std::string& what,
+                    const std::string& base = "") {
+  std::istringstream in(text);
+  TreeBuilder b(fast_list, base);
+  try {
+    YAML::Parser parser(in);
+    parser.HandleNextDocument(b);
+  } catch (const YAML::Exception& e) {
+    throw SceneError(what, std::string("not valid YAML: ") + e.what());
+  }
+  Document d;
+  d.root = b.root();
+  d.fast_list = b.has_list();
+  d.list = std::move(b.list());
+  d.list_error_key = b.list_error_key();
+  d.list_error = b.list_error();
+  return d;
+}
+
 void check_known(const YAML::Node& node, const std::string& prefix) {
   if (!node.IsMap()) {
-    if (prefix.empty() && node.IsNull()) return;
-    throw SceneError(prefix.empty() ? "<root>" : prefix, "expected a mapping of keys");
+    if (prefix.empty())
+      throw SceneError("<root>", std::string("a scene is a mapping of keys (see config/paper.yaml), got ") +
+                                     (node.IsNull() ? "an empty document" : node.IsSequence() ? "a list" : "a scalar"));
+    throw SceneError(prefix, "expected a mapping of keys");
   }
   for (const auto& kv : node) {
     // YAML allows any node as a key ("? [a, b]: 1"); scene keys are names.
@@ -76,19 +328,27 @@ void set_path(YAML::Node root, const std::string& key, const YAML::Node& value) 
 
 class Reader {
  public:
-  explicit Reader(const YAML::Node& root) : root_(root) {}
+  explicit Reader(const Document& doc) : root_(doc.root), doc_(doc) {}
 
+  // The node at a key, or its default. Walks read-only handles: indexing a
+  // non-const Node inserts, and assigning one overwrites what it refers to.
   YAML::Node get(const SchemaKey& k) const {
     std::stringstream ss(k.key);
-    YAML::Node n = YAML::Clone(root_);
+    YAML::Node n;
+    n.reset(root_);
     for (std::string p; std::getline(ss, p, '.');) {
       if (!n.IsMap()) return YAML::Load(k.fallback);
-      YAML::Node c = n[p];
+      const YAML::Node& cn = n;
+      const YAML::Node c = cn[p];
       if (!c.IsDefined()) return YAML::Load(k.fallback);
-      n = c;
+      n.reset(c);
     }
     return n;
   }
+
+  // particles.list, read straight to numbers by TreeBuilder unless an
+  // override replaced it.
+  const Document& doc() const { return doc_; }
 
   const SchemaKey& schema(const char* key) const {
     const SchemaKey* k = find_key(key);
@@ -101,7 +361,9 @@ class Reader {
     const YAML::Node n = get(k);
     double v = 0;
     std::ostringstream want;
-    want << "expected " << (k.type == KeyType::kInteger ? "an integer" : "a number") << " in ["
+    want << "expected "
+         << (k.type == KeyType::kInteger ? "an integer" : k.type == KeyType::kNumberOrAuto ? "auto or a number" : "a number")
+         << " in ["
          << k.min << ", " << k.max << "]" << (std::string(k.unit) != "-" ? std::string(" ") + k.unit : "");
     bool ok = n.IsScalar();
     if (ok) {
@@ -142,7 +404,8 @@ class Reader {
     const YAML::Node n = get(schema(key));
     if (!n.IsSequence()) throw SceneError(key, std::string("expected a list of ") + what);
     std::vector<std::vector<double>> out;
-    for (size_t r = 0; r < n.size(); ++r) out.push_back(row(key, n[r], width, r, what));
+    size_t r = 0;
+    for (const auto& item : n) out.push_back(row(key, item, width, r++, what));
     if (out.size() < min_rows) {
       std::ostringstream os;
       os << "expected at least " << min_rows << " entries of " << what << ", got " << out.size();
@@ -172,6 +435,7 @@ class Reader {
 
  private:
   YAML::Node root_;
+  const Document& doc_;
 };
 
 void require(bool ok, const char* key, const std::string& msg) {
@@ -214,10 +478,17 @@ Scene build_scene(const Reader& r) {
   p.settle_time = r.number("pile.settle_time");
   p.settle_speed = r.number("pile.settle_speed");
   if (!s.use_pile) {
-    for (const auto& v : r.rows("particles.list", 6, 1, "[x, y, r, vx, vy, omega]")) {
-      require(v[2] > 0, "particles.list", "every radius must be positive");
-      s.particles.push_back({v[0], v[1], v[2], v[3], v[4], v[5]});
+    const Document& d = r.doc();
+    if (d.fast_list) {
+      if (!d.list_error.empty()) throw SceneError(d.list_error_key, d.list_error);
+      require(!d.list.empty(), "particles.list", "expected at least 1 entries of [x, y, r, vx, vy, omega], got 0");
+      s.particles = d.list;
+    } else {
+      for (const auto& v : r.rows("particles.list", 6, 1, "[x, y, r, vx, vy, omega]"))
+        s.particles.push_back({v[0], v[1], v[2], v[3], v[4], v[5]});
     }
+    for (std::size_t i = 0; i < s.particles.size(); ++i)
+      require(s.particles[i][2] > 0, "particles.list", "every radius must be positive (entry " + std::to_string(i) + ")");
   }
 
   const YAML::Node walls = r.get(r.schema("walls"));
@@ -282,13 +553,57 @@ Scene build_scene(const Reader& r) {
   sl.bucket_margin = r.number("sleep.bucket_margin");
   sl.wake_force = r.number("sleep.wake_force");
 
-  s.model.slice_thickness = m.mass_model == MassModel::kSphere ? p.diameter : m.thickness;
+  // The slice the 2D run stands for: a disc layer for spheres, the disc
+  // thickness for discs; a listed pile's layer is its mean diameter.
+  const YAML::Node st_node = r.get(r.schema("material.slice_thickness"));
+  if (st_node.IsScalar() && st_node.Scalar() == "auto") {
+    if (m.mass_model == MassModel::kDisc) {
+      s.model.slice_thickness = m.thickness;
+    } else if (s.use_pile) {
+      s.model.slice_thickness = p.diameter;
+    } else {
+      double sum = 0;
+      for (const auto& q : s.particles) sum += 2.0 * q[2];
+      s.model.slice_thickness = sum / double(s.particles.size());
+    }
+  } else {
+    s.model.slice_thickness = r.number("material.slice_thickness");
+  }
+
+  // Discs outside the domain are removed on the first step: a pile or a
+  // list that starts there cannot mean anything.
+  if (s.use_pile) {
+    const double back = pile_back_x(p), top = p.floor_y + pile_height(p);
+    auto outside = [&](const char* key, const char* what, double v, double lo, double hi) {
+      if (!(v > lo && v < hi)) {
+        std::ostringstream os;
+        os << what << " " << v << " m lies outside the domain (" << lo << ", " << hi
+           << ") m: its discs would be removed on the first step";
+        throw SceneError(key, os.str());
+      }
+    };
+    outside("pile.toe_x", "the pile's toe at x =", p.toe_x, d.x_min, d.x_max);
+    outside("pile.toe_x", "the pile's back wall at x =", back, d.x_min, d.x_max);
+    outside("pile.floor_y", "the floor at y =", p.floor_y, d.y_min, d.y_max);
+    outside("pile.floor_y", "the pile's top at y =", top, d.y_min, d.y_max);
+  } else {
+    for (std::size_t i = 0; i < s.particles.size(); ++i) {
+      const auto& q = s.particles[i];
+      if (q[0] < d.x_min || q[0] > d.x_max || q[1] < d.y_min || q[1] > d.y_max) {
+        std::ostringstream os;
+        os << "disc at (" << q[0] << ", " << q[1] << ") m lies outside the domain [" << d.x_min << ", "
+           << d.x_max << "] x [" << d.y_min << ", " << d.y_max << "] m: it would be removed on the first step";
+        throw SceneError("particles.list[" + std::to_string(i) + "]", os.str());
+      }
+    }
+  }
 
   GuardParams& g = s.guard;
   g.policy = r.choice("guard.policy") == "stop" ? GuardPolicy::kStop : GuardPolicy::kRecover;
   g.max_overlap_ratio = r.number("guard.max_overlap_ratio");
   g.max_bucket_speed = r.number("guard.max_bucket_speed");
   g.max_bucket_rate = r.number("guard.max_bucket_rate");
+  s.max_removed_fraction = r.number("guard.max_removed_fraction");
   s.allow_unsafe_dt = r.boolean("time.allow_unsafe_dt");
   // The lightest disc sets the critical time step.
   double r_min = 0.5 * p.diameter * (p.packing == Packing::kHex ? 1.0 - p.size_spread : 1.0 - 0.5 * p.size_spread);
@@ -309,7 +624,8 @@ Scene build_scene(const Reader& r) {
   return s;
 }
 
-Scene load_checked(YAML::Node root, const std::vector<std::string>& overrides) {
+Scene load_checked(Document& doc, const std::vector<std::string>& overrides) {
+  YAML::Node root = doc.root;
   check_known(root, "");
   for (const std::string& o : overrides) {
     const auto eq = o.find('=');
@@ -317,42 +633,36 @@ Scene load_checked(YAML::Node root, const std::vector<std::string>& overrides) {
       throw SceneError(o, "override must be key=value");
     const std::string key = o.substr(0, eq);
     if (!find_key(key)) throw SceneError(key, "unknown key in override");
-    YAML::Node value;
-    try {
-      value = YAML::Load(o.substr(eq + 1));
-    } catch (const YAML::Exception& e) {
-      throw SceneError(key, std::string("override value is not valid YAML: ") + e.what());
-    }
-    set_path(root, key, value);
+    const Document value = parse_yaml(o.substr(eq + 1), false, key, key);
+    if (key == "particles.list") doc.fast_list = false;  // the override's list, from the tree
+    set_path(root, key, value.root);
   }
-  return build_scene(Reader(root));
+  return build_scene(Reader(doc));
 }
 
 }  // namespace
 
 Scene load_scene_text(const std::string& yaml, const std::vector<std::string>& overrides) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml);
-  } catch (const YAML::Exception& e) {
-    throw SceneError("<file>", std::string("not valid YAML: ") + e.what());
-  }
-  if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
   // Every check below throws SceneError itself; this only keeps a yaml-cpp
   // exception from a structure nobody foresaw inside the documented contract.
   try {
-    return load_checked(root, overrides);
+    Document doc = parse_yaml(yaml, true, "<file>");
+    return load_checked(doc, overrides);
   } catch (const YAML::Exception& e) {
     throw SceneError("<file>", std::string("unexpected YAML structure: ") + e.what());
   }
 }
 
+std::string read_scene_file(const std::string& path) {
+  try {
+    return read_regular_file(path, kMaxSceneBytes);
+  } catch (const FileError& e) {
+    throw FileError(e.kind(), std::string("scene file: ") + e.what());
+  }
+}
+
 Scene load_scene_file(const std::string& path, const std::vector<std::string>& overrides) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot read scene file '" + path + "'");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return load_scene_text(ss.str(), overrides);
+  return load_scene_text(read_scene_file(path), overrides);
 }
 
 }  // namespace loader_dem

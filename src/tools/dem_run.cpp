@@ -1,28 +1,153 @@
-// dem_run SCENE.yaml --out DIR [--set key=value ...]
+// dem_run SCENE.yaml --out DIR [--set key=value ...] [--max-steps N] [--force]
 // Runs a scene offline (no ROS master) and writes forces.csv, particles.csv
-// and summary.json. Exit status: 0 ok, 2 bad input, 1 run failure.
+// and summary.json. Exit status: 0 ok, 2 bad input (scene, overrides, --out,
+// a run over the step budget; nothing is built), 1 run failure.
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <iostream>
+#include <sstream>
 #include <string>
 #include <vector>
 
+#include "loader_dem/guard.h"
 #include "loader_dem/run_output.h"
+#include "loader_dem/safe_file.h"
 #include "loader_dem/scene_file.h"
 
 namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr double kDefaultMaxSteps = 1e8;
+constexpr int kWarmupSteps = 300;
+
 void usage() {
-  std::cerr << "usage: dem_run SCENE.yaml --out DIR [--set key=value]...\n"
-               "  Keys and defaults: config/paper.yaml\n";
+  std::cerr << "usage: dem_run SCENE.yaml --out DIR [--set key=value]... [--max-steps N] [--force]\n"
+               "  Keys and defaults: config/paper.yaml\n"
+               "  --max-steps N  refuse runs of more than N time steps (settling included), default 1e8\n"
+               "  --force        run even above --max-steps\n"
+               "  Exit status: 0 ok, 2 bad input (nothing is built), 1 the run failed\n";
 }
+
+std::string duration_text(double s) {
+  if (!std::isfinite(s)) return "?";
+  char buf[64];
+  if (s < 120) std::snprintf(buf, sizeof buf, "%.1f s", s);
+  else if (s < 7200) std::snprintf(buf, sizeof buf, "%.1f min", s / 60);
+  else if (s < 172800) std::snprintf(buf, sizeof buf, "%.1f h", s / 3600);
+  else std::snprintf(buf, sizeof buf, "%.1f days", s / 86400);
+  return buf;
+}
+
+// Steps a run and its settling take at most, from the scene alone.
+struct StepCount {
+  double run = 0, settle = 0;
+  double total() const { return run + settle; }
+};
+
+StepCount planned_steps(const loader_dem::Scene& scene, double run_duration) {
+  StepCount c;
+  c.run = std::ceil(run_duration / scene.model.dt);
+  if (scene.use_pile) c.settle = std::ceil(scene.pile.settle_time / scene.model.dt);
+  return c;
+}
+
+bool over_budget(const StepCount& c, double max_steps, bool force, const char* when) {
+  if (!(c.total() > max_steps)) return false;
+  std::ostringstream os;
+  os.precision(3);
+  os << "dem_run: " << when << " the run takes " << c.run << " steps";
+  if (c.settle > 0) os << " plus up to " << c.settle << " settling the pile";
+  os << ", more than --max-steps " << max_steps;
+  if (force) {
+    std::cerr << os.str() << "; running anyway (--force)\n";
+    return false;
+  }
+  std::cerr << os.str() << " (time.duration, time.dt, the motion's speeds and waypoints set it); "
+            << "pass --force to run it anyway, or raise --max-steps\n";
+  return true;
+}
+
+// Progress on stderr: a bar redrawn on a terminal, a line every few seconds
+// otherwise.
+class Progress {
+ public:
+  explicit Progress(double sim_end)
+      : sim_end_(sim_end), tty_(isatty(STDERR_FILENO)), start_(Clock::now()), last_(start_) {}
+  void operator()(double t, int64_t steps) {
+    if ((steps & 255) != 0) return;
+    const auto now = Clock::now();
+    const double since = std::chrono::duration<double>(now - last_).count();
+    if (since < (tty_ ? 0.25 : 5.0)) return;
+    last_ = now;
+    const double wall = std::chrono::duration<double>(now - start_).count();
+    const double frac = sim_end_ > 0 ? std::min(1.0, t / sim_end_) : 1.0;
+    const double eta = frac > 0 ? wall * (1 - frac) / frac : NAN;
+    char buf[160];
+    if (tty_) {
+      const int width = 30, fill = int(frac * width);
+      std::string bar(fill, '#');
+      bar.resize(width, '-');
+      std::snprintf(buf, sizeof buf, "\r[%s] %5.1f %%  t %.3f / %.3f s  ETA %s   ", bar.c_str(), 100 * frac, t,
+                    sim_end_, duration_text(eta).c_str());
+      std::cerr << buf << std::flush;
+      drawn_ = true;
+    } else {
+      std::snprintf(buf, sizeof buf, "dem_run: %.1f %%  t %.3f / %.3f s  %lld steps  ETA %s\n", 100 * frac, t,
+                    sim_end_, (long long)steps, duration_text(eta).c_str());
+      std::cerr << buf << std::flush;
+    }
+  }
+  void finish() {
+    if (drawn_) std::cerr << "\n";
+    drawn_ = false;
+  }
+
+ private:
+  double sim_end_;
+  bool tty_;
+  Clock::time_point start_, last_;
+  bool drawn_ = false;
+};
+
+// Wall time per step from a short run on a copy of the prepared state [s].
+double warmup_per_step(const loader_dem::Scene& scene, const loader_dem::PreparedScene& prepared) {
+  loader_dem::State copy = prepared.state;
+  loader_dem::GuardedStepper stepper(prepared.model, scene.guard);
+  const double t_end = copy.time + kWarmupSteps * prepared.model.dt;
+  const auto t0 = Clock::now();
+  stepper.advance(copy, t_end, prepared.trajectory);
+  const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+  const int64_t steps = copy.step - prepared.state.step;
+  return steps > 0 ? wall / double(steps) : NAN;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string scene_path, out_dir;
   std::vector<std::string> sets;
+  double max_steps = kDefaultMaxSteps;
+  bool force = false;
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     if ((a == "--out" || a == "--set") && k + 1 < argc) {
       (a == "--out" ? out_dir : (sets.emplace_back(), sets.back())) = argv[++k];
+    } else if (a == "--max-steps" && k + 1 < argc) {
+      const std::string v = argv[++k];
+      char* end = nullptr;
+      max_steps = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end || !std::isfinite(max_steps) || max_steps < 1) {
+        std::cerr << "dem_run: --max-steps: expected a number of steps >= 1, got '" << v << "'\n";
+        return 2;
+      }
+    } else if (a == "--force") {
+      force = true;
     } else if (a == "-h" || a == "--help") {
       usage();
       return 0;
@@ -38,28 +163,63 @@ int main(int argc, char** argv) {
     usage();
     return 2;
   }
+  // From here a SIGINT / SIGTERM / SIGHUP removes the outputs' temporaries.
+  loader_dem::remove_temporaries_on_signals();
+
   loader_dem::Scene scene;
+  loader_dem::RunInfo info;
   try {
-    scene = loader_dem::load_scene_file(scene_path, sets);
+    const std::string bytes = loader_dem::read_scene_file(scene_path);
+    info.scene_hash = loader_dem::fnv1a64_text(bytes);
+    scene = loader_dem::load_scene_text(bytes, sets);
+  } catch (const std::exception& e) {
+    std::cerr << "dem_run: " << scene_path << ": " << e.what() << "\n";
+    return 2;
+  }
+  info.scene_path = scene_path;
+  info.command.assign(argv, argv + argc);
+  info.overrides = sets;
+  if (!scene.dt_warning.empty()) std::cerr << "dem_run: warning: " << scene.dt_warning << "\n";
+
+  // The step budget, as far as the scene tells it before anything is built.
+  const StepCount planned = planned_steps(scene, loader_dem::planned_duration(scene));
+  if (over_budget(planned, max_steps, force, "before building:")) return 2;
+
+  try {
+    loader_dem::prepare_output_dir(out_dir);
   } catch (const std::exception& e) {
     std::cerr << "dem_run: " << e.what() << "\n";
     return 2;
   }
-  if (!scene.dt_warning.empty()) std::cerr << "dem_run: warning: " << scene.dt_warning << "\n";
+
   try {
+    if (scene.use_pile) {
+      std::cerr << "dem_run: building a pile of " << scene.pile.count << " discs and settling it (up to "
+                << scene.pile.settle_time << " s simulated, " << planned.settle << " steps)...\n";
+    } else {
+      std::cerr << "dem_run: placing " << scene.particles.size() << " listed discs...\n";
+    }
     loader_dem::PreparedScene prepared = loader_dem::prepare_scene(scene);
-    std::cerr << "dem_run: " << prepared.state.size() << " particles, slope "
-              << prepared.pile.slope_deg << " deg, D " << prepared.plan.depth << " m, "
-              << prepared.duration << " s to simulate\n";
-    const auto s = loader_dem::run_scene(scene, prepared, out_dir, scene_path);
+    std::cerr << "dem_run: " << prepared.state.size() << " particles, slope " << prepared.pile.slope_deg
+              << " deg, D " << prepared.plan.depth << " m, " << prepared.duration << " s to simulate\n";
+    const StepCount exact{std::ceil(prepared.duration / prepared.model.dt), 0};
+    if (over_budget(exact, max_steps, force, "after settling:")) return 2;
+    const double per_step = warmup_per_step(scene, prepared);
+    std::cerr << "dem_run: " << exact.run << " steps of " << prepared.model.dt << " s; about "
+              << duration_text(per_step * exact.run) << " of wall time (from " << kWarmupSteps
+              << " warm-up steps; the cost per step grows as the bucket fills)\n";
+    Progress progress(prepared.duration);
+    info.progress = [&](double t, int64_t n) { progress(t, n); };
+    const auto s = loader_dem::run_scene(scene, prepared, out_dir, info);
+    progress.finish();
     std::cout << "particles " << s.particles << "  steps " << s.steps << "  wall " << s.wall_time
               << " s  real-time factor " << s.real_time_factor << "\n"
               << "peak resistive force " << s.peak_resistive_width << " N  mean fx (penetration) "
               << s.mean_fx_width << " N  (force on the bucket, scaled to its width)\n"
               << "wrote " << out_dir << "/{forces.csv,particles.csv,summary.json}\n";
     if (s.guard.recoveries) std::cerr << "dem_run: guard recovered " << s.guard.recoveries << " time(s)\n";
-    if (s.guard.failed) {
-      std::cerr << "dem_run: " << s.guard.message << "\n";
+    if (s.failed) {
+      std::cerr << "dem_run: " << s.error << "\n";
       return 1;
     }
   } catch (const std::invalid_argument& e) {

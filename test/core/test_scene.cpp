@@ -91,7 +91,7 @@ TEST(Scene, PaperYamlValuesAreTheSchemaDefaults) {
   const YAML::Node root = YAML::LoadFile(kPaper);
   for (const SchemaKey& k : scene_schema()) {
     if (k.type != KeyType::kNumber && k.type != KeyType::kInteger && k.type != KeyType::kBool &&
-        k.type != KeyType::kChoice)
+        k.type != KeyType::kChoice && k.type != KeyType::kNumberOrAuto)
       continue;
     const std::string key = k.key;
     const auto dot = key.find('.');
@@ -100,7 +100,7 @@ TEST(Scene, PaperYamlValuesAreTheSchemaDefaults) {
     const YAML::Node fb = YAML::Load(k.fallback);
     if (k.type == KeyType::kBool) {
       EXPECT_EQ(n.as<bool>(), fb.as<bool>()) << key;
-    } else if (k.type == KeyType::kChoice) {
+    } else if (k.type == KeyType::kChoice || (k.type == KeyType::kNumberOrAuto && fb.Scalar() == "auto")) {
       EXPECT_EQ(n.as<std::string>(), fb.as<std::string>()) << key;
     } else {
       const double a = n.as<double>(), b = fb.as<double>();
