@@ -105,6 +105,10 @@ add_executable(step_probe bench/step_probe.cpp)
 target_link_libraries(step_probe loader_dem_io)
 target_compile_definitions(step_probe PRIVATE LOADER_DEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 set_target_properties(step_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${LOADER_DEM_BIN_DIR})
+# Scene-file parse time and peak memory against the length of particles.list.
+add_executable(parse_bench bench/parse_bench.cpp)
+target_link_libraries(parse_bench loader_dem_io)
+set_target_properties(parse_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${LOADER_DEM_BIN_DIR})
 if(BUILD_TESTING)
   # Keeps the benchmark code working; tiny sizes, nothing timed is asserted.
   add_test(NAME bench.smoke COMMAND dem_bench --smoke --out ${CMAKE_BINARY_DIR}/bench_smoke)

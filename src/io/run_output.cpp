@@ -63,7 +63,7 @@ bool ends_with(const std::string& s, const std::string& p) {
 }  // namespace
 
 std::string fnv1a64_text(const std::string& bytes) {
-  uint64_t h = 1469598103934665603ull;
+  uint64_t h = 14695981039346656037ull;
   for (unsigned char c : bytes) {
     h ^= c;
     h *= 1099511628211ull;

@@ -110,7 +110,7 @@ class TreeBuilder : public YAML::EventHandler {
                   YAML::EmitterStyle::value) override {
     if (in_list_) {
       list_open();
-      ++list_depth_;  // a mapping is never a row; its end closes it like a sequence
+      row_nested_ = true;  // a mapping is never a row, nor a number in one
       return;
     }
     open(YAML::NodeType::Map, tag, anchor);
@@ -209,7 +209,10 @@ class TreeBuilder : public YAML::EventHandler {
       return;
     }
     if (list_depth_ > 2) return;  // inside a nested collection: already bad
-    if (row_text_.size() < 64) row_text_ += (row_n_ ? ", " : "") + (value ? *value : std::string("null"));
+    if (row_n_ < int(row_vals_.size())) {
+      if (value) row_vals_[row_n_] = *value;  // reuses the string's capacity: no allocation per number
+      else row_vals_[row_n_] = "null";
+    }
     double v = NAN;
     if (!(value && parse_double(*value, &v))) row_nonnumber_ = true;
     if (row_n_ < 6) row_[row_n_] = v;
@@ -219,7 +222,6 @@ class TreeBuilder : public YAML::EventHandler {
     ++list_depth_;
     if (list_depth_ == 2) {
       row_n_ = 0;
-      row_text_.clear();
       row_bad_ = row_nonnumber_ = false;
       row_nested_ = false;
     } else {
@@ -234,12 +236,20 @@ class TreeBuilder : public YAML::EventHandler {
       return;
     }
     if (list_depth_ != 1) return;
-    const std::string got = "[" + (row_text_.size() > 57 ? row_text_.substr(0, 57) + "..." : row_text_) + "]";
     if (row_nested_ || row_n_ != 6)
-      list_bad(std::string("expected ") + kRowWhat + ", got '" + got + "'");
+      list_bad(std::string("expected ") + kRowWhat + ", got '" + row_text() + "'");
     else if (row_nonnumber_ || !std::all_of(row_.begin(), row_.end(), [](double x) { return std::isfinite(x); }))
-      list_bad(std::string("expected finite numbers: ") + kRowWhat + ", got '" + got + "'");
+      list_bad(std::string("expected finite numbers: ") + kRowWhat + ", got '" + row_text() + "'");
     list_.push_back(row_);
+  }
+
+  // The row as it was written, for a message.
+  std::string row_text() const {
+    std::string t;
+    for (int c = 0; c < std::min<int>(row_n_, int(row_vals_.size())); ++c) t += (c ? ", " : "") + row_vals_[c];
+    if (row_nested_ || row_n_ > int(row_vals_.size())) t += ", ...";
+    if (t.size() > 57) t = t.substr(0, 57) + "...";
+    return "[" + t + "]";
   }
 
   static constexpr const char* kRowWhat = "[x, y, r, vx, vy, omega]";
@@ -254,7 +264,8 @@ class TreeBuilder : public YAML::EventHandler {
   std::array<double, 6> row_{};
   int row_n_ = 0;
   bool row_bad_ = false, row_nonnumber_ = false, row_nested_ = false;
-  std::string row_text_, list_error_key_, list_error_;
+  std::array<std::string, 7> row_vals_;
+  std::string list_error_key_, list_error_;
 };
 
 struct Document {

@@ -52,15 +52,15 @@ struct StepCount {
 
 StepCount planned_steps(const loader_dem::Scene& scene, double run_duration) {
   StepCount c;
-  c.run = std::ceil(run_duration / scene.model.dt);
-  if (scene.use_pile) c.settle = std::ceil(scene.pile.settle_time / scene.model.dt);
+  c.run = std::round(run_duration / scene.model.dt);
+  if (scene.use_pile) c.settle = std::round(scene.pile.settle_time / scene.model.dt);
   return c;
 }
 
 bool over_budget(const StepCount& c, double max_steps, bool force, const char* when) {
   if (!(c.total() > max_steps)) return false;
   std::ostringstream os;
-  os.precision(3);
+  os.precision(15);
   os << "dem_run: " << when << " the run takes " << c.run << " steps";
   if (c.settle > 0) os << " plus up to " << c.settle << " settling the pile";
   os << ", more than --max-steps " << max_steps;
@@ -195,17 +195,17 @@ int main(int argc, char** argv) {
   try {
     if (scene.use_pile) {
       std::cerr << "dem_run: building a pile of " << scene.pile.count << " discs and settling it (up to "
-                << scene.pile.settle_time << " s simulated, " << planned.settle << " steps)...\n";
+                << scene.pile.settle_time << " s simulated, " << (long long)planned.settle << " steps)...\n";
     } else {
       std::cerr << "dem_run: placing " << scene.particles.size() << " listed discs...\n";
     }
     loader_dem::PreparedScene prepared = loader_dem::prepare_scene(scene);
     std::cerr << "dem_run: " << prepared.state.size() << " particles, slope " << prepared.pile.slope_deg
               << " deg, D " << prepared.plan.depth << " m, " << prepared.duration << " s to simulate\n";
-    const StepCount exact{std::ceil(prepared.duration / prepared.model.dt), 0};
+    const StepCount exact{std::round(prepared.duration / prepared.model.dt), 0};
     if (over_budget(exact, max_steps, force, "after settling:")) return 2;
     const double per_step = warmup_per_step(scene, prepared);
-    std::cerr << "dem_run: " << exact.run << " steps of " << prepared.model.dt << " s; about "
+    std::cerr << "dem_run: " << (long long)exact.run << " steps of " << prepared.model.dt << " s; about "
               << duration_text(per_step * exact.run) << " of wall time (from " << kWarmupSteps
               << " warm-up steps; the cost per step grows as the bucket fills)\n";
     Progress progress(prepared.duration);

@@ -168,6 +168,27 @@ TEST(Timestep, SummaryReportsCriticalAndSafeDt) {
 
 // ------------------------------------------------------------ blow-ups
 
+// A rollback starts a fresh scratch; the stepper's rebuild count goes on
+// across it (every scratch rebuilds at its first step, so each rollback adds
+// at least one rebuild to the count the last scratch holds).
+TEST(Guard, RebuildsCountedAcrossRollbacks) {
+  Model m = floor_model();
+  m.dt = 3.0 * timestep_limits(m, kR).critical;
+  State s = lattice(m, 10, 6);
+  GuardedStepper g(m);
+  g.advance(s, 0.03, [&](double) { return s.bucket; }, [](const StepRecord&) {});
+  ASSERT_GT(g.status().recoveries, 0);
+  EXPECT_GE(g.rebuilds(), g.scratch().rebuilds + g.status().recoveries);
+  // Without rollbacks the two counts agree.
+  Model calm = floor_model();
+  State c = lattice(calm, 10, 6);
+  GuardedStepper h(calm);
+  h.advance(c, 0.01, [&](double) { return c.bucket; }, [](const StepRecord&) {});
+  ASSERT_EQ(h.status().recoveries, 0);
+  EXPECT_EQ(h.rebuilds(), h.scratch().rebuilds);
+  EXPECT_GT(h.rebuilds(), 0);
+}
+
 // A stack stepped at 3x its critical dt (allow_unsafe_dt): the guard rolls
 // back, halves dt, and the caller only ever sees sane states.
 TEST(Guard, RecoversFromAnUnstableStep) {

@@ -2,7 +2,12 @@
 // every schema key, and bad input is rejected with the key that is wrong -
 // by the loader and by the dem_run binary, which then writes nothing.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -187,6 +192,111 @@ TEST(Scene, OverridesApplyAndAreChecked) {
   expect_rejected(paper_text(), "nosuch.key", {"nosuch.key=1"});
   expect_rejected(paper_text(), "material.k_n", {"material.k_n"});  // no '='
   expect_rejected(paper_text(), "pile.count", {"pile.count=1000000000"});
+}
+
+// A key given twice in one mapping is an error naming it, at every level,
+// block or flow style, and inside an override's value.
+TEST(Scene, DuplicateKeysRejected) {
+  expect_rejected("pile: {count: 60, count: 70}\n", "pile.count");
+  expect_rejected("pile:\n  count: 60\n  diameter: 0.012\n  count: 70\n", "pile.count");
+  expect_rejected("gravity: 9.81\ngravity: 1.0\n", "gravity");
+  expect_rejected("pile:\n  count: 60\npile:\n  count: 70\n", "pile");
+  expect_rejected("material: {k_n: 5.0e5, \"k_n\": 5.0e5}\n", "material.k_n");  // quoting is the same key
+  expect_rejected("walls: [[[0, 0], [1, 0]]]\nbucket: {width: 0.2, enabled: true, width: 0.3}\n", "bucket.width");
+  expect_rejected(paper_text(), "material.k_n.a", {"material.k_n={a: 1, a: 2}"});
+  // Every key once is fine, and the same name in two mappings is two keys.
+  EXPECT_EQ(load_scene_text("pile: {count: 60}\nmaterial: {density: 2500}\n").pile.count, 60);
+}
+
+// The root is a mapping: an empty text, a null, a list or a scalar is not a
+// scene (it used to run the paper's defaults).
+TEST(Scene, RootMustBeAMapping) {
+  for (const char* text : {"", "# only a comment\n", "~\n", "null\n", "- a\n- b\n", "42\n", "auto\n"})
+    expect_rejected(text, "<root>");
+  EXPECT_EQ(load_scene_text("{}\n").pile.count, 374);  // an empty mapping: every default
+}
+
+// particles.list read straight to numbers: the same discs, the same errors
+// (key and index) as the tree reader gives an override's list.
+TEST(Scene, ListRowsAsTheTreeReadsThem) {
+  const std::string head = "particles:\n  source: list\n  list: ";
+  const std::string rows = "[[0.0, 0.006, 0.006, 0, 0, 0], [\"0.02\", +0.006, 6e-3, 0.5, -0.5, 1]]";
+  const Scene a = load_scene_text(head + rows + "\n");
+  const Scene b = load_scene_text(head + "[]\n", {"particles.list=" + rows});
+  ASSERT_EQ(a.particles.size(), 2u);
+  EXPECT_EQ(a.particles, b.particles);
+  EXPECT_EQ(a.particles[1][0], 0.02);
+  EXPECT_EQ(a.particles[1][5], 1.0);
+  // Block style is read the same.
+  const Scene c = load_scene_text("particles:\n  source: list\n  list:\n    - [0.0, 0.006, 0.006, 0, 0, 0]\n"
+                                  "    -\n      - 0.02\n      - 0.006\n      - 0.006\n      - 0.5\n      - -0.5\n"
+                                  "      - 1\n");
+  EXPECT_EQ(c.particles, a.particles);
+  for (const char* bad : {"[[0, 0.01, 0.006, 0, 0, 0], [0, 0.01, 0.006]]", "[[0, 0.01, 0.006, 0, 0, 0], 5]",
+                          "[[0, 0.01, 0.006, 0, 0, 0], [0, .inf, 0.006, 0, 0, 0]]",
+                          "[[0, 0.01, 0.006, 0, 0, 0], [0, 0x10, 0.006, 0, 0, 0]]",
+                          "[[0, 0.01, 0.006, 0, 0, 0], [0, ~, 0.006, 0, 0, 0]]",
+                          "[[0, 0.01, 0.006, 0, 0, 0], [0, [1], 0.006, 0, 0, 0]]",
+                          "[[0, 0.01, 0.006, 0, 0, 0], {x: 0}]",
+                          "[[0, 0.01, 0.006, 0, 0, 0], [0, 1e400, 0.006, 0, 0, 0]]",
+                          "[[0, 0.01, 0.006, 0, 0, 0], [0, 0.01, 0.006, 0, 0, 0, 7]]"}) {
+    expect_rejected(head + bad + "\n", "particles.list[1]");
+    expect_rejected(head + "[]\n", "particles.list[1]", {std::string("particles.list=") + bad});
+  }
+  // A bad list under source: pile is never read, as before.
+  EXPECT_EQ(load_scene_text("particles:\n  list: [[1, 2]]\n").pile.count, 374);
+}
+
+// Parsing is linear in the rows of particles.list and holds about a row's
+// numbers per row: 2e4 rows in well under a second here (the tree reader
+// cloned the whole tree per key: ~4 s at 2e4 rows and ~7 KB per row), and
+// 8x the rows costs well under 8x squared.
+TEST(Scene, ListParseIsLinear) {
+  auto text = [](int n) {
+    std::ostringstream os;
+    os << "particles:\n  source: list\n  list: [";
+    for (int i = 0; i < n; ++i)
+      os << (i ? ", " : "") << "[" << 0.013 * (i % 100) << ", " << 0.006 + 0.013 * (i / 100) << ", 0.006, 0, 0, 0]";
+    os << "]\ndomain:\n  y_max: 1000\n";
+    return os.str();
+  };
+  auto seconds = [&](const std::string& t, std::size_t want) {
+    double best = 1e9;
+    for (int k = 0; k < 2; ++k) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const Scene s = load_scene_text(t);
+      best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      EXPECT_EQ(s.particles.size(), want);
+    }
+    return best;
+  };
+  const double t_small = seconds(text(5000), 5000), t_big = seconds(text(40000), 40000);
+  std::printf("parse: 5000 rows %.3f s, 40000 rows %.3f s (x%.1f)\n", t_small, t_big, t_big / t_small);
+  EXPECT_LT(t_big, 4.0);            // 2e4 rows took ~4 s before; linear gives ~0.4 s at 4e4 here
+  EXPECT_LT(t_big / t_small, 24.0);  // linear: 8; quadratic: 64
+  // Memory per row, in a child process so its peak is its own.
+  int fd[2];
+  ASSERT_EQ(pipe(fd), 0);
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string t = text(100000);
+    rusage before{}, after{};
+    getrusage(RUSAGE_SELF, &before);
+    const Scene s = load_scene_text(t);
+    getrusage(RUSAGE_SELF, &after);
+    const double per_row = (after.ru_maxrss - before.ru_maxrss) * 1024.0 / double(s.particles.size());
+    if (write(fd[1], &per_row, sizeof per_row) != sizeof per_row) _exit(1);
+    _exit(0);
+  }
+  close(fd[1]);
+  double per_row = -1;
+  ASSERT_EQ(read(fd[0], &per_row, sizeof per_row), ssize_t(sizeof per_row));
+  close(fd[0]);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  std::printf("parse: %.0f bytes of peak memory per row at 1e5 rows\n", per_row);
+  EXPECT_LT(per_row, 1000.0);  // 6 doubles are 48 bytes; a yaml-cpp tree of the row ~7 KB
 }
 
 TEST(Scene, MissingFileIsNotASceneError) {

@@ -1,0 +1,464 @@
+// dem_run and its outputs (run_output.h) against hostile input: what it
+// reads (scene paths that are not scene files), where it writes (--out that
+// cannot be used, planted links), how it ends (signals, failed runs, runs
+// that cannot mean anything, runs too long to start) and what it writes
+// (summary.json is JSON, says where it came from).
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "loader_dem/run_output.h"
+#include "loader_dem/scene_file.h"
+
+namespace loader_dem {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+const std::string kPaper = std::string(LOADER_DEM_SOURCE_DIR) + "/config/paper.yaml";
+
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+struct Result {
+  int status = -1;    // exit status, or -signal
+  std::string err;    // stderr
+  double seconds = 0; // wall time
+};
+
+// Two listed discs resting on the auto floor, no bucket: a run of `duration` s.
+std::string tiny_scene(double duration = 0.01) {
+  std::ostringstream os;
+  os << "particles:\n  source: list\n"
+        "  list: [[0.0, 0.006, 0.006, 0, 0, 0], [0.02, 0.006, 0.006, 0, 0, 0]]\n"
+        "bucket:\n  enabled: false\nmotion:\n  plan: none\n"
+        "time:\n  duration: "
+     << duration << "\n";
+  return os.str();
+}
+
+class DemRunOut : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    char tmpl[] = "/tmp/loader_dem_run_XXXXXX";
+    ASSERT_NE(mkdtemp(tmpl), nullptr);
+    dir_ = tmpl;
+  }
+  void TearDown() override {
+    std::error_code ec;
+    fs::permissions(dir_, fs::perms::owner_all, fs::perm_options::add, ec);
+    fs::remove_all(dir_, ec);
+  }
+  fs::path write(const std::string& name, const std::string& text) {
+    const fs::path p = dir_ / name;
+    std::ofstream(p) << text;
+    return p;
+  }
+  // Runs dem_run with `args` (already quoted), stdout discarded; a hang is
+  // cut at 60 s (timeout's status 124).
+  Result run(const std::string& args) {
+    const fs::path err = dir_ / "stderr.txt";
+    const std::string cmd = "timeout 60 " + quote(LOADER_DEM_DEM_RUN) + " " + args + " > /dev/null 2> " +
+                            quote(err.string()) + " < /dev/null";
+    const auto t0 = Clock::now();
+    const int raw = std::system(cmd.c_str());
+    Result r;
+    r.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    r.err = read_text(err);
+    return r;
+  }
+  Result run(const fs::path& scene, const fs::path& out, const std::string& extra = "") {
+    return run(quote(scene.string()) + " --out " + quote(out.string()) + " " + extra);
+  }
+  static bool has_outputs(const fs::path& out) {
+    for (const char* n : kRunOutputs)
+      if (fs::exists(fs::symlink_status(out / n))) return true;
+    return false;
+  }
+  static std::vector<std::string> temporaries(const fs::path& out) {
+    std::vector<std::string> t;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(out, ec)) {
+      const std::string f = e.path().filename().string();
+      if (f.size() > 8 && f.compare(f.size() - 8, 8, ".partial") == 0) t.push_back(f);
+    }
+    return t;
+  }
+  fs::path dir_;
+};
+
+// ------------------------------------------------------- scene paths
+
+// Anything but a regular file holding a mapping: exit 2 with a message, no
+// outputs, never a default scene run in its place, never a hang.
+TEST_F(DemRunOut, SceneMustBeARegularFileWithAMapping) {
+  fs::create_directory(dir_ / "a_dir");
+  const fs::path fifo = dir_ / "fifo.yaml";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  fs::create_symlink(kPaper, dir_ / "link.yaml");
+  const struct {
+    fs::path path;
+    std::string says;
+  } cases[] = {
+      {dir_ / "a_dir", "not a regular file"},
+      {write("empty.yaml", ""), "mapping"},
+      {write("comment.yaml", "# nothing here\n"), "mapping"},
+      {write("null.yaml", "~\n"), "mapping"},
+      {write("list.yaml", "- material\n- pile\n"), "mapping"},
+      {write("scalar.yaml", "42\n"), "mapping"},
+      {fifo, "not a regular file"},
+      {"/dev/zero", "not a regular file"},
+      {dir_ / "link.yaml", "symbolic link"},
+      {dir_ / "missing.yaml", "does not exist"},
+  };
+  int n = 0;
+  for (const auto& c : cases) {
+    const fs::path out = dir_ / ("out" + std::to_string(n++));
+    const Result r = run(c.path, out);
+    EXPECT_EQ(r.status, 2) << c.path << ": " << r.err;
+    EXPECT_NE(r.err.find(c.says), std::string::npos) << c.path << ": " << r.err;
+    EXPECT_EQ(r.err.find("particles, slope"), std::string::npos) << c.path << " ran a scene: " << r.err;
+    EXPECT_FALSE(has_outputs(out)) << c.path;
+    EXPECT_LT(r.seconds, 30) << c.path;
+  }
+}
+
+// ------------------------------------------------------- --out
+
+// An --out that cannot take the outputs is refused before a pile is built.
+TEST_F(DemRunOut, UnusableOutIsRefusedFirst) {
+  const fs::path scene = write("tiny.yaml", tiny_scene());
+  const fs::path file = write("a_file", "keep\n");
+  std::vector<std::string> outs = {file.string(), "/dev/null", "/proc/loader_dem_out", (file / "sub").string()};
+  for (const std::string& out : outs) {
+    const Result r = run(scene, out);
+    EXPECT_EQ(r.status, 2) << out << ": " << r.err;
+    EXPECT_NE(r.err.find("--out"), std::string::npos) << out << ": " << r.err;
+    EXPECT_EQ(r.err.find("placing"), std::string::npos) << out << ": built before checking: " << r.err;
+  }
+  EXPECT_EQ(read_text(file), "keep\n");
+  // A folder without write permission (root ignores the mode bits).
+  if (geteuid() != 0) {
+    const fs::path ro = dir_ / "ro";
+    fs::create_directory(ro);
+    fs::permissions(ro, fs::perms::owner_read | fs::perms::owner_exec);
+    const Result r = run(scene, ro);
+    EXPECT_EQ(r.status, 2) << r.err;
+    EXPECT_FALSE(has_outputs(ro));
+  }
+  // A missing folder is created, nested too.
+  const Result ok = run(scene, dir_ / "new" / "nested");
+  EXPECT_EQ(ok.status, 0) << ok.err;
+  EXPECT_TRUE(fs::is_regular_file(dir_ / "new" / "nested" / "summary.json"));
+}
+
+// A link planted at an output's name is neither followed nor replaced, nor
+// is a directory or a FIFO there; nothing outside --out is written.
+TEST_F(DemRunOut, PlantedLinksAndSpecialFilesAreNotWrittenThrough) {
+  const fs::path scene = write("tiny.yaml", tiny_scene());
+  const fs::path victim = write("victim.txt", "precious\n");
+  for (const char* name : kRunOutputs) {
+    const fs::path out = dir_ / (std::string("out_link_") + name);
+    fs::create_directory(out);
+    fs::create_symlink(victim, out / name);
+    const Result r = run(scene, out);
+    EXPECT_EQ(r.status, 2) << name << ": " << r.err;
+    EXPECT_NE(r.err.find("symbolic link"), std::string::npos) << r.err;
+    EXPECT_EQ(read_text(victim), "precious\n") << name;
+    EXPECT_TRUE(fs::is_symlink(out / name));
+    EXPECT_TRUE(temporaries(out).empty());
+  }
+  const fs::path out_dir = dir_ / "out_dir";
+  fs::create_directories(out_dir / "forces.csv");
+  Result r = run(scene, out_dir);
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_TRUE(fs::is_directory(out_dir / "forces.csv"));
+  const fs::path out_fifo = dir_ / "out_fifo";
+  fs::create_directory(out_fifo);
+  ASSERT_EQ(mkfifo((out_fifo / "particles.csv").c_str(), 0600), 0);
+  r = run(scene, out_fifo);
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_LT(r.seconds, 30);
+}
+
+// ------------------------------------------------------- debris
+
+// A new run in a folder first removes the previous run's outputs (and the
+// temporaries of a run killed outright), so a run that then fails or is
+// interrupted leaves no old file to be taken for its own.
+TEST_F(DemRunOut, PreviousOutputsRemovedWhenARunStarts) {
+  const fs::path out = dir_ / "out";
+  fs::create_directory(out);
+  for (const char* n : kRunOutputs) std::ofstream(out / n) << "OLD\n";
+  std::ofstream(out / ".forces.csv.abc123.partial") << "debris\n";
+  std::ofstream(out / "summary.json.partial") << "debris\n";
+  std::ofstream(out / "notes.txt") << "mine\n";
+  // Fails during the run: discs with no floor under them fall out of the domain.
+  const fs::path scene = write("falls.yaml",
+                               "particles:\n  source: list\n"
+                               "  list: [[0.0, 0.006, 0.006, 0, 0, 0], [0.02, 0.006, 0.006, 0, 0, 0]]\n"
+                               "walls: []\nbucket:\n  enabled: false\nmotion:\n  plan: none\n"
+                               "domain:\n  y_min: -0.05\ntime:\n  duration: 1.0\n");
+  const Result r = run(scene, out);
+  EXPECT_EQ(r.status, 1) << r.err;
+  for (const char* n : kRunOutputs) EXPECT_NE(read_text(out / n), "OLD\n") << n << " is the old run's";
+  EXPECT_TRUE(temporaries(out).empty());
+  EXPECT_EQ(read_text(out / "notes.txt"), "mine\n");
+}
+
+// SIGINT / SIGTERM / SIGHUP during a run: the process ends with the signal,
+// no temporary is left, and the previous run's outputs are already gone.
+TEST_F(DemRunOut, SignalsLeaveNoDebris) {
+  // Long enough to be caught mid-run: 2000 discs on a grid, no bucket, 100 s.
+  std::ostringstream scene;
+  scene << "particles:\n  source: list\n  list: [";
+  for (int i = 0; i < 2000; ++i)
+    scene << (i ? ", " : "") << "[" << -0.4 + 0.013 * (i % 50) << ", " << 0.006 + 0.013 * (i / 50) << ", 0.006, 0, 0, 0]";
+  scene << "]\nbucket:\n  enabled: false\nmotion:\n  plan: none\nsleep:\n  enabled: false\n"
+           "time:\n  duration: 100\n";
+  const fs::path scene_path = write("long.yaml", scene.str());
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    const fs::path out = dir_ / ("out_sig" + std::to_string(sig));
+    fs::create_directory(out);
+    for (const char* n : kRunOutputs) std::ofstream(out / n) << "OLD\n";
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      const std::string o = out.string(), s = scene_path.string();
+      freopen("/dev/null", "w", stderr);
+      execl(LOADER_DEM_DEM_RUN, LOADER_DEM_DEM_RUN, s.c_str(), "--out", o.c_str(), "--force", (char*)nullptr);
+      _exit(127);
+    }
+    // Wait until the run writes (its temporaries exist), then interrupt it.
+    const auto t0 = Clock::now();
+    while (temporaries(out).size() < 3 && Clock::now() - t0 < std::chrono::seconds(30))
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    ASSERT_EQ(temporaries(out).size(), 3u) << "signal " << sig;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    kill(pid, sig);
+    int status = 0;
+    ASSERT_EQ(waitpid(pid, &status, 0), pid);
+    EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == sig) << "signal " << sig << " status " << status;
+    EXPECT_TRUE(temporaries(out).empty()) << "signal " << sig << ": " << temporaries(out).front();
+    EXPECT_FALSE(has_outputs(out)) << "signal " << sig;
+  }
+}
+
+// ------------------------------------------------------- summary.json
+
+// summary.json is JSON whatever the scene path holds, and says which bytes,
+// command line and overrides made it.
+TEST_F(DemRunOut, SummaryIsJsonAndRecordsItsOrigin) {
+  const std::string text = tiny_scene();
+  const fs::path scene = write("we\"ird\\name\t.yaml", text);
+  const fs::path out = dir_ / "out";
+  const Result r = run(scene, out, "--set output.particle_rate=10 --set 'material.eta_n=8.0'");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(read_text(out / "summary.json"));
+  EXPECT_EQ(j.at("scene").get<std::string>(), scene.string());
+  EXPECT_EQ(j.at("scene_hash").get<std::string>(), fnv1a64_text(text));
+  const std::vector<std::string> argv = j.at("command_line").get<std::vector<std::string>>();
+  const std::vector<std::string> want = {LOADER_DEM_DEM_RUN, scene.string(), "--out", out.string(), "--set",
+                                         "output.particle_rate=10", "--set", "material.eta_n=8.0"};
+  EXPECT_EQ(argv, want);
+  EXPECT_EQ(j.at("overrides").get<std::vector<std::string>>(),
+            (std::vector<std::string>{"output.particle_rate=10", "material.eta_n=8.0"}));
+  EXPECT_FALSE(j.at("run_failed").get<bool>());
+  EXPECT_EQ(j.at("particle_count").get<int>(), 2);
+  // The hash is of the bytes: one more byte, another hash.
+  EXPECT_NE(fnv1a64_text(text + " "), fnv1a64_text(text));
+  EXPECT_EQ(fnv1a64_text(""), "fnv1a64:cbf29ce484222325");  // the FNV-1a 64 offset basis
+}
+
+// Values that are not finite are written as null, never as inf or nan.
+TEST_F(DemRunOut, NonFiniteValuesAreNull) {
+  // No friction anywhere: no sticking spring, so no rotational dt limit (inf).
+  const fs::path scene = write("frictionless.yaml", tiny_scene() +
+                                                        "material:\n  friction_particle: 0\n  friction_bucket: 0\n"
+                                                        "  friction_wall: 0\n");
+  const fs::path out = dir_ / "out";
+  const Result r = run(scene, out);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string text = read_text(out / "summary.json");
+  const nlohmann::json j = nlohmann::json::parse(text);
+  EXPECT_EQ(text.find("inf"), std::string::npos) << text;
+  EXPECT_EQ(text.find("nan"), std::string::npos) << text;
+  for (const auto& kv : j.items())
+    if (kv.value().is_number_float()) EXPECT_TRUE(std::isfinite(kv.value().get<double>())) << kv.key();
+  EXPECT_TRUE(j.at("rotational_dt_s").is_null() || j.at("rotational_dt_s").is_number()) << text;
+}
+
+// Whatever reaches the writer non-finite (a pile report gone wrong, a
+// measure that divided by zero) is null in summary.json, and the file parses.
+TEST_F(DemRunOut, WriterTurnsNonFiniteIntoNull) {
+  Scene scene = load_scene_text(tiny_scene());
+  PreparedScene p = prepare_scene(scene);
+  p.pile.slope_deg = NAN;
+  p.pile.packing_fraction = INFINITY;
+  p.relax.initial_overlap = -INFINITY;
+  p.plan.toe_x = NAN;
+  const fs::path out = dir_ / "out";
+  fs::create_directory(out);
+  RunInfo info;
+  info.scene_path = "quo\"te\\back\nline";
+  run_scene(scene, p, out.string(), info);
+  const std::string text = read_text(out / "summary.json");
+  nlohmann::json j;
+  ASSERT_NO_THROW(j = nlohmann::json::parse(text)) << text;
+  EXPECT_TRUE(j.at("realized_slope_deg").is_null());
+  EXPECT_TRUE(j.at("packing_fraction").is_null());
+  EXPECT_TRUE(j.at("relax_initial_overlap_ratio").is_null());
+  EXPECT_TRUE(j.at("toe_x_m").is_null());
+  EXPECT_EQ(j.at("scene").get<std::string>(), info.scene_path);
+  EXPECT_TRUE(j.at("particle_count").is_number_integer());
+}
+
+// ------------------------------------------------------- meaningless runs
+
+// A pile outside the domain, or a domain that cannot hold it: exit 2 before
+// a step; a pile with no floor under it: exit 2 once settling carried it out.
+TEST_F(DemRunOut, PileOutsideTheDomainIsBadInput) {
+  const struct {
+    std::string set, says;
+  } cases[] = {
+      {"--set pile.toe_x=1000", "pile.toe_x"},
+      {"--set domain.x_max=1e-9", "pile.toe_x"},
+      {"--set pile.floor_y=-5", "pile.floor_y"},
+      {"--set domain.y_max=0.01", "pile.floor_y"},
+      {"--set 'walls=[[[0.5, 0], [0.5, 1]]]' --set pile.count=30", "outside the domain"},
+  };
+  int n = 0;
+  for (const auto& c : cases) {
+    const fs::path out = dir_ / ("out" + std::to_string(n++));
+    const Result r = run(kPaper, out, c.set);
+    EXPECT_EQ(r.status, 2) << c.set << ": " << r.err;
+    EXPECT_NE(r.err.find(c.says), std::string::npos) << c.set << ": " << r.err;
+    EXPECT_FALSE(has_outputs(out)) << c.set;
+  }
+  const fs::path list = write("outside.yaml", "particles:\n  source: list\n"
+                                              "  list: [[0.0, 0.006, 0.006, 0, 0, 0], [9.0, 0.006, 0.006, 0, 0, 0]]\n");
+  const Result r = run(list, dir_ / "out_list");
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("particles.list[1]"), std::string::npos) << r.err;
+}
+
+// A run that loses more than guard.max_removed_fraction of its discs fails
+// (exit 1) and its summary says so; below the fraction it is a run.
+TEST_F(DemRunOut, LosingTheDiscsIsARunFailure) {
+  // Four discs; a floor under the first only: three of four fall out.
+  const std::string text =
+      "particles:\n  source: list\n"
+      "  list: [[0.0, 0.006, 0.006, 0, 0, 0], [0.2, 0.006, 0.006, 0, 0, 0], [0.4, 0.006, 0.006, 0, 0, 0],"
+      " [0.6, 0.006, 0.006, 0, 0, 0]]\n"
+      "walls: [[[-0.05, 0], [0.05, 0]]]\nbucket:\n  enabled: false\nmotion:\n  plan: none\n"
+      "domain:\n  y_min: -0.05\ntime:\n  duration: 1.0\n";
+  const fs::path scene = write("three_fall.yaml", text);
+  const fs::path out = dir_ / "out";
+  Result r = run(scene, out);
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find("max_removed_fraction"), std::string::npos) << r.err;
+  nlohmann::json j = nlohmann::json::parse(read_text(out / "summary.json"));
+  EXPECT_TRUE(j.at("run_failed").get<bool>());
+  EXPECT_NE(j.at("error").get<std::string>().find("left the domain"), std::string::npos);
+  // Drag holds a falling disc near 0.22 m/s: out of the domain after ~0.3 s.
+  EXPECT_LT(j.at("sim_time_s").get<double>(), 0.9);  // stopped when it happened
+  // Allowed to lose 90 %: the run goes to its end.
+  r = run(scene, out, "--set guard.max_removed_fraction=0.9");
+  EXPECT_EQ(r.status, 0) << r.err;
+  j = nlohmann::json::parse(read_text(out / "summary.json"));
+  EXPECT_FALSE(j.at("run_failed").get<bool>());
+  EXPECT_EQ(j.at("particles_removed").get<int>(), 3);
+  // Losing all of them fails whatever the fraction.
+  const fs::path none = write("all_fall.yaml", "particles:\n  source: list\n"
+                                               "  list: [[0.0, 0.006, 0.006, 0, 0, 0]]\n"
+                                               "walls: []\nbucket:\n  enabled: false\nmotion:\n  plan: none\n"
+                                               "domain:\n  y_min: -0.05\ntime:\n  duration: 1.0\n");
+  r = run(none, out, "--set guard.max_removed_fraction=1");
+  EXPECT_EQ(r.status, 1) << r.err;
+}
+
+// ------------------------------------------------------- long runs
+
+// A run above the step budget is refused at once (exit 2) unless --force;
+// the cost is printed before a run starts.
+TEST_F(DemRunOut, LongRunsAreRefusedUnlessForced) {
+  const struct {
+    std::string set;
+  } cases[] = {
+      {"--set time.duration=1e6"},
+      {"--set motion.plan=waypoints --set 'motion.waypoints=[[0, -0.1, 0.05, 0], [1e5, 0.1, 0.05, 0]]'"},
+      {"--set time.dt=auto --set material.k_n=1e12 --set material.k_s=1e12"},
+  };
+  for (const auto& c : cases) {
+    const fs::path out = dir_ / "out";
+    const Result r = run(kPaper, out, c.set);
+    EXPECT_EQ(r.status, 2) << c.set << ": " << r.err;
+    EXPECT_NE(r.err.find("--max-steps"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("--force"), std::string::npos) << r.err;
+    EXPECT_LT(r.seconds, 10) << c.set;
+    EXPECT_FALSE(has_outputs(out));
+  }
+  // A small budget: 0.05 s at 1e-5 s is 5000 steps.
+  const fs::path scene = write("tiny.yaml", tiny_scene(0.05));
+  Result r = run(scene, dir_ / "small", "--max-steps 1000");
+  EXPECT_EQ(r.status, 2) << r.err;
+  r = run(scene, dir_ / "small", "--max-steps 1000 --force");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("5000 steps"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("of wall time"), std::string::npos) << r.err;  // the estimate
+  for (const char* bad : {"--max-steps 0", "--max-steps lots", "--max-steps nan"}) {
+    r = run(scene, dir_ / "small", bad);
+    EXPECT_EQ(r.status, 2) << bad;
+  }
+}
+
+// ------------------------------------------------------- slice thickness
+
+// The width scale divides by the slice the run stands for: a listed pile's
+// mean diameter (not pile.diameter), or the value given.
+TEST_F(DemRunOut, SliceThicknessOfAListIsItsMeanDiameter) {
+  const fs::path scene = write("list20.yaml",
+                               "particles:\n  source: list\n"
+                               "  list: [[0.0, 0.01, 0.01, 0, 0, 0], [0.03, 0.01, 0.01, 0, 0, 0]]\n"
+                               "bucket:\n  enabled: false\nmotion:\n  plan: none\ntime:\n  duration: 0.01\n");
+  const fs::path out = dir_ / "out";
+  Result r = run(scene, out);
+  ASSERT_EQ(r.status, 0) << r.err;
+  nlohmann::json j = nlohmann::json::parse(read_text(out / "summary.json"));
+  EXPECT_NEAR(j.at("slice_thickness_m").get<double>(), 0.02, 1e-12);
+  r = run(scene, out, "--set material.slice_thickness=0.05");
+  ASSERT_EQ(r.status, 0) << r.err;
+  j = nlohmann::json::parse(read_text(out / "summary.json"));
+  EXPECT_NEAR(j.at("slice_thickness_m").get<double>(), 0.05, 1e-12);
+  r = run(scene, out, "--set material.slice_thickness=thick");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("material.slice_thickness"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace loader_dem
