@@ -56,7 +56,7 @@ bucket:
                             #   rim end; the first segment is the bottom plate, its length is L; its
                             #   heel end sits 5 mm up, so the plate is a thin wedge that lifts what it cuts
   width: 0.2                # real bucket width W [m], default 0.2: F_W = F_slice * W / t,
-                            #   t = d for mass_model sphere, thickness for disc
+                            #   t = material.slice_thickness
 motion:
   plan: scoop               # scoop | waypoints | none, default scoop: penetrate then lift
   penetration_speed: 0.05   # horizontal penetration speed [m/s], default 0.05 (paper)

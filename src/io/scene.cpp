@@ -92,7 +92,7 @@ class TreeBuilder : public YAML::EventHandler {
   void OnSequenceStart(const YAML::Mark&, const std::string& tag, YAML::anchor_t anchor,
                        YAML::EmitterStyle::value) override {
     if (in_list_) return list_open();
-    if (fast_list_ && anchor == 0 && value_path() == "particles.list") {
+    if (fast_list_ && anchor == 0 && at_particles_list()) {
       key_check();
       in_list_ = true;
       list_found_ = true;
@@ -132,6 +132,11 @@ class TreeBuilder : public YAML::EventHandler {
     YAML::anchor_t anchor = 0;
   };
 
+  // The value about to be read is the root's particles: list.
+  bool at_particles_list() const {
+    return base_.empty() && stack_.size() == 2 && stack_[0].is_map && stack_[0].have_key &&
+           stack_[0].key == "particles" && stack_[1].is_map && stack_[1].have_key && stack_[1].key == "list";
+  }
   // Path of the value about to be read.
   std::string value_path() const {
     if (stack_.empty()) return base_;
@@ -308,6 +313,9 @@ void check_known(const YAML::Node& node, const std::string& prefix) {
       throw SceneError(prefix.empty() ? "<root>" : prefix, "a key must be a plain name, got '" + text_of(kv.first) + "'");
     const std::string name = kv.first.Scalar();
     const std::string path = prefix.empty() ? name : prefix + "." + name;
+    // "pile.count" as one key would pass for the schema's path but never be read.
+    if (name.find('.') != std::string::npos || name.empty())
+      throw SceneError(path, "unknown key (see config/paper.yaml for the schema)");
     if (find_key(path)) continue;
     if (is_section(path)) {
       check_known(kv.second, path);

@@ -119,11 +119,13 @@ class Progress {
 double warmup_per_step(const loader_dem::Scene& scene, const loader_dem::PreparedScene& prepared) {
   loader_dem::State copy = prepared.state;
   loader_dem::GuardedStepper stepper(prepared.model, scene.guard);
-  const double t_end = copy.time + kWarmupSteps * prepared.model.dt;
+  // The first steps build the neighbour lists and grow the buffers: untimed.
+  stepper.advance(copy, copy.time + kWarmupSteps / 3 * prepared.model.dt, prepared.trajectory);
+  const int64_t step0 = copy.step;
   const auto t0 = Clock::now();
-  stepper.advance(copy, t_end, prepared.trajectory);
+  stepper.advance(copy, copy.time + kWarmupSteps * prepared.model.dt, prepared.trajectory);
   const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
-  const int64_t steps = copy.step - prepared.state.step;
+  const int64_t steps = copy.step - step0;
   return steps > 0 ? wall / double(steps) : NAN;
 }
 
@@ -207,7 +209,7 @@ int main(int argc, char** argv) {
     const double per_step = warmup_per_step(scene, prepared);
     std::cerr << "dem_run: " << (long long)exact.run << " steps of " << prepared.model.dt << " s; about "
               << duration_text(per_step * exact.run) << " of wall time (from " << kWarmupSteps
-              << " warm-up steps; the cost per step grows as the bucket fills)\n";
+              << " timed warm-up steps at the start: rough, as discs fall asleep and the bucket fills)\n";
     Progress progress(prepared.duration);
     info.progress = [&](double t, int64_t n) { progress(t, n); };
     const auto s = loader_dem::run_scene(scene, prepared, out_dir, info);

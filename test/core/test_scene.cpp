@@ -175,6 +175,10 @@ TEST(Scene, UnknownKeysRejected) {
   expect_rejected("material:\n  stiffness: 1\n", "material.stiffness");
   expect_rejected("stiffness: 1\n", "stiffness");
   expect_rejected(paper_text() + "extra_section:\n  a: 1\n", "extra_section");
+  // A dotted name is not a path: it would be accepted and never read.
+  expect_rejected("pile.count: 60\n", "pile.count");
+  expect_rejected("particles:\n  source: list\n\"particles.list\": [[0, 0.01, 0.006, 0, 0, 0]]\n", "particles.list");
+  expect_rejected("material:\n  \"\": 1\n", "material.");
 }
 
 TEST(Scene, OverridesApplyAndAreChecked) {
