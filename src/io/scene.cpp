@@ -331,18 +331,29 @@ void set_path(YAML::Node root, const std::string& key, const YAML::Node& value) 
   std::stringstream ss(key);
   for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
   if (parts.empty()) throw SceneError(key, "empty key in override");
-  std::vector<YAML::Node> chain{root};
+  // Entries are replaced, never assigned through: assigning to a Node
+  // overwrites the node itself, which an alias (k_s: *k) may share.
+  auto replace = [](YAML::Node map, const std::string& name, const YAML::Node& v) {
+    map.remove(name);
+    map.force_insert(name, v);
+  };
+  YAML::Node at;
+  at.reset(root);
   for (size_t k = 0; k + 1 < parts.size(); ++k) {
-    YAML::Node next = chain.back()[parts[k]];
-    if (!next.IsDefined() || next.IsNull()) {
-      chain.back()[parts[k]] = YAML::Node(YAML::NodeType::Map);
-      next = chain.back()[parts[k]];
-    } else if (!next.IsMap()) {
+    const YAML::Node& cat = at;
+    const YAML::Node found = cat[parts[k]];  // invalid (not just undefined) when missing
+    YAML::Node next;
+    if (!found.IsDefined() || found.IsNull()) {
+      next.reset(YAML::Node(YAML::NodeType::Map));
+      replace(at, parts[k], next);
+    } else if (!found.IsMap()) {
       throw SceneError(key, "override goes inside a non-mapping value");
+    } else {
+      next.reset(found);
     }
-    chain.push_back(next);
+    at.reset(next);
   }
-  chain.back()[parts.back()] = value;
+  replace(at, parts.back(), value);
 }
 
 class Reader {

@@ -196,6 +196,10 @@ TEST(Scene, OverridesApplyAndAreChecked) {
   expect_rejected(paper_text(), "nosuch.key", {"nosuch.key=1"});
   expect_rejected(paper_text(), "material.k_n", {"material.k_n"});  // no '='
   expect_rejected(paper_text(), "pile.count", {"pile.count=1000000000"});
+  // An override of one key leaves a key that aliases the same value alone.
+  const Scene aliased = load_scene_text("material: {k_n: &k 5.0e5, k_s: *k}\n", {"material.k_n=1e6", "time.dt=5e-6"});
+  EXPECT_EQ(aliased.model.material.k_n, 1e6);
+  EXPECT_EQ(aliased.model.material.k_s, 5.0e5);
 }
 
 // A key given twice in one mapping is an error naming it, at every level,
