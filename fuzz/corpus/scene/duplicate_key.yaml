@@ -1,0 +1,1 @@
+pile: {count: 60, count: 70}
