@@ -1,4 +1,4 @@
-// dem_run SCENE.yaml --out DIR [--set key=value ...] [--max-steps N] [--force]
+// dem_run SCENE.yaml --out DIR [--set key=value ...] [--max-steps N] [--force] [--progress-every S]
 // Runs a scene offline (no ROS master) and writes forces.csv, particles.csv
 // and summary.json. Exit status: 0 ok, 2 bad input (scene, overrides, --out,
 // a run over the step budget; nothing is built), 1 run failure.
@@ -28,9 +28,11 @@ constexpr int kWarmupSteps = 300;
 
 void usage() {
   std::cerr << "usage: dem_run SCENE.yaml --out DIR [--set key=value]... [--max-steps N] [--force]\n"
+               "               [--progress-every S]\n"
                "  Keys and defaults: config/paper.yaml\n"
                "  --max-steps N  refuse runs of more than N time steps (settling included), default 1e8\n"
                "  --force        run even above --max-steps\n"
+               "  --progress-every S  seconds between progress lines when stderr is not a terminal, default 5\n"
                "  Exit status: 0 ok, 2 bad input (nothing is built), 1 the run failed\n";
 }
 
@@ -77,13 +79,13 @@ bool over_budget(const StepCount& c, double max_steps, bool force, const char* w
 // otherwise.
 class Progress {
  public:
-  explicit Progress(double sim_end)
-      : sim_end_(sim_end), tty_(isatty(STDERR_FILENO)), start_(Clock::now()), last_(start_) {}
+  Progress(double sim_end, double every)
+      : sim_end_(sim_end), every_(every), tty_(isatty(STDERR_FILENO)), start_(Clock::now()), last_(start_) {}
   void operator()(double t, int64_t steps) {
     if ((steps & 255) != 0) return;
     const auto now = Clock::now();
     const double since = std::chrono::duration<double>(now - last_).count();
-    if (since < (tty_ ? 0.25 : 5.0)) return;
+    if (since < (tty_ ? 0.25 : every_)) return;
     last_ = now;
     const double wall = std::chrono::duration<double>(now - start_).count();
     const double frac = sim_end_ > 0 ? std::min(1.0, t / sim_end_) : 1.0;
@@ -109,7 +111,7 @@ class Progress {
   }
 
  private:
-  double sim_end_;
+  double sim_end_, every_;
   bool tty_;
   Clock::time_point start_, last_;
   bool drawn_ = false;
@@ -135,6 +137,7 @@ int main(int argc, char** argv) {
   std::string scene_path, out_dir;
   std::vector<std::string> sets;
   double max_steps = kDefaultMaxSteps;
+  double progress_every = 5.0;
   bool force = false;
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
@@ -146,6 +149,14 @@ int main(int argc, char** argv) {
       max_steps = std::strtod(v.c_str(), &end);
       if (v.empty() || *end || !std::isfinite(max_steps) || max_steps < 1) {
         std::cerr << "dem_run: --max-steps: expected a number of steps >= 1, got '" << v << "'\n";
+        return 2;
+      }
+    } else if (a == "--progress-every" && k + 1 < argc) {
+      const std::string v = argv[++k];
+      char* end = nullptr;
+      progress_every = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end || !std::isfinite(progress_every) || progress_every < 0) {
+        std::cerr << "dem_run: --progress-every: expected seconds >= 0, got '" << v << "'\n";
         return 2;
       }
     } else if (a == "--force") {
@@ -210,7 +221,7 @@ int main(int argc, char** argv) {
     std::cerr << "dem_run: " << (long long)exact.run << " steps of " << prepared.model.dt << " s; about "
               << duration_text(per_step * exact.run) << " of wall time (from " << kWarmupSteps
               << " timed warm-up steps at the start: rough, as discs fall asleep and the bucket fills)\n";
-    Progress progress(prepared.duration);
+    Progress progress(prepared.duration, progress_every);
     info.progress = [&](double t, int64_t n) { progress(t, n); };
     const auto s = loader_dem::run_scene(scene, prepared, out_dir, info);
     progress.finish();

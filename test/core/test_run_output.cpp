@@ -431,7 +431,13 @@ TEST_F(DemRunOut, LongRunsAreRefusedUnlessForced) {
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.err.find("5000 steps"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("of wall time"), std::string::npos) << r.err;  // the estimate
-  for (const char* bad : {"--max-steps 0", "--max-steps lots", "--max-steps nan"}) {
+  // Not a terminal: plain progress lines with the ETA, at the interval asked for.
+  r = run(scene, dir_ / "small", "--progress-every 0");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("dem_run: "), std::string::npos);
+  EXPECT_NE(r.err.find("ETA"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("\r"), std::string::npos) << "a terminal bar on a file";
+  for (const char* bad : {"--max-steps 0", "--max-steps lots", "--max-steps nan", "--progress-every -1"}) {
     r = run(scene, dir_ / "small", bad);
     EXPECT_EQ(r.status, 2) << bad;
   }
