@@ -134,6 +134,7 @@ class TreeBuilder : public YAML::EventHandler {
 
   // The value about to be read is the root's particles: list.
   bool at_particles_list() const {
+    if (base_ == "particles.list") return stack_.empty();  // an override's value
     return base_.empty() && stack_.size() == 2 && stack_[0].is_map && stack_[0].have_key &&
            stack_[0].key == "particles" && stack_[1].is_map && stack_[1].have_key && stack_[1].key == "list";
   }
@@ -156,6 +157,7 @@ class TreeBuilder : public YAML::EventHandler {
   }
   void open(YAML::NodeType::value type, const std::string& tag, YAML::anchor_t anchor) {
     key_check();
+    count_node();
     Frame f;
     f.node = YAML::Node(type);
     if (!tag.empty()) f.node.SetTag(tag);
@@ -173,6 +175,7 @@ class TreeBuilder : public YAML::EventHandler {
   }
   // A finished node: the root, a sequence item, a key or a key's value.
   void add(const YAML::Node& n, YAML::anchor_t anchor, const std::string& scalar) {
+    if (n.IsScalar() || n.IsNull()) count_node();
     if (anchor) anchors_[anchor] = n;
     if (stack_.empty()) {
       root_ = n;
@@ -197,6 +200,14 @@ class TreeBuilder : public YAML::EventHandler {
     }
     f.node.force_insert(f.key, n);
     f.have_key = false;
+  }
+
+  // A tree node costs hundreds of bytes: a scene is small, except for
+  // particles.list, which does not go into the tree.
+  void count_node() {
+    if (++nodes_ > kMaxTreeNodes)
+      throw SceneError(where(), "more than " + std::to_string(kMaxTreeNodes) +
+                                    " YAML values outside particles.list; a scene is not that large");
   }
 
   // --- particles.list rows, straight to numbers
@@ -258,6 +269,8 @@ class TreeBuilder : public YAML::EventHandler {
   }
 
   static constexpr const char* kRowWhat = "[x, y, r, vx, vy, omega]";
+  static constexpr std::size_t kMaxTreeNodes = 500000;
+  std::size_t nodes_ = 0;
   bool fast_list_;
   std::string base_;
   YAML::Node root_;
@@ -663,8 +676,13 @@ Scene load_checked(Document& doc, const std::vector<std::string>& overrides) {
       throw SceneError(o, "override must be key=value");
     const std::string key = o.substr(0, eq);
     if (!find_key(key)) throw SceneError(key, "unknown key in override");
-    const Document value = parse_yaml(o.substr(eq + 1), false, key, key);
-    if (key == "particles.list") doc.fast_list = false;  // the override's list, from the tree
+    Document value = parse_yaml(o.substr(eq + 1), key == "particles.list", key, key);
+    if (key == "particles.list") {  // the override's list replaces the file's
+      doc.fast_list = value.fast_list;
+      doc.list = std::move(value.list);
+      doc.list_error_key = value.list_error_key;
+      doc.list_error = value.list_error;
+    }
     set_path(root, key, value.root);
   }
   return build_scene(Reader(doc));

@@ -224,8 +224,8 @@ TEST(Scene, RootMustBeAMapping) {
   EXPECT_EQ(load_scene_text("{}\n").pile.count, 374);  // an empty mapping: every default
 }
 
-// particles.list read straight to numbers: the same discs, the same errors
-// (key and index) as the tree reader gives an override's list.
+// particles.list read straight to numbers, from the file or an override: the
+// numbers yaml-cpp reads, and each bad row named by its index.
 TEST(Scene, ListRowsAsTheTreeReadsThem) {
   const std::string head = "particles:\n  source: list\n  list: ";
   const std::string rows = "[[0.0, 0.006, 0.006, 0, 0, 0], [\"0.02\", +0.006, 6e-3, 0.5, -0.5, 1]]";
@@ -251,14 +251,29 @@ TEST(Scene, ListRowsAsTheTreeReadsThem) {
     expect_rejected(head + bad + "\n", "particles.list[1]");
     expect_rejected(head + "[]\n", "particles.list[1]", {std::string("particles.list=") + bad});
   }
+  // Overriding the list replaces the file's, errors included.
+  EXPECT_EQ(load_scene_text(head + "[[0, 0.01, 0.006, 0, 0, 0], 5]\n", {"particles.list=" + rows}).particles,
+            a.particles);
+  expect_rejected(head + "[]\n", "particles.list", {"particles.list=5"});
+  // Outside the list the tree is bounded: a huge waypoint list is refused
+  // instead of taking gigabytes.
+  std::string many = "motion:\n  plan: waypoints\n  waypoints: [";
+  for (int i = 0; i < 120000; ++i) many += std::string(i ? ", " : "") + "[" + std::to_string(i) + ", 0, 0, 0]";
+  many += "]\n";
+  try {
+    load_scene_text(many);
+    ADD_FAILURE() << "a 6e5-value waypoint list was accepted";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("motion.waypoints"), std::string::npos) << e.what();
+  }
   // A bad list under source: pile is never read, as before.
   EXPECT_EQ(load_scene_text("particles:\n  list: [[1, 2]]\n").pile.count, 374);
 }
 
-// Parsing is linear in the rows of particles.list and holds about a row's
-// numbers per row: 2e4 rows in well under a second here (the tree reader
-// cloned the whole tree per key: ~4 s at 2e4 rows and ~7 KB per row), and
-// 8x the rows costs well under 8x squared.
+// Parsing is linear in the rows of particles.list: time and memory per row
+// are bounded. The old loader cloned the whole tree for every key and held
+// the list as a node tree: ~300 us and ~7 KB per row at 3e4 rows, growing
+// with the rows; now ~10 us and ~100 bytes.
 TEST(Scene, ListParseIsLinear) {
   auto text = [](int n) {
     std::ostringstream os;
@@ -268,31 +283,31 @@ TEST(Scene, ListParseIsLinear) {
     os << "]\ndomain:\n  y_max: 1000\n";
     return os.str();
   };
-  auto seconds = [&](const std::string& t, std::size_t want) {
-    double best = 1e9;
-    for (int k = 0; k < 2; ++k) {
-      const auto t0 = std::chrono::steady_clock::now();
-      const Scene s = load_scene_text(t);
-      best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-      EXPECT_EQ(s.particles.size(), want);
-    }
-    return best;
-  };
-  const double t_small = seconds(text(5000), 5000), t_big = seconds(text(40000), 40000);
-  std::printf("parse: 5000 rows %.3f s, 40000 rows %.3f s (x%.1f)\n", t_small, t_big, t_big / t_small);
-  EXPECT_LT(t_big, 4.0);            // 2e4 rows took ~4 s before; linear gives ~0.4 s at 4e4 here
-  EXPECT_LT(t_big / t_small, 24.0);  // linear: 8; quadratic: 64
-  // Memory per row, in a child process so its peak is its own.
+  // Memory per row, first (before this process's heap holds freed parses),
+  // in a child process so its peak is its own.
   int fd[2];
   ASSERT_EQ(pipe(fd), 0);
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
-    const std::string t = text(100000);
+    // The file is written row by row, so no large text is freed before the
+    // parse (the parse would reuse those pages without raising the peak).
+    char path[] = "/tmp/loader_dem_parse_XXXXXX";
+    const int tf = mkstemp(path);
+    if (tf < 0) _exit(1);
+    close(tf);
+    {
+      std::ofstream f(path);
+      f << "particles:\n  source: list\n  list: [";
+      for (int i = 0; i < 100000; ++i)
+        f << (i ? ", " : "") << "[" << 0.013 * (i % 100) << ", " << 0.006 + 0.013 * (i / 100) << ", 0.006, 0, 0, 0]";
+      f << "]\ndomain:\n  y_max: 1000\n";
+    }
     rusage before{}, after{};
     getrusage(RUSAGE_SELF, &before);
-    const Scene s = load_scene_text(t);
+    const Scene s = load_scene_file(path);
     getrusage(RUSAGE_SELF, &after);
+    unlink(path);
     const double per_row = (after.ru_maxrss - before.ru_maxrss) * 1024.0 / double(s.particles.size());
     if (write(fd[1], &per_row, sizeof per_row) != sizeof per_row) _exit(1);
     _exit(0);
@@ -304,7 +319,24 @@ TEST(Scene, ListParseIsLinear) {
   int status = 0;
   waitpid(pid, &status, 0);
   std::printf("parse: %.0f bytes of peak memory per row at 1e5 rows\n", per_row);
-  EXPECT_LT(per_row, 1000.0);  // 6 doubles are 48 bytes; a yaml-cpp tree of the row ~7 KB
+  EXPECT_GT(per_row, 48.0);    // the discs themselves are kept: 6 doubles each
+  EXPECT_LT(per_row, 1000.0);
+  // Time per row, best of two, at two sizes.
+  auto us_per_row = [&](int n) {
+    const std::string t = text(n);
+    double best = 1e9;
+    for (int k = 0; k < 2; ++k) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const Scene s = load_scene_text(t);
+      best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      EXPECT_EQ(s.particles.size(), std::size_t(n));
+    }
+    return 1e6 * best / n;
+  };
+  const double small = us_per_row(5000), big = us_per_row(40000);
+  std::printf("parse: %.1f us per row at 5e3 rows, %.1f at 4e4\n", small, big);
+  EXPECT_LT(small, 100.0);
+  EXPECT_LT(big, 100.0);  // the old loader: ~300 us per row at 3e4 rows, more beyond
 }
 
 TEST(Scene, MissingFileIsNotASceneError) {
