@@ -89,7 +89,9 @@ if(BUILD_TESTING)
       target_link_libraries(test_${t} loader_dem_io GTest::gtest GTest::gtest_main Threads::Threads)
       target_compile_definitions(test_${t} PRIVATE
         LOADER_DEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
-        LOADER_DEM_DEM_RUN="$<TARGET_FILE:dem_run>")
+        LOADER_DEM_DEM_RUN="$<TARGET_FILE:dem_run>"
+        LOADER_DEM_PARSE_BENCH="$<TARGET_FILE:parse_bench>")
+      add_dependencies(test_${t} dem_run parse_bench)
       add_test(NAME core.${t} COMMAND test_${t})
     endif()
   endforeach()

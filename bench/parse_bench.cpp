@@ -27,16 +27,18 @@ double peak_rss_mb() {
   return ru.ru_maxrss / 1024.0;  // ru_maxrss is in KiB on Linux
 }
 
-// A list scene of n touching-free 12 mm discs on a grid, 1000 to a row.
-std::string scene_text(long n) {
-  std::ostringstream os;
+// Writes a list scene of n touching-free 12 mm discs on a grid, 1000 to a
+// row, row by row (no large text is built and freed before the parse, which
+// would then reuse those pages and hide its own peak). Returns its bytes.
+double write_scene(const char* path, long n) {
+  std::ofstream os(path);
   os.precision(9);
   os << "particles:\n  source: list\n  list: [";
   for (long i = 0; i < n; ++i)
     os << (i ? ", " : "") << '[' << -0.4 + 1.8 * double(i % 1000) / 1000 << ", " << 0.01 + double(i / 1000) * 0.013
        << ", 0.006, 0, 0, 0]";
   os << "]\nbucket:\n  enabled: false\nmotion:\n  plan: none\ndomain:\n  y_max: 20000\n";
-  return os.str();
+  return double(os.tellp());
 }
 
 // In the child: writes the scene, parses it, prints one CSV row to `fd`.
@@ -45,12 +47,7 @@ void measure(long n, int fd) {
   const int tf = mkstemp(path);
   if (tf < 0) _exit(3);
   close(tf);
-  double bytes = 0;
-  {
-    const std::string text = scene_text(n);
-    bytes = double(text.size());
-    std::ofstream(path) << text;
-  }
+  const double bytes = write_scene(path, n);
   const double rss_before = peak_rss_mb();
   const auto t0 = std::chrono::steady_clock::now();
   const loader_dem::Scene s = loader_dem::load_scene_file(path);

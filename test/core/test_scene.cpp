@@ -283,42 +283,22 @@ TEST(Scene, ListParseIsLinear) {
     os << "]\ndomain:\n  y_max: 1000\n";
     return os.str();
   };
-  // Memory per row, first (before this process's heap holds freed parses),
-  // in a child process so its peak is its own.
-  int fd[2];
-  ASSERT_EQ(pipe(fd), 0);
-  const pid_t pid = fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    // The file is written row by row, so no large text is freed before the
-    // parse (the parse would reuse those pages without raising the peak).
-    char path[] = "/tmp/loader_dem_parse_XXXXXX";
-    const int tf = mkstemp(path);
-    if (tf < 0) _exit(1);
-    close(tf);
-    {
-      std::ofstream f(path);
-      f << "particles:\n  source: list\n  list: [";
-      for (int i = 0; i < 100000; ++i)
-        f << (i ? ", " : "") << "[" << 0.013 * (i % 100) << ", " << 0.006 + 0.013 * (i / 100) << ", 0.006, 0, 0, 0]";
-      f << "]\ndomain:\n  y_max: 1000\n";
-    }
-    rusage before{}, after{};
-    getrusage(RUSAGE_SELF, &before);
-    const Scene s = load_scene_file(path);
-    getrusage(RUSAGE_SELF, &after);
-    unlink(path);
-    const double per_row = (after.ru_maxrss - before.ru_maxrss) * 1024.0 / double(s.particles.size());
-    if (write(fd[1], &per_row, sizeof per_row) != sizeof per_row) _exit(1);
-    _exit(0);
-  }
-  close(fd[1]);
-  double per_row = -1;
-  ASSERT_EQ(read(fd[0], &per_row, sizeof per_row), ssize_t(sizeof per_row));
-  close(fd[0]);
-  int status = 0;
-  waitpid(pid, &status, 0);
-  std::printf("parse: %.0f bytes of peak memory per row at 1e5 rows\n", per_row);
+  // Memory per row, in a fresh process (bench/parse_bench.cpp) so the peak
+  // is the parse's own.
+  const std::string cmd = std::string("'") + LOADER_DEM_PARSE_BENCH + "' --rows 100000";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  char line[256] = {0};
+  const bool got = std::fgets(line, sizeof line, pipe) != nullptr;
+  ASSERT_EQ(pclose(pipe), 0);
+  ASSERT_TRUE(got);
+  // rows,bytes,parse_s,peak_rss_mb,rss_before_parse_mb,us_per_row,parse_bytes_per_row
+  long rows = 0;
+  double bytes = 0, parse_s = 0, peak = 0, before = 0, us = 0, per_row = 0;
+  ASSERT_EQ(std::sscanf(line, "%ld,%lf,%lf,%lf,%lf,%lf,%lf", &rows, &bytes, &parse_s, &peak, &before, &us, &per_row), 7)
+      << line;
+  EXPECT_EQ(rows, 100000);
+  std::printf("parse: %.0f bytes of peak memory per row at 1e5 rows (%s)", per_row, line);
   EXPECT_GT(per_row, 48.0);    // the discs themselves are kept: 6 doubles each
   EXPECT_LT(per_row, 1000.0);
   // Time per row, best of two, at two sizes.
