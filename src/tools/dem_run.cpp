@@ -198,6 +198,14 @@ int main(int argc, char** argv) {
   const StepCount planned = planned_steps(scene, loader_dem::planned_duration(scene));
   if (over_budget(planned, max_steps, force, "before building:")) return 2;
 
+  // The previous outputs are removed before the run: never the scene itself.
+  for (const char* name : loader_dem::kRunOutputs) {
+    if (loader_dem::same_file(scene_path, out_dir + "/" + name)) {
+      std::cerr << "dem_run: the scene file '" << scene_path << "' is --out's " << name
+                << ", which a run replaces; copy it elsewhere first\n";
+      return 2;
+    }
+  }
   try {
     loader_dem::prepare_output_dir(out_dir);
   } catch (const std::exception& e) {

@@ -231,6 +231,17 @@ TEST_F(DemRunOut, PreviousOutputsRemovedWhenARunStarts) {
   EXPECT_EQ(read_text(out / "notes.txt"), "mine\n");
 }
 
+// The scene file itself is never removed as a previous output.
+TEST_F(DemRunOut, SceneFileIsNotTakenForAnOldOutput) {
+  const fs::path out = dir_ / "out";
+  fs::create_directory(out);
+  const fs::path scene = out / "summary.json";
+  std::ofstream(scene) << tiny_scene();
+  const Result r = run(scene, out);
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_EQ(read_text(scene), tiny_scene());
+}
+
 // SIGINT / SIGTERM / SIGHUP during a run: the process ends with the signal,
 // no temporary is left, and the previous run's outputs are already gone.
 TEST_F(DemRunOut, SignalsLeaveNoDebris) {
