@@ -49,7 +49,8 @@ struct RunInfo {
 // The output files of a run in `dir`.
 constexpr const char* kRunOutputs[] = {"forces.csv", "particles.csv", "summary.json"};
 
-// Makes `dir` ready for a run, before anything is built: creates it, checks
+// Makes `dir` ready for a run, before anything is built: refuses a `dir`
+// that is a symbolic link or not a folder, creates it if missing, checks
 // that each output can be written there (a probe temporary), refuses an
 // output name taken by a directory, link or special file, then removes the
 // previous run's outputs and stale temporaries, so no file from an earlier

@@ -78,9 +78,8 @@ void prepare_output_dir(const std::string& dir) {
   if (dir.empty()) throw FileError(K::kBadName, "--out: empty folder name");
   const PathKind kind = path_kind(dir);
   if (kind == PathKind::kSymlink) {
-    // A link to a folder the user made is theirs to use; a link to anything else is refused below.
-    std::error_code ec;
-    if (!fs::is_directory(dir, ec)) throw FileError(K::kUnwritable, "--out '" + dir + "' is a link, not to a folder");
+    // A link planted where the folder should be would take the outputs elsewhere.
+    throw FileError(K::kUnwritable, "--out '" + dir + "' is a symbolic link; give the folder itself");
   } else if (kind == PathKind::kRegular || kind == PathKind::kOther) {
     throw FileError(K::kUnwritable, "--out '" + dir + "' exists and is not a folder");
   } else if (kind == PathKind::kMissing) {

@@ -193,6 +193,14 @@ TEST_F(DemRunOut, PlantedLinksAndSpecialFilesAreNotWrittenThrough) {
     EXPECT_TRUE(fs::is_symlink(out / name));
     EXPECT_TRUE(temporaries(out).empty());
   }
+  // The folder itself a planted link: refused, nothing written where it points.
+  const fs::path elsewhere = dir_ / "elsewhere";
+  fs::create_directory(elsewhere);
+  fs::create_symlink(elsewhere, dir_ / "out_is_link");
+  Result l = run(scene, dir_ / "out_is_link");
+  EXPECT_EQ(l.status, 2) << l.err;
+  EXPECT_NE(l.err.find("symbolic link"), std::string::npos) << l.err;
+  EXPECT_TRUE(fs::is_empty(elsewhere));
   const fs::path out_dir = dir_ / "out_dir";
   fs::create_directories(out_dir / "forces.csv");
   Result r = run(scene, out_dir);
