@@ -39,9 +39,9 @@ struct SchemaKey {
 // Every key a scene may hold.
 const std::vector<SchemaKey>& scene_schema();
 
-// Largest scene file read [bytes]: a list of 2e6 discs (pile.count's
-// bound) takes about 70 MB.
-constexpr std::size_t kMaxSceneBytes = std::size_t(256) << 20;
+// Largest scene file read [bytes]: room for particles.list's 2e6 discs (the
+// bound of pile.count, and of the list) at about 60 characters a disc.
+constexpr std::size_t kMaxSceneBytes = std::size_t(128) << 20;
 
 // The bytes of a scene file: a regular file (no symlink, directory, FIFO or
 // device) of at most kMaxSceneBytes. Throws FileError (safe_file.h).

@@ -221,7 +221,7 @@ class TreeBuilder : public YAML::EventHandler {
   void list_value(const std::string* value) {
     if (list_depth_ == 1) {  // an item that is not a row
       list_bad(std::string("expected ") + kRowWhat + ", got '" + (value ? *value : std::string("null")) + "'");
-      list_.push_back({});  // keeps the index of later rows right
+      push_row({});  // keeps the index of later rows right
       return;
     }
     if (list_depth_ > 2) return;  // inside a nested collection: already bad
@@ -256,7 +256,16 @@ class TreeBuilder : public YAML::EventHandler {
       list_bad(std::string("expected ") + kRowWhat + ", got '" + row_text() + "'");
     else if (row_nonnumber_ || !std::all_of(row_.begin(), row_.end(), [](double x) { return std::isfinite(x); }))
       list_bad(std::string("expected finite numbers: ") + kRowWhat + ", got '" + row_text() + "'");
-    list_.push_back(row_);
+    push_row(row_);
+  }
+  void push_row(const std::array<double, 6>& row) {
+    if (list_.size() < kMaxListRows) {
+      list_.push_back(row);
+    } else if (!list_full_) {
+      list_full_ = true;
+      list_error_key_ = "particles.list";
+      list_error_ = "more than " + std::to_string(kMaxListRows) + " discs (the bound of pile.count)";
+    }
   }
 
   // The row as it was written, for a message.
@@ -270,6 +279,8 @@ class TreeBuilder : public YAML::EventHandler {
 
   static constexpr const char* kRowWhat = "[x, y, r, vx, vy, omega]";
   static constexpr std::size_t kMaxTreeNodes = 500000;
+  static constexpr std::size_t kMaxListRows = 2000000;  // pile.count's bound
+  bool list_full_ = false;
   std::size_t nodes_ = 0;
   bool fast_list_;
   std::string base_;

@@ -121,6 +121,8 @@ TEST_F(DemRunOut, SceneMustBeARegularFileWithAMapping) {
   const fs::path fifo = dir_ / "fifo.yaml";
   ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
   fs::create_symlink(kPaper, dir_ / "link.yaml");
+  const fs::path huge = write("huge.yaml", "pile: {count: 60}\n");
+  fs::resize_file(huge, kMaxSceneBytes + 1);  // sparse: refused by its size, never read
   const struct {
     fs::path path;
     std::string says;
@@ -135,6 +137,7 @@ TEST_F(DemRunOut, SceneMustBeARegularFileWithAMapping) {
       {"/dev/zero", "not a regular file"},
       {dir_ / "link.yaml", "symbolic link"},
       {dir_ / "missing.yaml", "does not exist"},
+      {huge, "allowed"},
   };
   int n = 0;
   for (const auto& c : cases) {

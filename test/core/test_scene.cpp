@@ -271,9 +271,8 @@ TEST(Scene, ListRowsAsTheTreeReadsThem) {
 }
 
 // Parsing is linear in the rows of particles.list: time and memory per row
-// are bounded. The old loader cloned the whole tree for every key and held
-// the list as a node tree: ~300 us and ~7 KB per row at 3e4 rows, growing
-// with the rows; now ~10 us and ~100 bytes.
+// are bounded (a loader that copies the tree per key, or holds the list as
+// a yaml-cpp tree, exceeds both; bench/results/parse.md).
 TEST(Scene, ListParseIsLinear) {
   auto text = [](int n) {
     std::ostringstream os;
@@ -316,7 +315,7 @@ TEST(Scene, ListParseIsLinear) {
   const double small = us_per_row(5000), big = us_per_row(40000);
   std::printf("parse: %.1f us per row at 5e3 rows, %.1f at 4e4\n", small, big);
   EXPECT_LT(small, 100.0);
-  EXPECT_LT(big, 100.0);  // the old loader: ~300 us per row at 3e4 rows, more beyond
+  EXPECT_LT(big, 100.0);
 }
 
 TEST(Scene, MissingFileIsNotASceneError) {
