@@ -17,6 +17,7 @@ endif()
 
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 
 # ---------------------------------------------------------------- ROS-free core
@@ -63,7 +64,7 @@ add_library(loader_dem_io STATIC
   src/io/scene_schema.cpp
   src/io/run_output.cpp
 )
-target_link_libraries(loader_dem_io PUBLIC loader_dem_core yaml-cpp)
+target_link_libraries(loader_dem_io PUBLIC loader_dem_core yaml-cpp nlohmann_json::nlohmann_json)
 set_target_properties(loader_dem_io PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 if(LOADER_DEM_ROS)
@@ -81,14 +82,16 @@ set_target_properties(dem_run PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${LOADER_DEM_B
 include(CTest)
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)
-  set(CORE_TESTS safe_file checkpoint contact_law forces integrate neighbours contacts sleep trajectory scoop pile scene state)
+  set(CORE_TESTS safe_file checkpoint contact_law forces integrate neighbours contacts sleep trajectory scoop pile scene state run_output)
   foreach(t ${CORE_TESTS})
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test/core/test_${t}.cpp)
       add_executable(test_${t} test/core/test_${t}.cpp)
       target_link_libraries(test_${t} loader_dem_io GTest::gtest GTest::gtest_main Threads::Threads)
       target_compile_definitions(test_${t} PRIVATE
         LOADER_DEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
-        LOADER_DEM_DEM_RUN="$<TARGET_FILE:dem_run>")
+        LOADER_DEM_DEM_RUN="$<TARGET_FILE:dem_run>"
+        LOADER_DEM_PARSE_BENCH="$<TARGET_FILE:parse_bench>")
+      add_dependencies(test_${t} dem_run parse_bench)
       add_test(NAME core.${t} COMMAND test_${t})
     endif()
   endforeach()
@@ -104,6 +107,10 @@ add_executable(step_probe bench/step_probe.cpp)
 target_link_libraries(step_probe loader_dem_io)
 target_compile_definitions(step_probe PRIVATE LOADER_DEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 set_target_properties(step_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${LOADER_DEM_BIN_DIR})
+# Scene-file parse time and peak memory against the length of particles.list.
+add_executable(parse_bench bench/parse_bench.cpp)
+target_link_libraries(parse_bench loader_dem_io)
+set_target_properties(parse_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${LOADER_DEM_BIN_DIR})
 if(BUILD_TESTING)
   # Keeps the benchmark code working; tiny sizes, nothing timed is asserted.
   add_test(NAME bench.smoke COMMAND dem_bench --smoke --out ${CMAKE_BINARY_DIR}/bench_smoke)

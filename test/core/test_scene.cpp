@@ -2,7 +2,12 @@
 // every schema key, and bad input is rejected with the key that is wrong -
 // by the loader and by the dem_run binary, which then writes nothing.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -91,7 +96,7 @@ TEST(Scene, PaperYamlValuesAreTheSchemaDefaults) {
   const YAML::Node root = YAML::LoadFile(kPaper);
   for (const SchemaKey& k : scene_schema()) {
     if (k.type != KeyType::kNumber && k.type != KeyType::kInteger && k.type != KeyType::kBool &&
-        k.type != KeyType::kChoice)
+        k.type != KeyType::kChoice && k.type != KeyType::kNumberOrAuto)
       continue;
     const std::string key = k.key;
     const auto dot = key.find('.');
@@ -100,7 +105,7 @@ TEST(Scene, PaperYamlValuesAreTheSchemaDefaults) {
     const YAML::Node fb = YAML::Load(k.fallback);
     if (k.type == KeyType::kBool) {
       EXPECT_EQ(n.as<bool>(), fb.as<bool>()) << key;
-    } else if (k.type == KeyType::kChoice) {
+    } else if (k.type == KeyType::kChoice || (k.type == KeyType::kNumberOrAuto && fb.Scalar() == "auto")) {
       EXPECT_EQ(n.as<std::string>(), fb.as<std::string>()) << key;
     } else {
       const double a = n.as<double>(), b = fb.as<double>();
@@ -170,6 +175,10 @@ TEST(Scene, UnknownKeysRejected) {
   expect_rejected("material:\n  stiffness: 1\n", "material.stiffness");
   expect_rejected("stiffness: 1\n", "stiffness");
   expect_rejected(paper_text() + "extra_section:\n  a: 1\n", "extra_section");
+  // A dotted name is not a path: it would be accepted and never read.
+  expect_rejected("pile.count: 60\n", "pile.count");
+  expect_rejected("particles:\n  source: list\n\"particles.list\": [[0, 0.01, 0.006, 0, 0, 0]]\n", "particles.list");
+  expect_rejected("material:\n  \"\": 1\n", "material.");
 }
 
 TEST(Scene, OverridesApplyAndAreChecked) {
@@ -187,6 +196,126 @@ TEST(Scene, OverridesApplyAndAreChecked) {
   expect_rejected(paper_text(), "nosuch.key", {"nosuch.key=1"});
   expect_rejected(paper_text(), "material.k_n", {"material.k_n"});  // no '='
   expect_rejected(paper_text(), "pile.count", {"pile.count=1000000000"});
+  // An override of one key leaves a key that aliases the same value alone.
+  const Scene aliased = load_scene_text("material: {k_n: &k 5.0e5, k_s: *k}\n", {"material.k_n=1e6", "time.dt=5e-6"});
+  EXPECT_EQ(aliased.model.material.k_n, 1e6);
+  EXPECT_EQ(aliased.model.material.k_s, 5.0e5);
+}
+
+// A key given twice in one mapping is an error naming it, at every level,
+// block or flow style, and inside an override's value.
+TEST(Scene, DuplicateKeysRejected) {
+  expect_rejected("pile: {count: 60, count: 70}\n", "pile.count");
+  expect_rejected("pile:\n  count: 60\n  diameter: 0.012\n  count: 70\n", "pile.count");
+  expect_rejected("gravity: 9.81\ngravity: 1.0\n", "gravity");
+  expect_rejected("pile:\n  count: 60\npile:\n  count: 70\n", "pile");
+  expect_rejected("material: {k_n: 5.0e5, \"k_n\": 5.0e5}\n", "material.k_n");  // quoting is the same key
+  expect_rejected("walls: [[[0, 0], [1, 0]]]\nbucket: {width: 0.2, enabled: true, width: 0.3}\n", "bucket.width");
+  expect_rejected(paper_text(), "material.k_n.a", {"material.k_n={a: 1, a: 2}"});
+  // Every key once is fine, and the same name in two mappings is two keys.
+  EXPECT_EQ(load_scene_text("pile: {count: 60}\nmaterial: {density: 2500}\n").pile.count, 60);
+}
+
+// The root is a mapping: an empty text, a null, a list or a scalar is not a
+// scene (it used to run the paper's defaults).
+TEST(Scene, RootMustBeAMapping) {
+  for (const char* text : {"", "# only a comment\n", "~\n", "null\n", "- a\n- b\n", "42\n", "auto\n"})
+    expect_rejected(text, "<root>");
+  EXPECT_EQ(load_scene_text("{}\n").pile.count, 374);  // an empty mapping: every default
+}
+
+// particles.list read straight to numbers, from the file or an override: the
+// numbers yaml-cpp reads, and each bad row named by its index.
+TEST(Scene, ListRowsAsTheTreeReadsThem) {
+  const std::string head = "particles:\n  source: list\n  list: ";
+  const std::string rows = "[[0.0, 0.006, 0.006, 0, 0, 0], [\"0.02\", +0.006, 6e-3, 0.5, -0.5, 1]]";
+  const Scene a = load_scene_text(head + rows + "\n");
+  const Scene b = load_scene_text(head + "[]\n", {"particles.list=" + rows});
+  ASSERT_EQ(a.particles.size(), 2u);
+  EXPECT_EQ(a.particles, b.particles);
+  EXPECT_EQ(a.particles[1][0], 0.02);
+  EXPECT_EQ(a.particles[1][5], 1.0);
+  // Block style is read the same.
+  const Scene c = load_scene_text("particles:\n  source: list\n  list:\n    - [0.0, 0.006, 0.006, 0, 0, 0]\n"
+                                  "    -\n      - 0.02\n      - 0.006\n      - 0.006\n      - 0.5\n      - -0.5\n"
+                                  "      - 1\n");
+  EXPECT_EQ(c.particles, a.particles);
+  for (const char* bad : {"[[0, 0.01, 0.006, 0, 0, 0], [0, 0.01, 0.006]]", "[[0, 0.01, 0.006, 0, 0, 0], 5]",
+                          "[[0, 0.01, 0.006, 0, 0, 0], [0, .inf, 0.006, 0, 0, 0]]",
+                          "[[0, 0.01, 0.006, 0, 0, 0], [0, 0x10, 0.006, 0, 0, 0]]",
+                          "[[0, 0.01, 0.006, 0, 0, 0], [0, ~, 0.006, 0, 0, 0]]",
+                          "[[0, 0.01, 0.006, 0, 0, 0], [0, [1], 0.006, 0, 0, 0]]",
+                          "[[0, 0.01, 0.006, 0, 0, 0], {x: 0}]",
+                          "[[0, 0.01, 0.006, 0, 0, 0], [0, 1e400, 0.006, 0, 0, 0]]",
+                          "[[0, 0.01, 0.006, 0, 0, 0], [0, 0.01, 0.006, 0, 0, 0, 7]]"}) {
+    expect_rejected(head + bad + "\n", "particles.list[1]");
+    expect_rejected(head + "[]\n", "particles.list[1]", {std::string("particles.list=") + bad});
+  }
+  // Overriding the list replaces the file's, errors included.
+  EXPECT_EQ(load_scene_text(head + "[[0, 0.01, 0.006, 0, 0, 0], 5]\n", {"particles.list=" + rows}).particles,
+            a.particles);
+  expect_rejected(head + "[]\n", "particles.list", {"particles.list=5"});
+  // Outside the list the tree is bounded: a huge waypoint list is refused
+  // instead of taking gigabytes.
+  std::string many = "motion:\n  plan: waypoints\n  waypoints: [";
+  for (int i = 0; i < 120000; ++i) many += std::string(i ? ", " : "") + "[" + std::to_string(i) + ", 0, 0, 0]";
+  many += "]\n";
+  try {
+    load_scene_text(many);
+    ADD_FAILURE() << "a 6e5-value waypoint list was accepted";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("motion.waypoints"), std::string::npos) << e.what();
+  }
+  // A bad list under source: pile is never read, as before.
+  EXPECT_EQ(load_scene_text("particles:\n  list: [[1, 2]]\n").pile.count, 374);
+}
+
+// Parsing is linear in the rows of particles.list: time and memory per row
+// are bounded (a loader that copies the tree per key, or holds the list as
+// a yaml-cpp tree, exceeds both; bench/results/parse.md).
+TEST(Scene, ListParseIsLinear) {
+  auto text = [](int n) {
+    std::ostringstream os;
+    os << "particles:\n  source: list\n  list: [";
+    for (int i = 0; i < n; ++i)
+      os << (i ? ", " : "") << "[" << 0.013 * (i % 100) << ", " << 0.006 + 0.013 * (i / 100) << ", 0.006, 0, 0, 0]";
+    os << "]\ndomain:\n  y_max: 1000\n";
+    return os.str();
+  };
+  // Memory per row, in a fresh process (bench/parse_bench.cpp) so the peak
+  // is the parse's own.
+  const std::string cmd = std::string("'") + LOADER_DEM_PARSE_BENCH + "' --rows 100000";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  char line[256] = {0};
+  const bool got = std::fgets(line, sizeof line, pipe) != nullptr;
+  ASSERT_EQ(pclose(pipe), 0);
+  ASSERT_TRUE(got);
+  // rows,bytes,parse_s,peak_rss_mb,rss_before_parse_mb,us_per_row,parse_bytes_per_row
+  long rows = 0;
+  double bytes = 0, parse_s = 0, peak = 0, before = 0, us = 0, per_row = 0;
+  ASSERT_EQ(std::sscanf(line, "%ld,%lf,%lf,%lf,%lf,%lf,%lf", &rows, &bytes, &parse_s, &peak, &before, &us, &per_row), 7)
+      << line;
+  EXPECT_EQ(rows, 100000);
+  std::printf("parse: %.0f bytes of peak memory per row at 1e5 rows (%s)", per_row, line);
+  EXPECT_GT(per_row, 48.0);    // the discs themselves are kept: 6 doubles each
+  EXPECT_LT(per_row, 1000.0);
+  // Time per row, best of two, at two sizes.
+  auto us_per_row = [&](int n) {
+    const std::string t = text(n);
+    double best = 1e9;
+    for (int k = 0; k < 2; ++k) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const Scene s = load_scene_text(t);
+      best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      EXPECT_EQ(s.particles.size(), std::size_t(n));
+    }
+    return 1e6 * best / n;
+  };
+  const double small = us_per_row(5000), big = us_per_row(40000);
+  std::printf("parse: %.1f us per row at 5e3 rows, %.1f at 4e4\n", small, big);
+  EXPECT_LT(small, 100.0);
+  EXPECT_LT(big, 100.0);
 }
 
 TEST(Scene, MissingFileIsNotASceneError) {
