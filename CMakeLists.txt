@@ -41,20 +41,25 @@ add_library(loader_dem_core STATIC
 target_include_directories(loader_dem_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(loader_dem_core PUBLIC Eigen3::Eigen Threads::Threads)
 set_target_properties(loader_dem_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
-# The pair kernel is cloned for AVX-512, AVX2 and baseline x86-64 and picked
-# at run time; without contraction (no a*b+c fused where the baseline has no
-# FMA) every clone gives the same bits. No errno from sqrt lets it vectorize.
+# Without contraction (no a*b+c fused where one instruction set has FMA
+# and another not) the scalar and the vectorized pair pass give the same
+# bits. No errno from sqrt lets the pair loop vectorize.
 target_compile_options(loader_dem_core PRIVATE -ffp-contract=off -fno-math-errno)
-set(LOADER_DEM_PAIR_KERNEL "clones" CACHE STRING
-  "pair kernel instruction set: clones (chosen at run time), baseline, x86-64-v3 or x86-64-v4")
-if(LOADER_DEM_PAIR_KERNEL STREQUAL "baseline")
+# auto: the vectorized pair pass as AVX-512 code where the CPU has it, the
+# scalar pass elsewhere (src/core/contacts.cpp). The other values build one
+# choice alone, to measure it (bench/pair_kernel) and compare its bits.
+set(LOADER_DEM_PAIR_KERNEL "auto" CACHE STRING
+  "pair pass: auto, scalar, baseline, x86-64-v3 or x86-64-v4")
+if(LOADER_DEM_PAIR_KERNEL STREQUAL "scalar")
+  target_compile_definitions(loader_dem_core PRIVATE LOADER_DEM_PAIR_KERNEL_SCALAR)
+elseif(LOADER_DEM_PAIR_KERNEL STREQUAL "baseline")
   target_compile_definitions(loader_dem_core PRIVATE LOADER_DEM_PAIR_KERNEL_BASELINE)
 elseif(LOADER_DEM_PAIR_KERNEL STREQUAL "x86-64-v3")
   target_compile_definitions(loader_dem_core PRIVATE LOADER_DEM_PAIR_KERNEL_V3)
 elseif(LOADER_DEM_PAIR_KERNEL STREQUAL "x86-64-v4")
   target_compile_definitions(loader_dem_core PRIVATE LOADER_DEM_PAIR_KERNEL_V4)
-elseif(NOT LOADER_DEM_PAIR_KERNEL STREQUAL "clones")
-  message(FATAL_ERROR "LOADER_DEM_PAIR_KERNEL must be clones, baseline, x86-64-v3 or x86-64-v4")
+elseif(NOT LOADER_DEM_PAIR_KERNEL STREQUAL "auto")
+  message(FATAL_ERROR "LOADER_DEM_PAIR_KERNEL must be auto, scalar, baseline, x86-64-v3 or x86-64-v4")
 endif()
 
 # File-reading edge: the scene schema and its YAML loader (yaml-cpp, no ROS).

@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "loader_dem/model.h"
 
@@ -58,26 +59,55 @@ ContactParamsT<Real> contact_params(const Material& m, double mu) {
           Real(m.rolling_friction), Real(m.rolling_damping_ratio)};
 }
 
+// The normal and tangential law, written once and branch-free (selects
+// only), so the scalar loops call it and the vectorized pair loop
+// (contacts.cpp) compiles it into vector lanes: the same operations in the
+// same order either way, hence the same bits (the core builds without
+// floating-point contraction). fn_floor is 0 under no_tension (the dashpot
+// never pulls) and -inf for the paper's literal rule; `spring` is the
+// tangential spring before the step [m].
+template <class Real>
+struct NormalTangentialT {
+  Real f_n;     // [N]
+  Real f_t;     // [N]
+  Real spring;  // tangential spring after the step [m]
+  bool sliding;
+};
+
+template <class Real>
+__attribute__((always_inline)) inline NormalTangentialT<Real> normal_tangential(
+    const ContactParamsT<Real>& p, Real fn_floor, Real overlap, Real v_n, Real v_t, Real dt, Real spring) {
+  const Real fn_raw = p.k_n * overlap - p.eta_n * v_n;
+  const Real fn = fn_raw < fn_floor ? fn_floor : fn_raw;
+  const Real stick = spring + v_t * dt;
+  const Real ft_stick = p.k_s * stick + p.eta_s * v_t;
+  const Real cap = p.mu * (fn > Real(0) ? fn : Real(0));
+  const Real ft_slide = std::copysign(cap, ft_stick);
+  const bool sliding = std::fabs(ft_stick) > cap;
+  const Real ft = sliding ? ft_slide : ft_stick;
+  // While sliding the spring is reset so that spring + dashpot equals the cap.
+  const Real spring_new = sliding ? (ft_slide - p.eta_s * v_t) / p.k_s : stick;
+  return {fn, ft, spring_new, sliding};
+}
+
+template <class Real>
+inline Real normal_force_floor(const ContactParamsT<Real>& p) {
+  return p.no_tension ? Real(0) : -std::numeric_limits<Real>::infinity();
+}
+
 // Advances the contact's history (spring_t [m], rolling_m [N*m]) by dt and
-// returns the forces. Sign convention: f_t acts against v_t, m_roll against w_rel.
-// Always inlined: it is the innermost call of the hot loop.
+// returns the forces: normal_tangential, then rolling resistance when mu_r > 0.
+// Sign convention: f_t acts against v_t, m_roll against w_rel.
 template <class Real>
 __attribute__((always_inline)) inline ContactForceT<Real> evaluate_contact(
     const ContactParamsT<Real>& p, const ContactKinematicsT<Real>& k, Real dt, Real& spring_t, Real& rolling_m) {
+  const NormalTangentialT<Real> nt = normal_tangential(p, normal_force_floor(p), k.overlap, k.v_n, k.v_t, dt, spring_t);
+  spring_t = nt.spring;
   ContactForceT<Real> out{};
-  Real fn = p.k_n * k.overlap - p.eta_n * k.v_n;
-  if (p.no_tension && fn < Real(0)) fn = Real(0);
-  out.f_n = fn;
-
-  spring_t += k.v_t * dt;
-  Real ft = p.k_s * spring_t + p.eta_s * k.v_t;
-  const Real cap = p.mu * std::max(fn, Real(0));
-  if (std::abs(ft) > cap) {
-    ft = std::copysign(cap, ft);
-    spring_t = (ft - p.eta_s * k.v_t) / p.k_s;
-    out.sliding = true;
-  }
-  out.f_t = ft;
+  out.f_n = nt.f_n;
+  out.f_t = nt.f_t;
+  out.sliding = nt.sliding;
+  const Real fn = nt.f_n;
 
   if (p.mu_r > Real(0)) {
     // Ai et al. 2011: k_r = 2.25 k_n mu_r^2 R^2, limit mu_r R f_n.

@@ -42,9 +42,8 @@ namespace {
 
 // The vectorized pair pass evaluates the law for every candidate and masks
 // the non-touching ones; below this touching fraction the scalar pass,
-// which skips them, is faster (measured: 2 % touching, a loose lattice of
-// 3000 discs, 84 vs 117 us/step; 43 %, the same settled, 169 vs 127).
-// Both give the same bits.
+// which skips them, is faster (bench/results/pair_kernel.md). Both give the
+// same bits.
 constexpr double kVectorMinTouching = 0.2;
 
 // Bucket travel before its contact candidates are gathered again [m].
@@ -61,37 +60,96 @@ int woken_by_pair(const Model& model, const State& s, int i, int j, double fn) {
   return wakes ? (s.asleep[i] ? i : j) : -1;
 }
 
-// The pair kernel's instruction set: by default clones for AVX-512, AVX2
-// and baseline x86-64, chosen at run time; LOADER_DEM_PAIR_KERNEL (CMake)
-// builds one of them alone, so a test can compare their results.
-#if !defined(__x86_64__) || defined(LOADER_DEM_PAIR_KERNEL_BASELINE)
+// The vectorized pair pass is faster than the scalar one only as AVX-512
+// code (bench/results/pair_kernel.md); compiled for AVX2 or baseline x86-64
+// it is slower. By default (LOADER_DEM_PAIR_KERNEL=auto) the kernel is
+// built for x86-64-v4 and runs only where the CPU has it; elsewhere the
+// scalar pass runs. The other settings exist to measure that choice:
+// scalar never runs the kernel, and baseline, x86-64-v3 or x86-64-v4 build
+// it for that instruction set and run it wherever enough pairs touch. All
+// give the same bits.
+#if defined(LOADER_DEM_PAIR_KERNEL_SCALAR) || (!defined(__x86_64__) && !defined(LOADER_DEM_PAIR_KERNEL_BASELINE))
 #define PAIR_KERNEL_TARGET
+bool vector_pass_available() { return false; }
+#elif defined(LOADER_DEM_PAIR_KERNEL_BASELINE)
+#define PAIR_KERNEL_TARGET
+bool vector_pass_available() { return true; }
 #elif defined(LOADER_DEM_PAIR_KERNEL_V3)
 #define PAIR_KERNEL_TARGET __attribute__((target("arch=x86-64-v3")))
+bool vector_pass_available() { return true; }
 #elif defined(LOADER_DEM_PAIR_KERNEL_V4)
 #define PAIR_KERNEL_TARGET __attribute__((target("arch=x86-64-v4")))
+bool vector_pass_available() { return true; }
 #else
-#define PAIR_KERNEL_TARGET __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#define PAIR_KERNEL_TARGET __attribute__((target("arch=x86-64-v4")))
+bool vector_pass_available() {
+  static const bool has = __builtin_cpu_supports("x86-64-v4");
+  return has;
+}
 #endif
 
+// One candidate pair (i, j) in its contact frame: n from j towards i,
+// t = perp(n). Written once, branch-free, for both pair passes (the scalar
+// one and the vectorized pair_kernel), so they compute the same operations
+// in the same order. Positions are differenced in double before the
+// conversion to Real, so float loses nothing to the pile's absolute
+// coordinates. Not touching (or coincident): touching = false and the
+// other fields are finite but meaningless.
+template <class Real>
+struct PairFrame {
+  bool touching;
+  Real nx, ny, tx, ty;  // [-]
+  Real overlap;         // [m]
+  Real v_n, v_t;        // relative velocity of i against j, normal (> 0 separating) and tangential [m/s]
+  Real ri, rj;          // [m]
+};
+
+template <class Real>
+__attribute__((always_inline)) inline PairFrame<Real> pair_frame(
+    const double* __restrict x, const double* __restrict y, const double* __restrict vx,
+    const double* __restrict vy, const double* __restrict om, const double* __restrict rad, int i, int j) {
+  const double dxd = x[i] - x[j], dyd = y[i] - y[j], rsumd = rad[i] + rad[j];
+  const double d2d = dxd * dxd + dyd * dyd;
+  PairFrame<Real> f;
+  f.touching = (d2d < rsumd * rsumd) & (d2d > 0.0);
+  const Real dx = Real(dxd), dy = Real(dyd);
+  f.ri = Real(rad[i]);
+  f.rj = Real(rad[j]);
+  const Real d = std::sqrt(f.touching ? Real(d2d) : Real(1)), inv = Real(1) / d;
+  f.nx = dx * inv;
+  f.ny = dy * inv;
+  f.tx = -f.ny;
+  f.ty = f.nx;
+  f.overlap = (f.ri + f.rj) - d;
+  const Real w = Real(om[i]) * f.ri + Real(om[j]) * f.rj;
+  const Real vrx = Real(vx[i] - vx[j]) - w * f.tx, vry = Real(vy[i] - vy[j]) - w * f.ty;
+  f.v_n = vrx * f.nx + vry * f.ny;
+  f.v_t = vrx * f.tx + vry * f.ty;
+  return f;
+}
+
+// The slot of a touching pair: force on i, torques on i and j.
+template <class Real>
+__attribute__((always_inline)) inline Scratch::PairSlot<Real> pair_slot(const PairFrame<Real>& f, Real fn, Real ft,
+                                                                        Real m_roll) {
+  return {fn * f.nx - ft * f.tx, fn * f.ny - ft * f.ty, f.ri * ft - m_roll, f.rj * ft + m_roll};
+}
+
 // Narrow phase and contact law of active pairs [b, e) into their slots, in
-// Real arithmetic (positions are differenced in double first, so float
-// loses nothing to the pile's absolute coordinates).
+// Real arithmetic, skipping the law for pairs that do not touch; with
+// rolling resistance when mu_r > 0.
 template <class Real>
 void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairSlot<Real>* __restrict out, int chunk,
                int64_t b, int64_t e) {
-  const double* __restrict x = s.x.data();
-  const double* __restrict y = s.y.data();
-  const double* __restrict vx = s.vx.data();
-  const double* __restrict vy = s.vy.data();
-  const double* __restrict om = s.omega.data();
   const double* __restrict rad = s.radius.data();
   const double* __restrict im = s.inv_mass.data();
+  const double* __restrict om = s.omega.data();
   const uint8_t* __restrict asleep = s.asleep.data();
   const int32_t* __restrict act = sc.active_pairs.data();
   PairContact* __restrict pairs = s.pairs.data();
   const ContactParamsT<Real> par = contact_params<Real>(model.material, model.material.friction_particle);
   const Real dt = Real(model.dt);
+  const bool roll = par.mu_r > Real(0);
   double worst = 0.0;
   int32_t touching = 0;
   std::vector<int32_t>& wake = sc.chunk_wake[chunk];
@@ -99,89 +157,63 @@ void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairSlot<Real
   for (int64_t q = b; q < e; ++q) {
     PairContact& c = pairs[act[q]];
     const int i = c.i, j = c.j;
-    const double dxd = x[i] - x[j], dyd = y[i] - y[j], rsumd = rad[i] + rad[j];
-    const double d2d = dxd * dxd + dyd * dyd;
-    Scratch::PairSlot<Real>& f = out[q];
-    if (d2d >= rsumd * rsumd || d2d == 0.0) {
+    const PairFrame<Real> f = pair_frame<Real>(s.x.data(), s.y.data(), s.vx.data(), s.vy.data(), om, rad, i, j);
+    if (!f.touching) {
       c.spring_t = c.rolling_m = 0.0;
-      f = {Real(0), Real(0), Real(0), Real(0)};
+      out[q] = {Real(0), Real(0), Real(0), Real(0)};
       continue;
     }
     ++touching;
-    const Real dx = Real(dxd), dy = Real(dyd), ri = Real(rad[i]), rj = Real(rad[j]), rsum = ri + rj;
-    const Real d = std::sqrt(Real(d2d)), inv = Real(1) / d;
-    const Real nx = dx * inv, ny = dy * inv, tx = -ny, ty = nx, overlap = rsum - d;
-    const Real w = Real(om[i]) * ri + Real(om[j]) * rj;
-    const Real vrx = Real(vx[i] - vx[j]) - w * tx, vry = Real(vy[i] - vy[j]) - w * ty;
     // The rolling terms (two divisions) only when rolling resistance is on.
-    const bool roll = par.mu_r > Real(0);
-    const ContactKinematicsT<Real> k{overlap, vrx * nx + vry * ny, vrx * tx + vry * ty, Real(om[i] - om[j]),
-                                     roll ? ri * rj / rsum : Real(0), roll ? Real(1.0 / (im[i] + im[j])) : Real(0)};
+    const ContactKinematicsT<Real> k{f.overlap, f.v_n, f.v_t, Real(om[i] - om[j]),
+                                     roll ? f.ri * f.rj / (f.ri + f.rj) : Real(0),
+                                     roll ? Real(1.0 / (im[i] + im[j])) : Real(0)};
     Real spring = Real(c.spring_t), rolling = Real(c.rolling_m);
     const ContactForceT<Real> law = evaluate_contact(par, k, dt, spring, rolling);
     c.spring_t = spring;
     c.rolling_m = rolling;
-    f.fx = law.f_n * nx - law.f_t * tx;
-    f.fy = law.f_n * ny - law.f_t * ty;
-    f.ti = ri * law.f_t - law.m_roll;
-    f.tj = rj * law.f_t + law.m_roll;
+    out[q] = pair_slot(f, law.f_n, law.f_t, law.m_roll);
     if (asleep[i] != asleep[j]) {
       const int woken = woken_by_pair(model, s, i, j, double(law.f_n));
       if (woken >= 0) wake.push_back(woken);
     }
     const double r_min = std::min(rad[i], rad[j]);
-    if (double(overlap) > worst * r_min) worst = double(overlap) / r_min;  // divides only on a new maximum
+    if (double(f.overlap) > worst * r_min) worst = double(f.overlap) / r_min;  // divides only on a new maximum
   }
   sc.chunk_overlap[chunk] = worst;
   sc.chunk_touching[chunk] = touching;
 }
 
-// The same narrow phase and law for double without rolling resistance,
-// written so the compiler vectorizes it: every candidate is computed and
-// the non-touching ones are masked to zero, and nothing in the loop
-// branches or calls. The same operations in the same order as pair_pass
-// (with contraction off, see CMakeLists.txt), so every clone gives the
-// same bits. The history goes back to State::pairs in a second, scalar
-// loop (a scatter), and the wake checks run over the pairs with one
-// sleeper only. *worst_bits is the largest overlap / smaller radius as the
-// bits of a double: for non-negative doubles the integer order is the
-// numeric order, and an integer max vectorizes where a floating-point one
-// (NaN rules) does not.
+// The same pair_frame and normal_tangential for double without rolling
+// resistance, in a loop the compiler vectorizes: every candidate is
+// computed and the non-touching ones are masked to zero, and nothing in the
+// loop branches or calls. The history goes back to State::pairs in a
+// second, scalar loop (a scatter), and the wake checks run over the pairs
+// with one sleeper only. *worst_bits is the largest overlap / smaller
+// radius as the bits of a double: for non-negative doubles the integer
+// order is the numeric order, and an integer max vectorizes where a
+// floating-point one (NaN rules) does not.
 PAIR_KERNEL_TARGET
 void pair_kernel(const double* __restrict x, const double* __restrict y, const double* __restrict vx,
                  const double* __restrict vy, const double* __restrict om, const double* __restrict rad,
                  const int32_t* __restrict pi, const int32_t* __restrict pj, const int32_t* __restrict act,
-                 const PairContact* __restrict hist, double k_n, double k_s, double eta_n, double eta_s,
-                 double mu, double dt, double fn_floor, int64_t n, Scratch::PairForce* __restrict out,
-                 double* __restrict spring, double* __restrict fn_out, int64_t* worst_bits) {
+                 const PairContact* __restrict hist, const ContactParams par, double dt, double fn_floor,
+                 int64_t n, Scratch::PairForce* __restrict out, double* __restrict spring,
+                 double* __restrict fn_out, int64_t* worst_bits) {
   int64_t worst = 0;
   for (int64_t q = 0; q < n; ++q) {
-    const int i = pi[q], j = pj[q];
-    const double dx = x[i] - x[j], dy = y[i] - y[j], ri = rad[i], rj = rad[j], rsum = ri + rj;
-    const double d2 = dx * dx + dy * dy;
-    const bool t = (d2 < rsum * rsum) & (d2 > 0.0);
-    const double d = std::sqrt(t ? d2 : 1.0), inv = 1.0 / d;
-    const double nx = dx * inv, ny = dy * inv, tx = -ny, ty = nx, overlap = rsum - d;
-    const double w = om[i] * ri + om[j] * rj;
-    const double vrx = (vx[i] - vx[j]) - w * tx, vry = (vy[i] - vy[j]) - w * ty;
-    const double v_n = vrx * nx + vry * ny, v_t = vrx * tx + vry * ty;
-    // evaluate_contact (contact_law.h) with mu_r = 0, as selects.
-    const double fn_raw = k_n * overlap - eta_n * v_n;
-    const double fn = fn_raw < fn_floor ? fn_floor : fn_raw;
-    const double stick = hist[act[q]].spring_t + v_t * dt;
-    const double ft_stick = k_s * stick + eta_s * v_t;
-    const double cap = mu * (fn > 0.0 ? fn : 0.0);
-    const double ft_slide = std::copysign(cap, ft_stick);
-    const bool sliding = std::fabs(ft_stick) > cap;
-    const double ft = sliding ? ft_slide : ft_stick;
-    const double spring_new = sliding ? (ft_slide - eta_s * v_t) / k_s : stick;
-    out[q].fx = t ? fn * nx - ft * tx : 0.0;
-    out[q].fy = t ? fn * ny - ft * ty : 0.0;
-    out[q].ti = t ? ri * ft : 0.0;
-    out[q].tj = t ? rj * ft : 0.0;
-    spring[q] = t ? spring_new : 0.0;  // separation clears the history
-    fn_out[q] = t ? fn : -INFINITY;    // -inf: not touching (fn < 0 is a contact under the literal rule)
-    const double ratio = t ? overlap / (ri < rj ? ri : rj) : 0.0;
+    const PairFrame<double> f = pair_frame<double>(x, y, vx, vy, om, rad, pi[q], pj[q]);
+    const bool t = f.touching;
+    const NormalTangentialT<double> law =
+        normal_tangential(par, fn_floor, f.overlap, f.v_n, f.v_t, dt, hist[act[q]].spring_t);
+    const Scratch::PairForce slot = pair_slot(f, law.f_n, law.f_t, 0.0);
+    out[q].fx = t ? slot.fx : 0.0;
+    out[q].fy = t ? slot.fy : 0.0;
+    out[q].ti = t ? slot.ti : 0.0;
+    out[q].tj = t ? slot.tj : 0.0;
+    spring[q] = t ? law.spring : 0.0;  // separation clears the history
+    fn_out[q] = t ? law.f_n : -INFINITY;  // -inf: not touching (fn < 0 is a contact under the literal rule)
+    const double ratio = t ? f.overlap / (f.ri < f.rj ? f.ri : f.rj) : 0.0;
     int64_t bits;
     std::memcpy(&bits, &ratio, sizeof bits);
     worst = bits > worst ? bits : worst;
@@ -195,12 +227,11 @@ void pair_pass_vector(const Model& model, State& s, Scratch& sc, int chunk, int6
   const int32_t* __restrict act = sc.active_pairs.data();
   const double* __restrict spring = sc.pair_spring.data();
   const double* __restrict fn = sc.pair_fn.data();
-  const Material& m = model.material;
-  const double fn_floor = m.no_tension ? 0.0 : -INFINITY;
+  const ContactParams par = contact_params(model.material, model.material.friction_particle);
   int64_t worst_bits = 0;
   pair_kernel(s.x.data(), s.y.data(), s.vx.data(), s.vy.data(), s.omega.data(), s.radius.data(),
-              sc.active_i.data() + b, sc.active_j.data() + b, act + b, pairs, m.k_n, m.k_s, m.eta_n, m.eta_s,
-              m.friction_particle, model.dt, fn_floor, e - b, sc.pair_force.data() + b,
+              sc.active_i.data() + b, sc.active_j.data() + b, act + b, pairs, par, model.dt,
+              normal_force_floor(par), e - b, sc.pair_force.data() + b,
               sc.pair_spring.data() + b, sc.pair_fn.data() + b, &worst_bits);
   std::memcpy(&sc.chunk_overlap[chunk], &worst_bits, sizeof worst_bits);
   int32_t touching = 0;
@@ -239,10 +270,11 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
     sc.pair_chunks = for_chunks(model, sc, n_pairs, [&](int c, int64_t b, int64_t e) {
       pair_pass<float>(model, s, sc, sc.pair_force_f.data(), c, b, e);
     });
-  } else if (model.material.rolling_friction > 0.0 ||
+  } else if (!vector_pass_available() || model.material.rolling_friction > 0.0 ||
              (sc.pair_touching >= 0 && double(sc.pair_touching) < kVectorMinTouching * double(n_pairs))) {
-    // Rolling resistance, or few candidates touching (a loose or falling
-    // bed): the scalar pass, which skips the law for non-touching pairs.
+    // No fast vector unit, rolling resistance, or few candidates touching
+    // (a loose or falling bed): the scalar pass, which skips the law for
+    // non-touching pairs.
     sc.pair_force_f.clear();
     sc.pair_force.resize(n_pairs);
     sc.pair_chunks = for_chunks(model, sc, n_pairs, [&](int c, int64_t b, int64_t e) {
