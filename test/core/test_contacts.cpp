@@ -148,8 +148,8 @@ TEST(Contacts, PairFrameAndOverlap) {
 }
 
 // The pair slots and histories equal the contact law of contact_law.h
-// applied pair by pair, bit for bit (the contacts stage runs a vectorized
-// copy of the law): 400 jittered discs with random velocities, spins and
+// applied pair by pair, bit for bit (both pair passes call normal_tangential
+// and pair_frame): 400 jittered discs with random velocities, spins and
 // tangential springs, so contacts stick, slide and separate; for both
 // normal-force rules.
 void check_slots_against_law(bool no_tension) {
