@@ -32,10 +32,17 @@ class FileError : public std::runtime_error {
   Kind kind_;
 };
 
+// Whether a symbolic link as the last component of a path is followed:
+// kRefuse for names that come from a service or another program (a planted
+// link must not redirect the read), kFollow for a path the user names
+// directly (a scene file on the command line); either way the file read
+// must be a regular file.
+enum class Links { kRefuse, kFollow };
+
 // The whole content of a regular file of at most max_bytes [bytes]. Refuses
-// (FileError) a symlink as the last component, anything that is not a
-// regular file, and larger files; never blocks on a FIFO.
-std::string read_regular_file(const std::string& path, std::size_t max_bytes);
+// (FileError) anything that is not a regular file, larger files, and with
+// Links::kRefuse a symlink as the last component; never blocks on a FIFO.
+std::string read_regular_file(const std::string& path, std::size_t max_bytes, Links links = Links::kRefuse);
 
 // "" if `name` is a plain file name usable inside a configured folder, else
 // why not: empty, absolute, containing '/', "." or "..", a NUL or a control

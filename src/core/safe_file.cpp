@@ -100,9 +100,10 @@ class FdBuf : public std::streambuf {
 
 }  // namespace
 
-std::string read_regular_file(const std::string& path, std::size_t max_bytes) {
+std::string read_regular_file(const std::string& path, std::size_t max_bytes, Links links) {
   using K = FileError::Kind;
-  const int fd = ::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+  const int nofollow = links == Links::kRefuse ? O_NOFOLLOW : 0;
+  const int fd = ::open(path.c_str(), O_RDONLY | nofollow | O_NONBLOCK | O_CLOEXEC);
   if (fd < 0) {
     const int e = errno;
     if (e == ENOENT || e == ENOTDIR) throw FileError(K::kNotFound, "'" + path + "' does not exist");

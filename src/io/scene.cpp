@@ -714,7 +714,7 @@ Scene load_scene_text(const std::string& yaml, const std::vector<std::string>& o
 
 std::string read_scene_file(const std::string& path) {
   try {
-    return read_regular_file(path, kMaxSceneBytes);
+    return read_regular_file(path, kMaxSceneBytes, Links::kFollow);
   } catch (const FileError& e) {
     throw FileError(e.kind(), std::string("scene file: ") + e.what());
   }

@@ -120,7 +120,9 @@ TEST_F(DemRunOut, SceneMustBeARegularFileWithAMapping) {
   fs::create_directory(dir_ / "a_dir");
   const fs::path fifo = dir_ / "fifo.yaml";
   ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
-  fs::create_symlink(kPaper, dir_ / "link.yaml");
+  // A link the user names is followed, to a regular file only.
+  fs::create_symlink(dir_ / "empty.yaml", dir_ / "link.yaml");
+  fs::create_symlink(fifo, dir_ / "link_to_fifo.yaml");
   const fs::path huge = write("huge.yaml", "pile: {count: 60}\n");
   fs::resize_file(huge, kMaxSceneBytes + 1);  // sparse: refused by its size, never read
   const struct {
@@ -135,7 +137,8 @@ TEST_F(DemRunOut, SceneMustBeARegularFileWithAMapping) {
       {write("scalar.yaml", "42\n"), "mapping"},
       {fifo, "not a regular file"},
       {"/dev/zero", "not a regular file"},
-      {dir_ / "link.yaml", "symbolic link"},
+      {dir_ / "link.yaml", "mapping"},
+      {dir_ / "link_to_fifo.yaml", "not a regular file"},
       {dir_ / "missing.yaml", "does not exist"},
       {huge, "allowed"},
   };

@@ -56,6 +56,25 @@ TEST(SafeFile, RefusesLinksDirectoriesDevicesAndLargeFiles) {
   EXPECT_EQ(read_error(d + "/a.txt", 9), FileError::Kind::kTooLarge);
 }
 
+TEST(SafeFile, LinksFollowedOnlyWhenAskedAndOnlyToRegularFiles) {
+  const std::string d = fresh_dir("follow");
+  write_text(d + "/a.txt", "abc");
+  ASSERT_EQ(::mkfifo((d + "/pipe").c_str(), 0644), 0);
+  ASSERT_EQ(::symlink((d + "/a.txt").c_str(), (d + "/link").c_str()), 0);
+  ASSERT_EQ(::symlink((d + "/pipe").c_str(), (d + "/link_pipe").c_str()), 0);
+  ASSERT_EQ(::symlink("/dev/zero", (d + "/link_dev").c_str()), 0);
+  EXPECT_EQ(read_regular_file(d + "/link", 100, Links::kFollow), "abc");
+  EXPECT_EQ(read_error(d + "/link"), FileError::Kind::kNotRegular);  // kRefuse is the default
+  for (const char* n : {"/link_pipe", "/link_dev"}) {
+    try {
+      read_regular_file(d + n, 100, Links::kFollow);
+      ADD_FAILURE() << n << " was read";
+    } catch (const FileError& e) {
+      EXPECT_EQ(e.kind(), FileError::Kind::kNotRegular) << n;
+    }
+  }
+}
+
 TEST(SafeFile, FifoIsRefusedWithoutBlocking) {
   const std::string d = fresh_dir("fifo");
   ASSERT_EQ(::mkfifo((d + "/pipe").c_str(), 0644), 0);
