@@ -51,6 +51,9 @@ target_compile_options(loader_dem_core PRIVATE -ffp-contract=off -fno-math-errno
 # choice alone, to measure it (bench/pair_kernel) and compare its bits.
 set(LOADER_DEM_PAIR_KERNEL "auto" CACHE STRING
   "pair pass: auto, scalar, baseline, x86-64-v3 or x86-64-v4")
+if(LOADER_DEM_PAIR_KERNEL STREQUAL "clones")  # the former default, kept in older build folders
+  set(LOADER_DEM_PAIR_KERNEL "auto" CACHE STRING "pair pass: auto, scalar, baseline, x86-64-v3 or x86-64-v4" FORCE)
+endif()
 if(LOADER_DEM_PAIR_KERNEL STREQUAL "scalar")
   target_compile_definitions(loader_dem_core PRIVATE LOADER_DEM_PAIR_KERNEL_SCALAR)
 elseif(LOADER_DEM_PAIR_KERNEL STREQUAL "baseline")
