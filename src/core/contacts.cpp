@@ -83,7 +83,10 @@ bool vector_pass_available() { return true; }
 #else
 #define PAIR_KERNEL_TARGET __attribute__((target("arch=x86-64-v4")))
 bool vector_pass_available() {
-  static const bool has = __builtin_cpu_supports("x86-64-v4");
+  // x86-64-v4 is AVX-512 F, BW, CD, DQ and VL (feature names both GCC and clang know).
+  static const bool has = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+                          __builtin_cpu_supports("avx512cd") && __builtin_cpu_supports("avx512dq") &&
+                          __builtin_cpu_supports("avx512vl");
   return has;
 }
 #endif
