@@ -38,6 +38,9 @@ add_library(loader_dem_core STATIC
   src/core/parallel.cpp
   src/core/guard.cpp
   src/core/safe_file.cpp
+  src/core/sampler.cpp
+  src/core/command.cpp
+  src/core/session.cpp
 )
 target_include_directories(loader_dem_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(loader_dem_core PUBLIC Eigen3::Eigen Threads::Threads)
@@ -90,7 +93,7 @@ set_target_properties(dem_run PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${LOADER_DEM_B
 include(CTest)
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)
-  set(CORE_TESTS safe_file checkpoint contact_law forces integrate neighbours contacts sleep trajectory scoop pile scene state run_output)
+  set(CORE_TESTS safe_file checkpoint contact_law forces integrate neighbours contacts sleep trajectory scoop pile scene state run_output sampler session)
   foreach(t ${CORE_TESTS})
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test/core/test_${t}.cpp)
       add_executable(test_${t} test/core/test_${t}.cpp)

@@ -68,7 +68,7 @@ RunResult run_one(const Model& model, const State& start, const PreparedScene& p
   sc.profile = profile;
   const double dt = model.dt;
   const double L = model.bucket.bottom_length();
-  const double scale = model.bucket.width / model.slice_thickness;
+  const double scale = width_scale(model);
   const double t_pen = penetration_end_time(prep.plan);
   const int64_t steps = int64_t(std::llround(prep.duration / dt));
   double awake = 0;

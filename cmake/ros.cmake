@@ -31,8 +31,7 @@ catkin_package(
 
 # The wrapper: everything but main(), so tests and tools link the same code.
 add_library(loader_dem_ros STATIC
-  src/ros/plan.cpp
-  src/ros/session.cpp
+  src/ros/intake.cpp
   src/ros/conversions.cpp
   src/ros/params.cpp
   src/ros/markers.cpp
@@ -50,7 +49,7 @@ add_executable(dem_node src/ros/main.cpp)
 target_link_libraries(dem_node loader_dem_ros)
 add_executable(scoop_commander src/ros/scoop_commander.cpp)
 target_link_libraries(scoop_commander loader_dem_ros)
-add_executable(bag_predict src/tools/bag_predict.cpp)
+add_executable(bag_predict src/tools/bag_predict.cpp src/tools/bag_reader.cpp)
 target_link_libraries(bag_predict loader_dem_ros)
 
 install(TARGETS dem_node scoop_commander bag_predict

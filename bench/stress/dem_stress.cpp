@@ -72,7 +72,7 @@ bool inside(const Domain& d, const State& s) {
 }
 
 double min_radius(const State& s) {
-  return s.size() ? *std::min_element(s.radius.begin(), s.radius.end()) : 0.0;
+  return s.size() ? smallest_radius(s) : 0.0;
 }
 
 // The energy scale of a pile: lifting every disc by its own diameter [J].
@@ -236,7 +236,7 @@ ExtremeRow run_extreme(const std::string& name, const std::string& command, cons
   Model m = p.model;
   m.sleep.enabled = m.sleep.enabled && sleep;
   GuardedStepper g(m, gp);
-  const double scale = p.model.bucket.width / p.model.slice_thickness;
+  const double scale = width_scale(p.model);
   // What needs the full state is staged and counted once the guard releases
   // the step (guard.h): a pass it rolls back counts for nothing.
   struct Probe {

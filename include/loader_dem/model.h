@@ -121,4 +121,7 @@ struct Model {
   double inertia_factor() const;
 };
 
+// F_W / F_slice = W / t [-]: the 2D slice's force scaled to the bucket's width.
+inline double width_scale(const Model& m) { return m.bucket.width / m.slice_thickness; }
+
 }  // namespace loader_dem

@@ -64,9 +64,6 @@ PreparedScene prepare_scene(const Scene& scene);
 double planned_duration(const Scene& scene);
 
 // Horizontal penetration X [m] of the bucket tip past the toe.
-inline double penetration(const PreparedScene& p, const BucketPose& b) {
-  const double x = b.x - p.plan.toe_x;
-  return x > 0 ? x : 0.0;
-}
+inline double penetration(const PreparedScene& p, const BucketPose& b) { return penetration(p.plan.toe_x, b); }
 
 }  // namespace loader_dem

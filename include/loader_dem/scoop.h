@@ -42,5 +42,10 @@ struct ScoopPlan {
 Trajectory scoop_trajectory(const ScoopPlan& plan);
 // Time at which penetration ends and lifting starts [s].
 double penetration_end_time(const ScoopPlan& plan);
+// Horizontal penetration X [m] of the tip at `b` past the toe at toe_x [m].
+inline double penetration(double toe_x, const BucketPose& b) {
+  const double x = b.x - toe_x;
+  return x > 0 ? x : 0.0;
+}
 
 }  // namespace loader_dem

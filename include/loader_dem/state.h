@@ -72,4 +72,7 @@ struct State {
   uint64_t hash() const;
 };
 
+// The smallest radius of `s` [m]; infinite when it has no disc.
+double smallest_radius(const State& s);
+
 }  // namespace loader_dem

@@ -9,6 +9,7 @@
 #include <ostream>
 #include <sstream>
 
+#include "loader_dem/hash.h"
 #include "loader_dem/safe_file.h"
 
 namespace loader_dem {
@@ -17,15 +18,6 @@ namespace {
 
 constexpr char kMagic[8] = {'L', 'D', 'E', 'M', 'C', 'K', 'P', '1'};
 constexpr uint64_t kMaxParticles = 50'000'000;
-
-struct Hasher {
-  uint64_t h = 1469598103934665603ull;
-  void bytes(const void* p, size_t n) {
-    const auto* b = static_cast<const unsigned char*>(p);
-    for (size_t k = 0; k < n; ++k) { h ^= b[k]; h *= 1099511628211ull; }
-  }
-  void d(double v) { bytes(&v, sizeof v); }
-};
 
 struct Writer {
   std::ostream& o;
@@ -128,16 +120,16 @@ void check_ranges(const Model& m, const State& s) {
 }  // namespace
 
 uint64_t model_fingerprint(const Model& m) {
-  Hasher h;
+  Fnv1a h(kStateHashBasis);
   const Material& a = m.material;
   for (double v : {a.density, a.friction_particle, a.friction_bucket, a.friction_wall, a.k_n, a.k_s,
                    a.eta_n, a.eta_s, a.air_drag, a.rolling_friction, a.rolling_damping_ratio,
                    a.thickness, double(a.no_tension), double(int(a.mass_model)), m.dt,
                    m.gravity.x(), m.gravity.y(), double(m.has_bucket)})
-    h.d(v);
+    h.pod(v);
   for (const auto& w : m.walls)
-    for (const Vec2& p : w.points) { h.d(p.x()); h.d(p.y()); }
-  for (const Vec2& p : m.bucket.outline.points) { h.d(p.x()); h.d(p.y()); }
+    for (const Vec2& p : w.points) { h.pod(p.x()); h.pod(p.y()); }
+  for (const Vec2& p : m.bucket.outline.points) { h.pod(p.x()); h.pod(p.y()); }
   return h.h;
 }
 

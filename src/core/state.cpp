@@ -1,7 +1,10 @@
 #include "loader_dem/state.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
+
+#include "loader_dem/hash.h"
 
 namespace loader_dem {
 
@@ -54,23 +57,8 @@ void State::remove_particle(int k) {
   ++removed;
 }
 
-namespace {
-struct Fnv {
-  uint64_t h = 1469598103934665603ull;
-  void bytes(const void* p, size_t n) {
-    const auto* b = static_cast<const unsigned char*>(p);
-    for (size_t k = 0; k < n; ++k) { h ^= b[k]; h *= 1099511628211ull; }
-  }
-  template <class T> void pod(const T& v) { bytes(&v, sizeof v); }
-  template <class T> void vec(const std::vector<T>& v) {
-    pod(v.size());
-    if (!v.empty()) bytes(v.data(), v.size() * sizeof(T));
-  }
-};
-}  // namespace
-
 uint64_t State::hash() const {
-  Fnv f;
+  Fnv1a f(kStateHashBasis);
   f.pod(time); f.pod(step);
   f.vec(id); f.vec(x); f.vec(y); f.vec(vx); f.vec(vy); f.vec(angle); f.vec(omega);
   f.vec(radius); f.vec(inv_mass); f.vec(inv_inertia); f.vec(asleep); f.vec(rest_time);
@@ -82,6 +70,12 @@ uint64_t State::hash() const {
   f.pod(bucket_prev.x); f.pod(bucket_prev.y); f.pod(bucket_prev.angle);
   f.pod(removed);
   return f.h;
+}
+
+double smallest_radius(const State& s) {
+  double r = INFINITY;
+  for (double v : s.radius) r = std::min(r, v);
+  return r;
 }
 
 }  // namespace loader_dem

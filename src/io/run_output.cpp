@@ -18,7 +18,9 @@
 #include <nlohmann/json.hpp>
 
 #include "loader_dem/guard.h"
+#include "loader_dem/hash.h"
 #include "loader_dem/safe_file.h"
+#include "loader_dem/sampler.h"
 #include "loader_dem/step.h"
 
 namespace loader_dem {
@@ -63,13 +65,10 @@ bool ends_with(const std::string& s, const std::string& p) {
 }  // namespace
 
 std::string fnv1a64_text(const std::string& bytes) {
-  uint64_t h = 14695981039346656037ull;
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
+  Fnv1a f;
+  f.bytes(bytes.data(), bytes.size());
   char buf[32];
-  std::snprintf(buf, sizeof buf, "fnv1a64:%016llx", (unsigned long long)h);
+  std::snprintf(buf, sizeof buf, "fnv1a64:%016llx", (unsigned long long)f.h);
   return buf;
 }
 
@@ -131,12 +130,11 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
   State& st = p.state;
   const double dt = model.dt;
   const double L = model.bucket.bottom_length();
-  const double scale = model.bucket.width / model.slice_thickness;
+  const double scale = width_scale(model);
   const int64_t steps = int64_t(std::llround(p.duration / dt));
   const double t_pen = scene.motion == MotionKind::kScoop ? penetration_end_time(p.plan) : p.duration;
   // The guard's view of dt, from the smallest disc at the start.
-  double r_min = INFINITY;
-  for (double r : st.radius) r_min = std::min(r_min, r);
+  const double r_min = smallest_radius(st);
   const TimestepLimits lim = timestep_limits(model, std::isfinite(r_min) ? r_min : 1.0);
 
   if (forces.active())
@@ -151,11 +149,11 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
   if (parts.active() && scene.particle_rate > 0) snapshot_rows(st, parts.out());
 
   RunSummary sum;
-  double afx = 0, afy = 0, atq = 0, pen_fx = 0, pen_fy = 0, awake_sum = 0, contact_sum = 0;
-  int64_t acc = 0, pen_n = 0, taken = 0;
-  const double force_dt = 1.0 / scene.force_rate;
+  double pen_fx = 0, pen_fy = 0, awake_sum = 0, contact_sum = 0;
+  int64_t pen_n = 0, taken = 0;
+  // Interval means only: forces.csv has no filtered columns.
+  ForceSampler sampler(SamplerConfig{1.0 / scene.force_rate, 0.0}, dt, st.time);
   const double part_dt = scene.particle_rate > 0 ? 1.0 / scene.particle_rate : 0.0;
-  double next_force = force_dt;
   // Snapshots are taken from the state as it is stepped, but written only
   // once the guard releases their step (guard.h): one from a pass it rolls
   // back is dropped with that pass, and the next one is due again from the
@@ -189,21 +187,18 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
                   [&](const StepRecord& s) {
     const StepReport& r = s.report;
     ++taken;
-    afx += r.fx; afy += r.fy; atq += r.torque; ++acc;
+    const bool due = sampler.add(s);
     awake_sum += r.awake; contact_sum += r.contacts;
     if (s.time <= t_pen + 0.5 * dt) { pen_fx += r.fx; pen_fy += r.fy; ++pen_n; }
     sum.peak_fx_width = std::max(sum.peak_fx_width, std::abs(r.fx) * scale);
     sum.peak_fy_width = std::max(sum.peak_fy_width, std::abs(r.fy) * scale);
     sum.peak_resistive_width = std::max(sum.peak_resistive_width, -r.fx * scale);
-    if (s.time >= next_force - 0.5 * dt || s.time >= steps * dt - 0.5 * dt) {
-      const double fx = afx / acc, fy = afy / acc, tq = atq / acc;
+    if (due || s.time >= steps * dt - 0.5 * dt) {  // and the run's last step
+      const Sample m = sampler.take(s);
       if (forces.active())
         forces.out() << s.time << ',' << penetration(p, s.bucket) / L << ',' << s.bucket.x << ','
-                     << s.bucket.y << ',' << s.bucket.angle << ',' << fx << ',' << fy << ',' << tq
-                     << ',' << fx * scale << ',' << fy * scale << '\n';
-      afx = afy = atq = 0;
-      acc = 0;
-      next_force += force_dt;
+                     << s.bucket.y << ',' << s.bucket.angle << ',' << m.fx << ',' << m.fy << ',' << m.torque
+                     << ',' << m.fx * scale << ',' << m.fy * scale << '\n';
     }
     staged.release(s.time, [&](double, const Snapshot& snap) {
       parts.out() << snap.rows;

@@ -231,6 +231,16 @@ loader_dem::ResistiveForce force_msg(const Sample& s, const ForceContext& c) {
   return m;
 }
 
+SampleMessages sample_messages(const Sample& s, const ros::Time& stamp, const ForceContext& ctx,
+                               const std::string& bucket_frame) {
+  SampleMessages m;
+  m.force = force_msg(s, ctx);
+  m.force.header.stamp = stamp;
+  m.transform = transform_from_pose(s.pose, stamp, ctx.pile_frame, bucket_frame);
+  m.wrench = wrench_in_bucket(s, ctx.width_scale, m.transform);
+  return m;
+}
+
 geometry_msgs::WrenchStamped wrench_in_pile(const Sample& s, double k, const ros::Time& stamp,
                                             const std::string& pile_frame) {
   geometry_msgs::WrenchStamped w;

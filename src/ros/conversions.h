@@ -28,8 +28,8 @@
 #include "loader_dem/model.h"
 #include "loader_dem/state.h"
 #include "loader_dem/trajectory.h"
-#include "plan.h"
-#include "session.h"
+#include "loader_dem/command.h"
+#include "loader_dem/sampler.h"
 
 namespace loader_dem {
 namespace conv {
@@ -127,6 +127,17 @@ geometry_msgs::WrenchStamped wrench_in_pile(const Sample& s, double width_scale,
                                             const std::string& pile_frame);
 geometry_msgs::WrenchStamped wrench_in_bucket(const Sample& s, double width_scale,
                                               const geometry_msgs::TransformStamped& pile_to_bucket);
+
+// The messages of one sample stamped `stamp`: the force, the pile -> bucket
+// transform of its pose and the wrench in the bucket frame. The node
+// publishes them, bag_predict writes them to its bag.
+struct SampleMessages {
+  loader_dem::ResistiveForce force;
+  geometry_msgs::TransformStamped transform;
+  geometry_msgs::WrenchStamped wrench;
+};
+SampleMessages sample_messages(const Sample& s, const ros::Time& stamp, const ForceContext& ctx,
+                               const std::string& bucket_frame);
 
 // Appends one sample to a predict profile (width-scaled, pile axes).
 void append_profile(const Sample& s, double width_scale, loader_dem::Predict::Response* res);

@@ -15,7 +15,6 @@
 #include "conversions.h"
 #include "loader_dem/checkpoint.h"
 #include "loader_dem/safe_file.h"
-#include "loader_dem/scene_file.h"
 #include "markers.h"
 #include "names.h"
 
@@ -63,7 +62,7 @@ DemNode::DemNode(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
     ROS_WARN("loader_dem: unknown parameter %s (ignored; config/node.yaml lists the known ones)", name.c_str());
   // Tests and tools find the checkpoint folder here.
   pnh_.setParam(n::kParamStateDir, params_.state_dir);
-  Built built = build();
+  BuiltSession built = build(params_);
   ROS_INFO("loader_dem: scene %s: %d particles, dt %g s, force samples at %g Hz of sim time",
            params_.scene_path.c_str(), built.session.state().size(), built.session.model().dt,
            params_.force_rate);
@@ -129,21 +128,14 @@ DemNode::~DemNode() {
   if (thread_.joinable()) thread_.join();
 }
 
-DemNode::Built DemNode::build() const {
-  // "The current parameters": the scene is re-read on every reset.
-  std::string path;
-  std::vector<std::string> overrides;
-  read_scene_params(pnh_, &path, &overrides);
-  const Scene scene = load_scene_file(path, overrides);
-  const PreparedScene prepared = prepare_scene(scene);
-  SessionConfig cfg;
-  cfg.sample_period = sample_period(params_.force_rate, prepared.model.dt, names::kParamForceRate);
-  cfg.filter_cutoff = params_.filter_cutoff;
-  if (!scene.dt_warning.empty()) ROS_WARN("loader_dem: %s", scene.dt_warning.c_str());
-  return Built{Session(prepared, cfg, scene.guard), prepared.trajectory};
+BuiltSession DemNode::build(const NodeParams& scene_params) const {
+  BuiltSession b = build_session(scene_params.scene_path, scene_params.scene_overrides, params_.force_rate,
+                                 names::kParamForceRate, params_.filter_cutoff);
+  if (!b.dt_warning.empty()) ROS_WARN("loader_dem: %s", b.dt_warning.c_str());
+  return b;
 }
 
-void DemNode::install(Built built) {
+void DemNode::install(BuiltSession built) {
   session_ = std::move(built.session);
   scene_plan_ = std::move(built.scene_plan);
   epoch_set_ = false;
@@ -379,12 +371,10 @@ void DemNode::publish(const std::vector<Sample>& samples, const conv::Epoch& epo
     if (!s.finite()) continue;  // never publish NaN (Session also stops on one)
     const ros::Time stamp = conv::stamp_of(epoch, s.time);
     ctx.lag = conv::seconds_since(epoch, now) - s.time;
-    loader_dem::ResistiveForce msg = conv::force_msg(s, ctx);
-    msg.header.stamp = stamp;
-    force_pub_.publish(msg);
-    const auto tf = conv::transform_from_pose(s.pose, stamp, params_.pile_frame, params_.bucket_frame);
-    if (broadcast) tf_broadcaster_.sendTransform(tf);
-    wrench_pub_.publish(conv::wrench_in_bucket(s, ctx.width_scale, tf));
+    const conv::SampleMessages m = conv::sample_messages(s, stamp, ctx, params_.bucket_frame);
+    force_pub_.publish(m.force);
+    if (broadcast) tf_broadcaster_.sendTransform(m.transform);
+    wrench_pub_.publish(m.wrench);
   }
 }
 
@@ -462,20 +452,18 @@ void DemNode::trajectory_body(const ros::MessageEvent<const ReceivedTrajectory>&
   dropped_ += trajectory_seq_.observe(event.getPublisherName(), msg.header.seq);
   if (!early.empty()) return reject(early);
   if (!epoch_set_) return reject("the simulation clock has not started (no /clock yet?)");
-  BucketCommand cmd;
-  std::string why;
-  if (!conv::command_from_msg(msg, epoch_, params_.pile_frame, &cmd, &why)) return reject(why);
-  Trajectory merged;
-  why = merge_command(session_.plan(), session_.time(), cmd, params_.limits, &merged);
+  const std::string why = take_command(msg, epoch_, params_.pile_frame, params_.limits, &session_);
   if (!why.empty()) return reject(why);
-  session_.set_plan(std::move(merged));
   ++accepted_;
   ROS_DEBUG("loader_dem: accepted a trajectory of %zu waypoints", msg.waypoints.size());
 }
 
 void DemNode::reset_body(std_srvs::Trigger::Response& res) {
   try {
-    Built built = build();  // slow (settles the pile): done before taking the lock
+    // ~reset reads scene and scene_overrides again; the other parameters
+    // stay as read at start.
+    const NodeParams scene_params = read_params(pnh_, ParamScope::kScene);
+    BuiltSession built = build(scene_params);  // slow (settles the pile): done before taking the lock
     const int n = built.session.state().size();
     Trajectory plan = built.scene_plan;
     {
@@ -594,11 +582,8 @@ void DemNode::predict_body(loader_dem::Predict::Request& req, loader_dem::Predic
     res.message = "the live simulation was stopped by the guard; call ~reset or ~load_state";
     return;
   }
-  BucketCommand cmd;
-  std::string why;
-  Trajectory merged;
-  if (!conv::command_from_msg(req.trajectory, epoch, params_.pile_frame, &cmd, &why) ||
-      !(why = merge_command(copy.plan(), copy.time(), cmd, params_.limits, &merged)).empty()) {
+  const std::string why = take_command(req.trajectory, epoch, params_.pile_frame, params_.limits, &copy);
+  if (!why.empty()) {
     res.message = "rejected: " + why;
     return;
   }
@@ -608,7 +593,7 @@ void DemNode::predict_body(loader_dem::Predict::Request& req, loader_dem::Predic
     return;
   }
   const double dt = copy.model().dt;
-  const double end = merged.end_time() + req.extra_time;
+  const double end = copy.plan().end_time() + req.extra_time;
   if (end - copy.time() > params_.max_predict_time) {
     res.message = "prediction of " + conv::num(end - copy.time()) +
                   " s is longer than limits/max_predict_time";
@@ -621,7 +606,6 @@ void DemNode::predict_body(loader_dem::Predict::Request& req, loader_dem::Predic
     res.message = e.what();
     return;
   }
-  copy.set_plan(std::move(merged));
   res.start_time = copy.time();
   res.start_hash = copy.state().hash();
   std::vector<Sample> samples;
@@ -697,8 +681,7 @@ void DemNode::diagnostics_body() {
     const Model& m = session_.model();
     const State& s = session_.state();
     dt = m.dt;
-    double r_min = INFINITY;
-    for (double r : s.radius) r_min = std::min(r_min, r);
+    const double r_min = smallest_radius(s);
     dt_crit = std::isfinite(r_min) ? timestep_limits(m, r_min).critical : INFINITY;
     const GuardStatus g = session_.guard_status();
     guard_message = g.message;

@@ -48,7 +48,8 @@
 #include "params.h"
 #include "received_trajectory.h"
 #include "seq_gaps.h"
-#include "session.h"
+#include "intake.h"
+#include "loader_dem/session.h"
 #include "tf_follow.h"
 
 namespace loader_dem {
@@ -62,12 +63,9 @@ class DemNode {
   DemNode& operator=(const DemNode&) = delete;
 
  private:
-  struct Built {
-    Session session;
-    Trajectory scene_plan;  // the scene's own motion, in sim time
-  };
-  Built build() const;  // loads the scene named by the current parameters and settles the pile
-  void install(Built built);  // under mutex_
+  // Loads the scene named by scene_params (scene, scene_overrides) and settles the pile.
+  BuiltSession build(const NodeParams& scene_params) const;
+  void install(BuiltSession built);  // under mutex_
   // Maps the session's current sim time onto ROS time `now`; under mutex_.
   void restart_clock(const ros::Time& now);
   // Runs `f`, a callback body; an exception becomes a counted error with its

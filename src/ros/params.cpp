@@ -125,6 +125,11 @@ double sample_period(double rate, double dt, const char* key) {
   return 1.0 / rate;
 }
 
+namespace {
+
+// The scene path and overrides. A string for scene_overrides is read as a
+// YAML list ("[pile.count=60]", as rosrun stores it); anything else that is
+// not a list of strings is refused.
 void read_scene_params(const ros::NodeHandle& nh, std::string* path, std::vector<std::string>* overrides) {
   namespace n = names;
   *path = text(nh, n::kParamScene, default_scene_path());
@@ -164,6 +169,8 @@ void read_scene_params(const ros::NodeHandle& nh, std::string* path, std::vector
   }
 }
 
+}  // namespace
+
 std::vector<std::string> unknown_params(const ros::NodeHandle& nh) {
   namespace n = names;
   static const std::set<std::string> known = {
@@ -186,10 +193,11 @@ std::vector<std::string> unknown_params(const ros::NodeHandle& nh) {
   return out;
 }
 
-NodeParams read_params(const ros::NodeHandle& nh) {
+NodeParams read_params(const ros::NodeHandle& nh, ParamScope scope) {
   namespace n = names;
   NodeParams p;
   read_scene_params(nh, &p.scene_path, &p.scene_overrides);
+  if (scope == ParamScope::kScene) return p;
   p.pile_frame = text(nh, n::kParamPileFrame, n::kDefaultPileFrame);
   p.bucket_frame = text(nh, n::kParamBucketFrame, n::kDefaultBucketFrame);
   if (p.pile_frame.empty()) throw ParamError(n::kParamPileFrame, "empty");

@@ -9,7 +9,7 @@
 
 #include <ros/node_handle.h>
 
-#include "plan.h"
+#include "loader_dem/command.h"
 
 namespace loader_dem {
 
@@ -46,14 +46,18 @@ class ParamError : public std::runtime_error {
       : std::runtime_error("parameter '" + key + "': " + msg) {}
 };
 
-// Reads every parameter from the private node handle, applies the defaults
-// and fails fast (ParamError) on a bad or inconsistent value, or one of the
-// wrong type (a string where a number belongs). Creates state_dir.
-NodeParams read_params(const ros::NodeHandle& pnh);
-// The scene path and overrides (read again on every ~reset). A string for
-// scene_overrides is read as a YAML list ("[pile.count=60]", as rosrun
-// stores it); anything else that is not a list of strings is refused.
-void read_scene_params(const ros::NodeHandle& pnh, std::string* path, std::vector<std::string>* overrides);
+// What read_params reads: everything (at start), or only scene and
+// scene_overrides (what ~reset reads again; the other fields keep their
+// defaults).
+enum class ParamScope { kAll, kScene };
+
+// The one reader of the node's parameters. Reads them from the private node
+// handle, applies the defaults and fails fast (ParamError) on a bad or
+// inconsistent value, or one of the wrong type (a string where a number
+// belongs). A string for scene_overrides is read as a YAML list
+// ("[pile.count=60]", as rosrun stores it); anything else that is not a
+// list of strings is refused. With kAll, creates state_dir.
+NodeParams read_params(const ros::NodeHandle& pnh, ParamScope scope = ParamScope::kAll);
 // Parameters in the private namespace the node does not know (full names).
 std::vector<std::string> unknown_params(const ros::NodeHandle& pnh);
 // %g-style formatting for parameter messages.

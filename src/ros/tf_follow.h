@@ -17,7 +17,7 @@
 #include <ros/time.h>
 #include <tf2/buffer_core.h>
 
-#include "plan.h"
+#include "loader_dem/command.h"
 
 namespace loader_dem {
 

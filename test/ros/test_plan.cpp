@@ -1,6 +1,6 @@
-// Command validation and merging (src/ros/plan.h), the stepping session
-// (src/ros/session.h), the tf follower and the header.seq gap count
-// (src/ros/seq_gaps.h), with no master.
+// Command validation and merging (include/loader_dem/command.h), the tf
+// follower and the header.seq gap count (src/ros/seq_gaps.h), with no
+// master. The session's own tests are test/core/test_session.cpp.
 #include <algorithm>
 #include <cmath>
 
@@ -8,10 +8,8 @@
 #include <tf2/buffer_core.h>
 
 #include "conversions.h"
-#include "loader_dem/scene_file.h"
-#include "plan.h"
+#include "loader_dem/command.h"
 #include "seq_gaps.h"
-#include "session.h"
 #include "tf_follow.h"
 
 namespace loader_dem {
@@ -169,92 +167,6 @@ TEST(SeqGaps, CountsMissingNumbersPerPublisher) {
   // Publishers that come and go do not grow it without bound.
   for (uint32_t k = 0; k < 3 * SeqGaps::kMaxPublishers; ++k)
     EXPECT_EQ(g.observe("/anon_" + std::to_string(k), 1), 0u);
-}
-
-Session small_session(int count = 30, double cutoff = 10.0) {
-  const Scene scene = load_scene_file(std::string(LOADER_DEM_SOURCE_DIR) + "/config/paper.yaml",
-                                      {"pile.count=" + std::to_string(count), "pile.settle_time=0.1"});
-  SessionConfig cfg;
-  cfg.sample_period = 1e-3;  // 100 steps
-  cfg.filter_cutoff = cutoff;
-  return Session(prepare_scene(scene), cfg, scene.guard);
-}
-
-TEST(Session, SamplesAtAbsoluteStepsAndCopiesAreIndependent) {
-  Session live = small_session();
-  std::vector<Sample> s;
-  live.advance(0.0105, 0.0, &s);
-  ASSERT_EQ(s.size(), 10u);
-  for (std::size_t k = 0; k < s.size(); ++k) {
-    EXPECT_EQ(s[k].step, int64_t(100 * (k + 1)));
-    EXPECT_NEAR(s[k].time, 1e-3 * double(k + 1), 1e-9);
-    EXPECT_TRUE(s[k].finite());
-  }
-  const uint64_t h = live.state().hash();
-  Session copy = live;
-  std::vector<Sample> a, b;
-  copy.advance(0.03, 0.0, &a);
-  EXPECT_EQ(live.state().hash(), h) << "stepping a copy changed the original";
-  live.advance(0.03, 0.0, &b);
-  ASSERT_EQ(a.size(), b.size());
-  EXPECT_EQ(copy.state().hash(), live.state().hash());
-  for (std::size_t k = 0; k < a.size(); ++k) EXPECT_EQ(a[k].fx, b[k].fx);
-}
-
-TEST(Session, WallBudgetStopsEarly) {
-  Session s = small_session();
-  const int64_t taken = s.advance(100.0, 1e-4, nullptr);
-  EXPECT_GT(taken, 0);
-  EXPECT_LT(s.time(), 1.0);
-}
-
-TEST(Session, PenetratingRaisesXOverLAndPushesBack) {
-  Session s = small_session(60);
-  const BucketPose start = s.state().bucket;
-  const double toe = s.toe_x();
-  s.set_plan(Trajectory({{0.0, start}, {0.3, {toe + 0.05, start.y, 0.0}}}));
-  std::vector<Sample> out;
-  s.advance(0.3, 0.0, &out);
-  ASSERT_FALSE(out.empty());
-  EXPECT_NEAR(out.back().x_over_l, 0.05 / s.bottom_length(), 1e-9);
-  double fx_end = 0;
-  for (std::size_t k = out.size() - 5; k < out.size(); ++k) fx_end += out[k].ffx;
-  EXPECT_LT(fx_end, 0.0) << "the pile should push the bucket back (-x)";
-  int touching = 0;
-  for (const auto& x : out) touching = std::max(touching, x.bucket_contacts);
-  EXPECT_GT(touching, 0);
-}
-
-TEST(Session, FilterIsFirstOrderWithTheConfiguredCutoff) {
-  // Drive the bucket into the pile, then look at the filter against the raw
-  // steps it integrates: check the gain per step instead of the physics.
-  const double fc = 5.0, dt = 1e-5;
-  const double alpha = 1.0 - std::exp(-2.0 * M_PI * fc * dt);
-  // Step response of y += alpha (1 - y) after n steps: 1 - (1 - alpha)^n;
-  // at one time constant 1 / (2 pi fc) that is 1 - 1/e.
-  const int n = int(std::lround(1.0 / (2.0 * M_PI * fc) / dt));
-  EXPECT_NEAR(1.0 - std::pow(1.0 - alpha, n), 1.0 - std::exp(-1.0), 1e-4);
-  // And the session uses exactly that gain: with no contacts the force is
-  // zero, raw and filtered agree.
-  Session s = small_session(30, fc);
-  std::vector<Sample> out;
-  s.advance(0.005, 0.0, &out);
-  for (const auto& x : out) {
-    EXPECT_EQ(x.fx, 0.0);
-    EXPECT_EQ(x.ffx, 0.0);
-  }
-}
-
-TEST(Session, SetStateRestartsAndHolds) {
-  Session s = small_session();
-  const State saved = s.state();
-  s.set_plan(Trajectory({{0.0, s.state().bucket}, {0.1, {0.0, 0.0, 0.0}}}));
-  s.advance(0.02, 0.0, nullptr);
-  EXPECT_NE(s.state().hash(), saved.hash());
-  s.set_state(saved);
-  EXPECT_EQ(s.state().hash(), saved.hash());
-  EXPECT_EQ(s.plan().points().size(), 1u);
-  EXPECT_DOUBLE_EQ(s.plan().points()[0].pose.x, saved.bucket.x);
 }
 
 TEST(TfFollower, SamplesLimitsAndHolds) {

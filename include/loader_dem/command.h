@@ -1,7 +1,8 @@
 // Bucket commands and how they become the plan the simulation follows.
-// ROS-free: conversions.h turns a BucketTrajectory message into a
-// BucketCommand, and everything here works in DEM coordinates (x, y up,
-// counter-clockwise angle) and simulated seconds.
+// Everything here works in DEM coordinates (x, y up, counter-clockwise
+// angle) and simulated seconds; the ROS wrapper turns a BucketTrajectory
+// message into a BucketCommand (src/ros/conversions.h) and hands it to
+// Session::command (session.h), the one intake.
 //
 // The plan is a core Trajectory whose times are absolute sim times. A new
 // command replaces the rest of the plan from its start time, the way

@@ -1,4 +1,4 @@
-#include "plan.h"
+#include "loader_dem/command.h"
 
 #include <cmath>
 #include <sstream>

@@ -1,0 +1,41 @@
+#include "intake.h"
+
+#include "loader_dem/scene_file.h"
+#include "params.h"
+
+namespace loader_dem {
+
+BuiltSession build_session(const std::string& scene_path, const std::vector<std::string>& overrides,
+                           double rate, const char* rate_key, double filter_cutoff) {
+  const Scene scene = load_scene_file(scene_path, overrides);
+  const PreparedScene prepared = prepare_scene(scene);
+  SessionConfig cfg;
+  cfg.sample_period = sample_period(rate, prepared.model.dt, rate_key);
+  cfg.filter_cutoff = filter_cutoff;
+  return BuiltSession{Session(prepared, cfg, scene.guard), prepared.trajectory, scene.dt_warning};
+}
+
+namespace {
+
+template <class E>
+std::string take(const loader_dem::BucketTrajectory& msg, const E& epoch, const std::string& pile_frame,
+                 const CommandLimits& limits, Session* session) {
+  BucketCommand cmd;
+  std::string why;
+  if (!conv::command_from_msg(msg, epoch, pile_frame, &cmd, &why)) return why;
+  return session->command(cmd, limits);
+}
+
+}  // namespace
+
+std::string take_command(const loader_dem::BucketTrajectory& msg, const conv::Epoch& epoch,
+                         const std::string& pile_frame, const CommandLimits& limits, Session* session) {
+  return take(msg, epoch, pile_frame, limits, session);
+}
+
+std::string take_command(const loader_dem::BucketTrajectory& msg, const ros::Time& epoch,
+                         const std::string& pile_frame, const CommandLimits& limits, Session* session) {
+  return take(msg, epoch, pile_frame, limits, session);
+}
+
+}  // namespace loader_dem

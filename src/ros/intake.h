@@ -1,0 +1,38 @@
+// What the node and bag_predict share between a scene file and a command
+// message: the session builder (scene file + overrides -> PreparedScene ->
+// Session with its sample period and filter) and the command intake
+// (convert, validate, merge, set the plan).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "loader_dem/BucketTrajectory.h"
+#include "loader_dem/session.h"
+#include "conversions.h"
+
+namespace loader_dem {
+
+struct BuiltSession {
+  Session session;
+  Trajectory scene_plan;   // the scene's own bucket motion, in sim time
+  std::string dt_warning;  // set when the scene accepted an unsafe dt
+};
+
+// Loads `scene_path` with the "key=value" overrides, builds and settles the
+// pile, and starts a Session sampling at `rate` [Hz] (ParamError naming
+// `rate_key` when it is faster than the DEM step) with the low-pass cutoff
+// `filter_cutoff` [Hz]. Throws on a bad scene.
+BuiltSession build_session(const std::string& scene_path, const std::vector<std::string>& overrides,
+                           double rate, const char* rate_key, double filter_cutoff);
+
+// The command intake: `msg` -> BucketCommand through `epoch` (its frame must
+// be pile_frame), merged into the session's plan at its time under
+// `limits`, and set. Empty when accepted, else the reason; the plan is then
+// untouched.
+std::string take_command(const loader_dem::BucketTrajectory& msg, const conv::Epoch& epoch,
+                         const std::string& pile_frame, const CommandLimits& limits, Session* session);
+std::string take_command(const loader_dem::BucketTrajectory& msg, const ros::Time& epoch,
+                         const std::string& pile_frame, const CommandLimits& limits, Session* session);
+
+}  // namespace loader_dem
