@@ -14,6 +14,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "loader_dem/model.h"
 #include "loader_dem/state.h"
@@ -48,6 +49,13 @@ struct PileReport {
   double max_speed = 0;         // fastest disc at the end of settling [m/s]
   bool settled = false;
 };
+
+// The pile's surface by columns: `columns` columns of width `width` [m] from
+// x0 [m]; in each, the top (y + r) of the highest disc whose centre lies in
+// it (a centre beyond either end counts in the end column), -infinity where
+// none does. x, y, r: the discs' centres and radii [m].
+std::vector<double> column_tops(const std::vector<double>& x, const std::vector<double>& y,
+                                const std::vector<double>& r, double x0, double width, int columns);
 
 // Surface fit used for the realized slope: columns of width d from the
 // leftmost disc to the back wall; in each, the top of the highest disc

@@ -69,18 +69,28 @@ double settle(const Model& model, State& state, double max_time, double speed, b
   return state.time - t0;
 }
 
+std::vector<double> column_tops(const std::vector<double>& x, const std::vector<double>& y,
+                                const std::vector<double>& r, double x0, double width, int columns) {
+  std::vector<double> top(std::size_t(std::max(columns, 0)), -INFINITY);
+  if (columns <= 0) return top;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const int c = std::clamp(int((x[i] - x0) / width), 0, columns - 1);
+    top[c] = std::max(top[c], y[i] + r[i]);
+  }
+  return top;
+}
+
 PileReport measure_pile(const State& s, double d, double floor_y, double back_x) {
   PileReport rep;
   if (s.size() == 0) return rep;
   double xmin = *std::min_element(s.x.begin(), s.x.end());
   const double x0 = xmin - 0.5 * d;
   const int ncol = std::max(1, int(std::ceil((back_x - x0) / d)));
-  std::vector<double> top(ncol, floor_y);
+  std::vector<double> top = column_tops(s.x, s.y, s.radius, x0, d, ncol);
   std::vector<bool> hit(ncol, false);
-  for (int i = 0; i < s.size(); ++i) {
-    const int c = std::clamp(int((s.x[i] - x0) / d), 0, ncol - 1);
-    top[c] = std::max(top[c], s.y[i] + s.radius[i]);
-    hit[c] = true;
+  for (int c = 0; c < ncol; ++c) {
+    hit[c] = std::isfinite(top[c]);
+    top[c] = std::max(top[c], floor_y);
   }
   double sx = 0, sy = 0, sxx = 0, sxy = 0;
   int m = 0;

@@ -5,6 +5,7 @@
 #include <map>
 
 #include "conversions.h"
+#include "loader_dem/pile.h"
 #include "loader_dem/step.h"
 #include "names.h"
 
@@ -70,11 +71,7 @@ std::vector<Vec2> pile_surface(const std::vector<double>& x, const std::vector<d
   mean_r /= double(x.size());
   const double w = 2.0 * mean_r;
   const int n = std::max(1, int(std::ceil((hi - lo) / w)));
-  std::vector<double> top(n, -INFINITY);
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    const int c = std::min(n - 1, std::max(0, int((x[i] - lo) / w)));
-    top[c] = std::max(top[c], y[i] + r[i]);
-  }
+  const std::vector<double> top = column_tops(x, y, r, lo, w, n);
   for (int c = 0; c < n; ++c)
     if (std::isfinite(top[c])) out.emplace_back(lo + (c + 0.5) * w, top[c]);
   return out;

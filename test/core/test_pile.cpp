@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <vector>
 
 #include "loader_dem/pile.h"
 #include "loader_dem/step.h"
@@ -133,6 +134,19 @@ TEST(Pile, MeasureStaircase) {
     EXPECT_NEAR(p.toe_x, x0 - 0.5 * d, 1e-12) << rise;
     EXPECT_NEAR(p.packing_fraction, M_PI / 4, 1e-12) << rise;
   }
+}
+
+// Column tops: the highest disc top per column of its centre, centres
+// beyond either end in the end columns, -infinity for an empty column.
+TEST(Pile, ColumnTopsTakeTheHighestDiscPerColumn) {
+  const std::vector<double> x{0.05, 0.15, 0.16, -1.0, 9.0}, y{0.1, 0.2, 0.4, 0.3, 0.05}, r{0.01, 0.02, 0.01, 0.01, 0.02};
+  const std::vector<double> top = column_tops(x, y, r, 0.0, 0.1, 4);
+  ASSERT_EQ(top.size(), 4u);
+  EXPECT_EQ(top[0], 0.3 + 0.01);   // x = 0.05, and x = -1 counted in the first column
+  EXPECT_EQ(top[1], 0.4 + 0.01);   // the higher of the two at 0.15 and 0.16
+  EXPECT_TRUE(std::isinf(top[2]) && top[2] < 0);
+  EXPECT_EQ(top[3], 0.05 + 0.02);  // x = 9 counted in the last column
+  EXPECT_TRUE(column_tops(x, y, r, 0.0, 0.1, 0).empty());
 }
 
 // A perfect hex lattice cut to a 34 deg slope (generate_pile's packing,
