@@ -93,7 +93,7 @@ set_target_properties(dem_run PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${LOADER_DEM_B
 include(CTest)
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)
-  set(CORE_TESTS safe_file checkpoint contact_law forces integrate neighbours contacts sleep trajectory scoop pile scene state run_output sampler session hash)
+  set(CORE_TESTS safe_file checkpoint contact_law forces integrate neighbours contacts sleep trajectory scoop pile scene state run_output sampler session hash command)
   foreach(t ${CORE_TESTS})
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test/core/test_${t}.cpp)
       add_executable(test_${t} test/core/test_${t}.cpp)
