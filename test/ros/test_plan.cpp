@@ -1,4 +1,5 @@
-// The tf follower (src/ros/tf_follow.h) and the header.seq gap count
+// The session builder and command intake (src/ros/intake.h), the tf
+// follower (src/ros/tf_follow.h) and the header.seq gap count
 // (src/ros/seq_gaps.h), with no master. Commands and the session are core
 // modules: test/core/test_command.cpp and test_session.cpp.
 #include <algorithm>
@@ -8,12 +9,63 @@
 #include <tf2/buffer_core.h>
 
 #include "conversions.h"
+#include "intake.h"
 #include "loader_dem/command.h"
+#include "params.h"
 #include "seq_gaps.h"
 #include "tf_follow.h"
 
 namespace loader_dem {
 namespace {
+
+BuiltSession small_built(double rate = 1000.0) {
+  return build_session(std::string(LOADER_DEM_SOURCE_DIR) + "/config/paper.yaml",
+                       {"pile.count=30", "pile.settle_time=0.1"}, rate, "force_rate", 10.0);
+}
+
+TEST(Intake, BuildsTheSessionTheSceneDescribes) {
+  const BuiltSession b = small_built();
+  EXPECT_EQ(b.session.state().size(), 30);
+  EXPECT_DOUBLE_EQ(b.session.config().sample_period, 1e-3);
+  EXPECT_DOUBLE_EQ(b.session.config().filter_cutoff, 10.0);
+  EXPECT_FALSE(b.scene_plan.points().empty());
+  // A rate faster than the DEM step is refused, naming the key given.
+  try {
+    small_built(1e9);
+    ADD_FAILURE() << "no error for a rate above 1 / dt";
+  } catch (const ParamError& e) {
+    EXPECT_NE(std::string(e.what()).find("force_rate"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Intake, TakesACommandOrLeavesThePlan) {
+  BuiltSession b = small_built();
+  Session& s = b.session;
+  const BucketPose p = s.state().bucket;
+  loader_dem::BucketTrajectory msg;
+  msg.header.frame_id = "pile";  // zero stamp: starts now
+  loader_dem::BucketWaypoint w;
+  w.time_from_start = ros::Duration(0.2);
+  w.x = p.x + 0.01;
+  w.z = p.y;
+  w.pitch = conv::pitch_from_angle(p.angle);
+  msg.waypoints.push_back(w);
+  const conv::Epoch epoch{0};
+  // The wrong frame: refused before any merge, plan untouched.
+  msg.header.frame_id = "map";
+  EXPECT_NE(take_command(msg, epoch, "pile", CommandLimits{}, &s).find("not the pile frame"), std::string::npos);
+  EXPECT_EQ(s.plan().points().size(), 1u);
+  // Too fast for the limits: refused, plan untouched.
+  msg.header.frame_id = "pile";
+  CommandLimits slow;
+  slow.max_speed = 0.01;
+  EXPECT_NE(take_command(msg, epoch, "pile", slow, &s).find("tip speed"), std::string::npos);
+  EXPECT_EQ(s.plan().points().size(), 1u);
+  // Accepted: the plan ends at the waypoint, 0.2 s after the session's time.
+  EXPECT_EQ(take_command(msg, epoch, "pile", CommandLimits{}, &s), "");
+  EXPECT_NEAR(s.plan().end_time(), s.time() + 0.2, 1e-9);
+  EXPECT_NEAR(s.plan().pose_at(s.plan().end_time()).x, p.x + 0.01, 1e-12);
+}
 
 TEST(SeqGaps, CountsMissingNumbersPerPublisher) {
   SeqGaps g;
