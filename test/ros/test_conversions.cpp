@@ -376,6 +376,32 @@ TEST(Conversions, WrenchInBucketFrameRotatesOnly) {
   EXPECT_NEAR(std::hypot(w.wrench.force.x, w.wrench.force.z), std::hypot(s.fx, s.fy) * k, 1e-12);
 }
 
+TEST(Conversions, SampleMessagesShareTheStampAndPose) {
+  // What the node publishes and bag_predict records for one sample: the
+  // force stamped `stamp` (not the context's epoch), the transform of the
+  // sample's pose and the wrench expressed through that transform.
+  const Sample s = make_sample();
+  conv::ForceContext c;
+  c.pile_frame = "pile";
+  c.width_scale = 2.0;
+  const ros::Time stamp(42, 5);
+  const conv::SampleMessages m = conv::sample_messages(s, stamp, c, "bucket");
+  EXPECT_EQ(m.force.header.stamp, stamp);
+  EXPECT_EQ(m.force.header.frame_id, "pile");
+  EXPECT_DOUBLE_EQ(m.force.force_x, s.fx * 2.0);
+  EXPECT_EQ(m.transform.header.stamp, stamp);
+  EXPECT_EQ(m.transform.header.frame_id, "pile");
+  EXPECT_EQ(m.transform.child_frame_id, "bucket");
+  EXPECT_DOUBLE_EQ(m.transform.transform.translation.x, s.pose.x);
+  EXPECT_DOUBLE_EQ(m.transform.transform.translation.z, s.pose.y);
+  const auto w = conv::wrench_in_bucket(s, 2.0, conv::transform_from_pose(s.pose, stamp, "pile", "bucket"));
+  EXPECT_EQ(m.wrench.header.stamp, stamp);
+  EXPECT_EQ(m.wrench.header.frame_id, "bucket");
+  EXPECT_EQ(m.wrench.wrench.force.x, w.wrench.force.x);
+  EXPECT_EQ(m.wrench.wrench.force.z, w.wrench.force.z);
+  EXPECT_EQ(m.wrench.wrench.torque.y, w.wrench.torque.y);
+}
+
 TEST(Conversions, ProfileAppends) {
   loader_dem::Predict::Response r;
   Sample s = make_sample();
