@@ -1,6 +1,7 @@
-// Command validation and merging (src/ros/plan.h), the stepping session
-// (src/ros/session.h), the tf follower and the header.seq gap count
-// (src/ros/seq_gaps.h), with no master.
+// The session builder and command intake (src/ros/intake.h), the tf
+// follower (src/ros/tf_follow.h) and the header.seq gap count
+// (src/ros/seq_gaps.h), with no master. Commands and the session are core
+// modules: test/core/test_command.cpp and test_session.cpp.
 #include <algorithm>
 #include <cmath>
 
@@ -8,149 +9,62 @@
 #include <tf2/buffer_core.h>
 
 #include "conversions.h"
-#include "loader_dem/scene_file.h"
-#include "plan.h"
+#include "intake.h"
+#include "loader_dem/command.h"
+#include "params.h"
 #include "seq_gaps.h"
-#include "session.h"
 #include "tf_follow.h"
 
 namespace loader_dem {
 namespace {
 
-BucketCommand command(std::vector<Waypoint> w, bool now = true, double start = 0) {
-  BucketCommand c;
-  c.start_now = now;
-  c.start = start;
-  c.waypoints = std::move(w);
-  return c;
+BuiltSession small_built(double rate = 1000.0) {
+  return build_session(std::string(LOADER_DEM_SOURCE_DIR) + "/config/paper.yaml",
+                       {"pile.count=30", "pile.settle_time=0.1"}, rate, "force_rate", 10.0);
 }
 
-const BucketPose kHome{-0.03, 0.0, 0.0};
-
-TEST(Plan, AcceptsAGoodCommandAndStartsFromTheCurrentPose) {
-  const Trajectory cur = hold_plan(0.0, kHome);
-  Trajectory out;
-  const auto why = merge_command(cur, 2.0, command({{0.5, {0.0, 0.0, 0.0}}, {1.0, {0.05, 0.0, 0.0}}}),
-                                 CommandLimits{}, &out);
-  ASSERT_EQ(why, "");
-  ASSERT_EQ(out.points().size(), 3u);
-  EXPECT_DOUBLE_EQ(out.points()[0].t, 2.0);
-  EXPECT_DOUBLE_EQ(out.points()[0].pose.x, kHome.x);
-  EXPECT_DOUBLE_EQ(out.points()[1].t, 2.5);
-  EXPECT_DOUBLE_EQ(out.points()[2].t, 3.0);
-  EXPECT_DOUBLE_EQ(out.pose_at(2.25).x, 0.5 * (kHome.x + 0.0));
-}
-
-TEST(Plan, ReplacesTheRestOfTheOldPlanFromTheStamp) {
-  // Old: move 0 -> 0.1 over [0, 2]. New, stamped at t = 1: hold 0.05 then go up.
-  const Trajectory old({{0.0, {0.0, 0.0, 0.0}}, {2.0, {0.1, 0.0, 0.0}}});
-  Trajectory out;
-  const auto why = merge_command(
-      old, 0.5, command({{0.0, {0.05, 0.0, 0.0}}, {1.0, {0.05, 0.05, 0.0}}}, false, 1.0),
-      CommandLimits{}, &out);
-  ASSERT_EQ(why, "");
-  // now (0.5), the switch (1.0, where the old plan is), then the new ones after it
-  EXPECT_NEAR(out.pose_at(0.75).x, 0.0375, 1e-12);  // still the old plan
-  EXPECT_NEAR(out.pose_at(1.0).x, 0.05, 1e-12);
-  EXPECT_NEAR(out.pose_at(1.5).y, 0.025, 1e-12);    // the new one
-  EXPECT_NEAR(out.pose_at(9.0).y, 0.05, 1e-12);     // holds the last
-  EXPECT_DOUBLE_EQ(out.end_time(), 2.0);
-}
-
-TEST(Plan, SkipsWaypointsAlreadyPast) {
-  const Trajectory cur = hold_plan(0.0, kHome);
-  Trajectory out;
-  // stamped at 1.0, now is 1.6: the 0.5 s waypoint is past
-  const auto why = merge_command(
-      cur, 1.6, command({{0.5, {-0.03, 0.0, 0.0}}, {1.0, {-0.01, 0.0, 0.0}}}, false, 1.0), CommandLimits{},
-      &out);
-  ASSERT_EQ(why, "");
-  ASSERT_EQ(out.points().size(), 2u);
-  EXPECT_DOUBLE_EQ(out.points()[1].t, 2.0);
-  // entirely in the past: rejected
-  EXPECT_NE(merge_command(cur, 5.0, command({{0.5, {-0.03, 0.0, 0.0}}}, false, 1.0), CommandLimits{}, &out),
-            "");
-}
-
-TEST(Plan, RejectsBadCommandsAndLeavesThePlan) {
-  const Trajectory cur = hold_plan(0.0, kHome);
-  CommandLimits lim;
-  lim.max_speed = 0.5;
-  lim.max_waypoints = 5;
-  const Trajectory before(std::vector<Waypoint>{{0.0, {1.0, 1.0, 1.0}}});
-  struct Case {
-    const char* name;
-    BucketCommand cmd;
-  };
-  const std::vector<Case> bad = {
-      {"empty", command({})},
-      {"nan", command({{0.5, {NAN, 0.0, 0.0}}})},
-      {"inf", command({{0.5, {0.0, INFINITY, 0.0}}})},
-      {"nan angle", command({{0.5, {0.0, 0.0, NAN}}})},
-      {"time backwards", command({{0.5, {0.0, 0.0, 0.0}}, {0.4, {0.0, 0.0, 0.0}}})},
-      {"time repeated", command({{0.5, {0.0, 0.0, 0.0}}, {0.5, {0.0, 0.0, 0.0}}})},
-      {"negative time", command({{-0.1, {0.0, 0.0, 0.0}}})},
-      {"too fast", command({{0.5, {-0.03, 0.0, 0.0}}, {0.6, {0.3, 0.0, 0.0}}})},
-      {"too fast from current", command({{0.1, {0.5, 0.0, 0.0}}})},
-      {"jump at start", command({{0.0, {0.1, 0.0, 0.0}}})},
-      {"spins", command({{0.1, {-0.03, 0.0, 1.0}}})},
-      {"outside x", command({{10.0, {1.6, 0.0, 0.0}}})},
-      {"outside z", command({{10.0, {0.0, -0.3, 0.0}}})},
-      {"outside angle", command({{10.0, {0.0, 0.0, 1.7}}})},
-      {"too many", command({{1, kHome}, {2, kHome}, {3, kHome}, {4, kHome}, {5, kHome}, {6, kHome}})},
-      {"nan start", command({{0.5, kHome}}, false, NAN)},
-  };
-  for (const auto& c : bad) {
-    Trajectory out = before;
-    const auto why = merge_command(cur, 1.0, c.cmd, lim, &out);
-    EXPECT_NE(why, "") << c.name;
-    EXPECT_DOUBLE_EQ(out.points()[0].pose.x, 1.0) << c.name << ": plan touched";
+TEST(Intake, BuildsTheSessionTheSceneDescribes) {
+  const BuiltSession b = small_built();
+  EXPECT_EQ(b.session.state().size(), 30);
+  EXPECT_DOUBLE_EQ(b.session.config().sample_period, 1e-3);
+  EXPECT_DOUBLE_EQ(b.session.config().filter_cutoff, 10.0);
+  EXPECT_FALSE(b.scene_plan.points().empty());
+  // A rate faster than the DEM step is refused, naming the key given.
+  try {
+    small_built(1e9);
+    ADD_FAILURE() << "no error for a rate above 1 / dt";
+  } catch (const ParamError& e) {
+    EXPECT_NE(std::string(e.what()).find("force_rate"), std::string::npos) << e.what();
   }
-  // A first waypoint exactly at the switch and at the current pose is fine.
-  Trajectory out;
-  EXPECT_EQ(merge_command(cur, 1.0, command({{0.0, kHome}, {1.0, {0.0, 0.0, 0.0}}}), lim, &out), "");
 }
 
-// A start stamp far from the simulation's time (a wrong clock, a corrupted
-// field) or an end far ahead is refused by limits/max_horizon, naming it; a
-// start within the horizon either side is fine.
-TEST(Plan, StampsBeyondTheHorizonAreRejected) {
-  const Trajectory cur = hold_plan(5.0, kHome);
-  CommandLimits lim;
-  lim.max_horizon = 100.0;
-  const std::vector<Waypoint> w = {{0.1, kHome}, {0.2, {-0.02, 0.0, 0.0}}};
-  Trajectory out;
-  for (double start : {5.0 + 100.5, 5.0 - 100.5, 4e9, -4e9, 1e300, -1e300}) {
-    const std::string why = merge_command(cur, 5.0, command(w, false, start), lim, &out);
-    EXPECT_NE(why.find("limits/max_horizon"), std::string::npos) << start << ": " << why;
-  }
-  EXPECT_EQ(merge_command(cur, 5.0, command(w, false, 5.0 + 99.0), lim, &out), "");
-  // Far past but within the horizon: refused for ending before now, not for the horizon.
-  const std::string past = merge_command(cur, 5.0, command(w, false, 5.0 - 99.0), lim, &out);
-  EXPECT_NE(past.find("ends before"), std::string::npos) << past;
-  // The last waypoint too far ahead, from now or from a stamp.
-  const std::vector<Waypoint> far = {{0.1, kHome}, {150.0, kHome}};
-  EXPECT_NE(merge_command(cur, 5.0, command(far), lim, &out).find("limits/max_horizon"), std::string::npos);
-  EXPECT_NE(merge_command(cur, 5.0, command(w, false, 5.0 + 99.9), lim, &out), "");
-  // The messages print large numbers compactly.
-  const std::string big = merge_command(cur, 5.0, command(w, false, 1e300), lim, &out);
-  EXPECT_NE(big.find("1e+300"), std::string::npos) << big;
-  EXPECT_LT(big.size(), 200u);
-}
-
-TEST(Plan, SizeCheckNamesTheLimit) {
-  CommandLimits lim;
-  lim.max_waypoints = 5;
-  EXPECT_EQ(check_size(1, lim), "");
-  EXPECT_EQ(check_size(5, lim), "");
-  EXPECT_EQ(check_size(0, lim), "empty trajectory");
-  EXPECT_EQ(check_size(1000000, lim), "too many waypoints: 1000000 > 5 (limits/max_waypoints)");
-  // merge_command gives the same reason.
-  Trajectory out;
-  EXPECT_EQ(merge_command(hold_plan(0.0, kHome), 0.0,
-                          command({{1, kHome}, {2, kHome}, {3, kHome}, {4, kHome}, {5, kHome}, {6, kHome}}),
-                          lim, &out),
-            check_size(6, lim));
+TEST(Intake, TakesACommandOrLeavesThePlan) {
+  BuiltSession b = small_built();
+  Session& s = b.session;
+  const BucketPose p = s.state().bucket;
+  loader_dem::BucketTrajectory msg;
+  msg.header.frame_id = "pile";  // zero stamp: starts now
+  loader_dem::BucketWaypoint w;
+  w.time_from_start = ros::Duration(0.2);
+  w.x = p.x + 0.01;
+  w.z = p.y;
+  w.pitch = conv::pitch_from_angle(p.angle);
+  msg.waypoints.push_back(w);
+  const conv::Epoch epoch{0};
+  // The wrong frame: refused before any merge, plan untouched.
+  msg.header.frame_id = "map";
+  EXPECT_NE(take_command(msg, epoch, "pile", CommandLimits{}, &s).find("not the pile frame"), std::string::npos);
+  EXPECT_EQ(s.plan().points().size(), 1u);
+  // Too fast for the limits: refused, plan untouched.
+  msg.header.frame_id = "pile";
+  CommandLimits slow;
+  slow.max_speed = 0.01;
+  EXPECT_NE(take_command(msg, epoch, "pile", slow, &s).find("tip speed"), std::string::npos);
+  EXPECT_EQ(s.plan().points().size(), 1u);
+  // Accepted: the plan ends at the waypoint, 0.2 s after the session's time.
+  EXPECT_EQ(take_command(msg, epoch, "pile", CommandLimits{}, &s), "");
+  EXPECT_NEAR(s.plan().end_time(), s.time() + 0.2, 1e-9);
+  EXPECT_NEAR(s.plan().pose_at(s.plan().end_time()).x, p.x + 0.01, 1e-12);
 }
 
 TEST(SeqGaps, CountsMissingNumbersPerPublisher) {
@@ -169,92 +83,6 @@ TEST(SeqGaps, CountsMissingNumbersPerPublisher) {
   // Publishers that come and go do not grow it without bound.
   for (uint32_t k = 0; k < 3 * SeqGaps::kMaxPublishers; ++k)
     EXPECT_EQ(g.observe("/anon_" + std::to_string(k), 1), 0u);
-}
-
-Session small_session(int count = 30, double cutoff = 10.0) {
-  const Scene scene = load_scene_file(std::string(LOADER_DEM_SOURCE_DIR) + "/config/paper.yaml",
-                                      {"pile.count=" + std::to_string(count), "pile.settle_time=0.1"});
-  SessionConfig cfg;
-  cfg.sample_period = 1e-3;  // 100 steps
-  cfg.filter_cutoff = cutoff;
-  return Session(prepare_scene(scene), cfg, scene.guard);
-}
-
-TEST(Session, SamplesAtAbsoluteStepsAndCopiesAreIndependent) {
-  Session live = small_session();
-  std::vector<Sample> s;
-  live.advance(0.0105, 0.0, &s);
-  ASSERT_EQ(s.size(), 10u);
-  for (std::size_t k = 0; k < s.size(); ++k) {
-    EXPECT_EQ(s[k].step, int64_t(100 * (k + 1)));
-    EXPECT_NEAR(s[k].time, 1e-3 * double(k + 1), 1e-9);
-    EXPECT_TRUE(s[k].finite());
-  }
-  const uint64_t h = live.state().hash();
-  Session copy = live;
-  std::vector<Sample> a, b;
-  copy.advance(0.03, 0.0, &a);
-  EXPECT_EQ(live.state().hash(), h) << "stepping a copy changed the original";
-  live.advance(0.03, 0.0, &b);
-  ASSERT_EQ(a.size(), b.size());
-  EXPECT_EQ(copy.state().hash(), live.state().hash());
-  for (std::size_t k = 0; k < a.size(); ++k) EXPECT_EQ(a[k].fx, b[k].fx);
-}
-
-TEST(Session, WallBudgetStopsEarly) {
-  Session s = small_session();
-  const int64_t taken = s.advance(100.0, 1e-4, nullptr);
-  EXPECT_GT(taken, 0);
-  EXPECT_LT(s.time(), 1.0);
-}
-
-TEST(Session, PenetratingRaisesXOverLAndPushesBack) {
-  Session s = small_session(60);
-  const BucketPose start = s.state().bucket;
-  const double toe = s.toe_x();
-  s.set_plan(Trajectory({{0.0, start}, {0.3, {toe + 0.05, start.y, 0.0}}}));
-  std::vector<Sample> out;
-  s.advance(0.3, 0.0, &out);
-  ASSERT_FALSE(out.empty());
-  EXPECT_NEAR(out.back().x_over_l, 0.05 / s.bottom_length(), 1e-9);
-  double fx_end = 0;
-  for (std::size_t k = out.size() - 5; k < out.size(); ++k) fx_end += out[k].ffx;
-  EXPECT_LT(fx_end, 0.0) << "the pile should push the bucket back (-x)";
-  int touching = 0;
-  for (const auto& x : out) touching = std::max(touching, x.bucket_contacts);
-  EXPECT_GT(touching, 0);
-}
-
-TEST(Session, FilterIsFirstOrderWithTheConfiguredCutoff) {
-  // Drive the bucket into the pile, then look at the filter against the raw
-  // steps it integrates: check the gain per step instead of the physics.
-  const double fc = 5.0, dt = 1e-5;
-  const double alpha = 1.0 - std::exp(-2.0 * M_PI * fc * dt);
-  // Step response of y += alpha (1 - y) after n steps: 1 - (1 - alpha)^n;
-  // at one time constant 1 / (2 pi fc) that is 1 - 1/e.
-  const int n = int(std::lround(1.0 / (2.0 * M_PI * fc) / dt));
-  EXPECT_NEAR(1.0 - std::pow(1.0 - alpha, n), 1.0 - std::exp(-1.0), 1e-4);
-  // And the session uses exactly that gain: with no contacts the force is
-  // zero, raw and filtered agree.
-  Session s = small_session(30, fc);
-  std::vector<Sample> out;
-  s.advance(0.005, 0.0, &out);
-  for (const auto& x : out) {
-    EXPECT_EQ(x.fx, 0.0);
-    EXPECT_EQ(x.ffx, 0.0);
-  }
-}
-
-TEST(Session, SetStateRestartsAndHolds) {
-  Session s = small_session();
-  const State saved = s.state();
-  s.set_plan(Trajectory({{0.0, s.state().bucket}, {0.1, {0.0, 0.0, 0.0}}}));
-  s.advance(0.02, 0.0, nullptr);
-  EXPECT_NE(s.state().hash(), saved.hash());
-  s.set_state(saved);
-  EXPECT_EQ(s.state().hash(), saved.hash());
-  EXPECT_EQ(s.plan().points().size(), 1u);
-  EXPECT_DOUBLE_EQ(s.plan().points()[0].pose.x, saved.bucket.x);
 }
 
 TEST(TfFollower, SamplesLimitsAndHolds) {
