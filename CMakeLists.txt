@@ -30,6 +30,7 @@ add_library(loader_dem_core STATIC
   src/core/integrate.cpp
   src/core/sleep.cpp
   src/core/step.cpp
+  src/core/bucket.cpp
   src/core/trajectory.cpp
   src/core/scoop.cpp
   src/core/pile.cpp
@@ -37,9 +38,17 @@ add_library(loader_dem_core STATIC
   src/core/checkpoint.cpp
   src/core/parallel.cpp
   src/core/guard.cpp
+  src/core/timestep.cpp
+  src/core/relax.cpp
+  src/core/energy.cpp
   src/core/safe_file.cpp
 )
 target_include_directories(loader_dem_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# src/core holds the engine's internal headers (Scratch, the stages, the
+# bucket, the pool): the core, its tests and the benchmarks include them by
+# this path; nothing installed does.
+target_include_directories(loader_dem_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/core)
+set(LOADER_DEM_INTERNAL_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src/core)
 target_link_libraries(loader_dem_core PUBLIC Eigen3::Eigen Threads::Threads)
 set_target_properties(loader_dem_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # Without contraction (no a*b+c fused where one instruction set has FMA
@@ -90,7 +99,8 @@ set_target_properties(dem_run PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${LOADER_DEM_B
 include(CTest)
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)
-  set(CORE_TESTS safe_file checkpoint contact_law forces integrate neighbours contacts sleep trajectory scoop pile scene state run_output)
+  set(CORE_TESTS safe_file checkpoint contact_law forces integrate neighbours contacts sleep trajectory scoop pile scene state run_output
+    step geometry parallel bucket timestep staged relax energy)
   foreach(t ${CORE_TESTS})
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test/core/test_${t}.cpp)
       add_executable(test_${t} test/core/test_${t}.cpp)
@@ -166,4 +176,19 @@ if(LOADER_DEM_FUZZ)
   add_executable(make_checkpoint_seeds fuzz/make_checkpoint_seeds.cpp)
   target_link_libraries(make_checkpoint_seeds loader_dem_core)
   set_target_properties(make_checkpoint_seeds PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+endif()
+
+# ------------------------------------ the engine's internal headers (src/core)
+# Tests, benchmarks and fuzz targets that drive the stages or read Scratch.
+foreach(t test_guard dem_bench step_probe dem_stress fuzz_checkpoint make_checkpoint_seeds)
+  if(TARGET ${t})
+    target_include_directories(${t} PRIVATE ${LOADER_DEM_INTERNAL_INCLUDE})
+  endif()
+endforeach()
+if(BUILD_TESTING)
+  foreach(t ${CORE_TESTS})
+    if(TARGET test_${t})
+      target_include_directories(test_${t} PRIVATE ${LOADER_DEM_INTERNAL_INCLUDE})
+    endif()
+  endforeach()
 endif()

@@ -26,7 +26,7 @@
 
 #include "bench_util.h"
 #include "loader_dem/scene_file.h"
-#include "loader_dem/step.h"
+#include "stages.h"
 
 using namespace loader_dem;
 

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "loader_dem/scene_file.h"
-#include "loader_dem/step.h"
+#include "stages.h"
 
 using namespace loader_dem;
 

@@ -18,7 +18,7 @@
 #include "fuzz_model.h"
 #include "loader_dem/checkpoint.h"
 #include "loader_dem/guard.h"
-#include "loader_dem/step.h"
+#include "stages.h"
 
 using namespace loader_dem;
 

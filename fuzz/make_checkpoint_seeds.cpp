@@ -10,7 +10,7 @@
 
 #include "fuzz_model.h"
 #include "loader_dem/checkpoint.h"
-#include "loader_dem/step.h"
+#include "stages.h"
 
 using namespace loader_dem;
 

@@ -29,8 +29,11 @@
 
 #include "../bench_util.h"
 #include "loader_dem/guard.h"
+#include "loader_dem/timestep.h"
+#include "loader_dem/relax.h"
+#include "loader_dem/energy.h"
 #include "loader_dem/scene_file.h"
-#include "loader_dem/step.h"
+#include "stages.h"
 
 using namespace loader_dem;
 

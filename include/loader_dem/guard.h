@@ -1,73 +1,22 @@
-// Numerical guards: the critical time step, blow-up detection, recovery from
-// an in-memory checkpoint, removal of escaped discs, and a bucket that never
+// Numerical guards around step(): blow-up detection, recovery from an
+// in-memory checkpoint, removal of escaped discs, and a bucket that never
 // teleports. GuardedStepper wraps step() with all of them; the CLI, the node
-// and the predictor step through it, so nobody is handed a bad value.
+// and the predictor step through it, so nobody is handed a bad value. The
+// time-step limit is in timestep.h, the energies it budgets in energy.h.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
-#include <deque>
 #include <string>
-#include <utility>
 #include <vector>
 
 #include "loader_dem/model.h"
+#include "loader_dem/staged.h"
 #include "loader_dem/state.h"
 #include "loader_dem/step.h"
 #include "loader_dem/trajectory.h"
 
 namespace loader_dem {
-
-// Critical time step of the explicit scheme for this contact law.
-//
-// Linear analysis (O'Sullivan & Bray 2004, Engineering Computations 21:278,
-// for the central-difference scheme in DEM): write the contact springs as a
-// stiffness matrix K and the dashpots as a damping matrix C over the discs'
-// degrees of freedom. Both are built from the same contact graph, so with
-// one k and one eta, C = (eta / k) K, and every mode of angular frequency
-// omega has the damping ratio zeta = eta omega / (2 k).
-//  - omega_max^2 <= 2 Z k / m_min: Gershgorin's bound on M^-1 K for a disc
-//    of the smallest mass held by Z contacts (Z = 6, a 2D hexagonal packing;
-//    the critical step falls with the coordination number, as Otsubo,
-//    O'Sullivan & Shire 2017, Computers and Geotechnics 86:67, measured).
-//  - Semi-implicit Euler on x'' + 2 zeta omega x' + omega^2 x = 0 is stable
-//    (Jury test on its 2x2 update matrix) for
-//      dt < (2 / omega) (sqrt(1 + zeta^2) - zeta),
-//    which falls as zeta grows, so the bound is taken at omega_max with the
-//    zeta of that mode (zeta = eta omega_max / 2k, 0.42 for the paper's
-//    material), not the zeta of one disc on one spring (0.12; with that the
-//    guard's limit passed the measured edge from eta ~ 200 N s/m up).
-//    Burns & Hanley 2017 (Int. J. Numer. Meth. Eng. 110:186) show the same
-//    fall of the critical step with damping, and with rotation.
-// For the paper scene this gives 2.5e-5 s; dem_stress measures the edge at
-// 3.25-3.5e-5 s (docs/stability.md), and the guard allows half the bound.
-// Tangential springs coupled with rotation are stiffer: in a hexagonal pack
-// whose contacts stick, every disc turning the same way is an exact mode
-// with omega_r^2 = 2 Z k_s r^2 / I = 2 Z k_s / (beta m), beta = I / m r^2.
-// Coulomb friction caps those springs, so above their bound the pile does
-// not blow up - the measured edge barely moves when k_s is quartered - but
-// it "boils": discs jitter at ~1 cm/s and the mean bucket force is off by
-// 13 % at 1.5e-5 s and by more than 100 % from 2.5e-5 s (docs/stability.md). That bound is `rotational`; the guard's limit is the
-// smaller of it and half the normal bound (they coincide for the paper's
-// material: 1.27e-5 and 1.25e-5 s). With no friction anywhere it is infinite.
-// The contact period of the lightest pair, t_c = pi / sqrt(k/m* - (eta/2m*)^2),
-// is reported too: the usual accuracy rule is dt <= t_c / N with N ~ 10-50.
-// LIGGGHTS' fix check/timestep/gran applies the same idea as a warning: dt
-// against a fraction of the Rayleigh and Hertz times. Here dt above `safe`
-// is refused unless time.allow_unsafe_dt is set.
-struct TimestepLimits {
-  double critical = 0;      // stability limit of the normal (and tangential) springs [s]
-  double rotational = 0;    // accuracy limit of the sticking tangential springs with rotation [s]
-  double contact_time = 0;  // t_c of the lightest pair [s]
-  double safe = 0;          // what the guard allows: min(kSafeFraction x critical, rotational) [s]
-  double min_mass = 0;      // [kg]
-};
-constexpr int kCoordinationBound = 6;
-constexpr double kSafeFraction = 0.5;
-constexpr double kAutoDtDivisor = 10.0;  // time.dt: auto = t_c / 10 (capped at the safe limit)
-TimestepLimits timestep_limits(const Model& model, double min_radius);
-// Empty when dt is safe, else a message saying why and how to override.
-std::string check_timestep(const Model& model, double min_radius);
 
 enum class GuardPolicy {
   kRecover,  // return to the last good checkpoint and retry with a smaller dt
@@ -118,7 +67,7 @@ enum class Release {
 };
 
 // Steps a state with every guard on. Holds the model it steps with (dt may
-// shrink while recovering) and its own scratch.
+// shrink while recovering) and its own Stepper.
 //
 // Which steps a caller sees. Every step must pass the per-step checks (a
 // finite bucket force and finite positions, overlaps within
@@ -134,7 +83,7 @@ enum class Release {
 // Callers that need more of a step than its StepRecord (a particle snapshot,
 // the fastest disc) compute it from the state in on_stage(state, record),
 // which sees every step that passed the per-step checks, as it is stepped,
-// hold it (StagedValues below) and commit it when on_step releases that
+// hold it (StagedValues, staged.h) and commit it when on_step releases that
 // step's record. on_discard(t) says that everything staged after sim time t
 // is void: the state went back to t (the last released step, or the state
 // the stepper started from) and the steps after it are stepped again.
@@ -168,18 +117,18 @@ class GuardedStepper {
   bool advance(State& state, double t_end, const Trajectory& traj);
   const GuardStatus& status() const { return status_; }
   const Model& model() const { return model_; }
-  Scratch& scratch() { return scratch_; }
+  const Stepper& stepper() const { return stepper_; }
   // Neighbour-list rebuilds over this stepper's life [-]: a rollback starts
-  // a fresh scratch, whose own count restarts.
-  int64_t rebuilds() const { return rebuilds_before_ + scratch_.rebuilds; }
+  // the stepper afresh, whose own count restarts.
+  int64_t rebuilds() const { return rebuilds_before_ + stepper_.rebuilds(); }
   // Steps stepped but not yet released (kAtChecks) [-].
   std::size_t pending() const { return pending_.size(); }
   // Forget the in-memory checkpoint and the pending steps (after the state
   // was replaced).
   void reset() {
     have_good_ = false;
-    rebuilds_before_ += scratch_.rebuilds;
-    scratch_ = Scratch{};
+    rebuilds_before_ += stepper_.rebuilds();
+    stepper_.reset();
     pending_.clear();
   }
 
@@ -197,8 +146,8 @@ class GuardedStepper {
   Model base_, model_;
   GuardParams params_;
   GuardStatus status_;
-  Scratch scratch_;
-  int64_t rebuilds_before_ = 0;  // rebuilds of the scratches before this one
+  Stepper stepper_;
+  int64_t rebuilds_before_ = 0;  // rebuilds of the stepper before its last reset
   State good_;                 // last state that passed the checks
   int64_t good_removed_ = 0, good_limited_ = 0;  // status counts at good_
   bool have_good_ = false;
@@ -213,69 +162,6 @@ class GuardedStepper {
   double budget_until_ = 0;    // sim time the baseline is renewed [s]
   void reset_budget(const State& state);
 };
-
-// Values computed from the full state of a pending step, held until the
-// guard releases that step or discards it: stage() from on_stage, release()
-// from on_step, discard_after() from on_discard.
-template <class T>
-class StagedValues {
- public:
-  void stage(double time, T value) { items_.emplace_back(time, std::move(value)); }
-  // Hands every value staged at or before `time` to take(time, value), oldest first.
-  template <class F>
-  void release(double time, F take) {
-    while (!items_.empty() && items_.front().first <= time) {
-      take(items_.front().first, items_.front().second);
-      items_.pop_front();
-    }
-  }
-  // Drops every value staged after `time`.
-  void discard_after(double time) {
-    while (!items_.empty() && items_.back().first > time) items_.pop_back();
-  }
-  bool empty() const { return items_.empty(); }
-  std::size_t size() const { return items_.size(); }
-
- private:
-  std::deque<std::pair<double, T>> items_;
-};
-
-// Jammed starts. A disc list written with overlaps (a lattice packed too
-// tight, positions from another code) stores 1/2 k_n delta^2 per contact: at
-// 20 % of a diameter that is ~1.4 J against a 2 g disc, which released at once
-// leaves at tens of m/s and blows the run up. relax_overlaps() pushes the
-// discs apart first, quasi-statically: the normal contact law only (friction
-// and gravity off, no bucket), each disc's speed capped at max_speed so no
-// disc moves more than max_speed * dt per step (the idea of LAMMPS
-// fix nve/limit), and a disc's velocity zeroed whenever it points against its
-// force (per-disc "quick-min" quench), so the stored energy is bled off
-// instead of turned into motion. It stops once the largest overlap is below
-// target_overlap_ratio of the smaller radius. Only positions change: the
-// velocities, time, step and contact histories are restored or cleared.
-struct RelaxParams {
-  double trigger_overlap_ratio = 0.02;  // relax only if some overlap / radius exceeds this [-]
-  double target_overlap_ratio = 1e-3;   // stop once every overlap / radius is below this [-]
-  double max_speed = 0.05;              // speed cap while relaxing [m/s]
-  double max_time = 2.0;                // give up after this much relaxation time [s]
-};
-struct RelaxReport {
-  bool relaxed = false;          // the start was jammed and relaxation ran
-  bool converged = false;        // it ended below the target (or nothing was needed)
-  double initial_overlap = 0;    // largest overlap / radius before [-]
-  double final_overlap = 0;      // and after [-]
-  int64_t steps = 0;             // relaxation steps [-]
-  double max_displacement = 0;   // farthest a disc was moved [m]
-};
-RelaxReport relax_overlaps(const Model& model, State& state, const RelaxParams& params = {});
-// Largest overlap / radius (smaller radius for a pair) over the touching
-// particle and static-wall contacts of `state`, found through the neighbour grid.
-double max_overlap_ratio(const Model& model, const State& state);
-
-double potential_energy(const Model& model, const State& state);
-// Spring energy of the touching contacts, particle and wall [J].
-double elastic_energy(const Model& model, const State& state);
-// Kinetic + potential + elastic [J]: never grows by more than the bucket's work.
-double total_energy(const Model& model, const State& state);
 
 template <class PoseFn, class EmitFn, class StageFn, class DiscardFn>
 bool GuardedStepper::advance(State& state, double t_end, PoseFn bucket_at, EmitFn on_step, StageFn on_stage,

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace loader_dem {
@@ -114,6 +115,10 @@ struct Model {
   double slice_thickness = 0.012;  // t in F_W = F_slice * W / t [m]
 
   int static_segments() const;     // total segments over all static walls
+  // Static segment k, numbered wall after wall, as (wall, segment of that
+  // wall); (-1, -1) when k is out of range. Read from `walls` on each call,
+  // so a model whose walls are set in code needs no extra step.
+  std::pair<int, int> static_segment(int k) const;
   // Mass [kg] and moment of inertia [kg*m^2] of a disc of radius r [m].
   double mass(double r) const;
   double inertia(double r) const;

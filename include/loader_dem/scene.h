@@ -10,8 +10,10 @@
 #include "loader_dem/guard.h"
 #include "loader_dem/model.h"
 #include "loader_dem/pile.h"
+#include "loader_dem/relax.h"
 #include "loader_dem/scoop.h"
 #include "loader_dem/state.h"
+#include "loader_dem/timestep.h"
 #include "loader_dem/trajectory.h"
 
 namespace loader_dem {
@@ -48,7 +50,7 @@ struct PreparedScene {
   State state;            // settled, t = 0, bucket at its start pose
   Trajectory trajectory;  // bucket poses from t = 0
   PileReport pile;        // realized slope etc (zeros for explicit particles)
-  RelaxReport relax;      // jammed-start relaxation of an explicit particle list (guard.h)
+  RelaxReport relax;      // jammed-start relaxation of an explicit particle list (relax.h)
   ScoopPlan plan;         // the scoop actually used (MotionKind::kScoop)
   double duration = 0.0;  // [s]
 };

@@ -10,33 +10,11 @@
 #include <cmath>
 #include <cstring>
 
-#include "loader_dem/contact_law.h"
-#include "loader_dem/geometry.h"
-#include "loader_dem/step.h"
+#include "contact_law.h"
+#include "geometry.h"
+#include "stages.h"
 
 namespace loader_dem {
-
-Box bounding_box(const std::vector<Vec2>& pts) {
-  Box b{pts[0].x(), pts[0].x(), pts[0].y(), pts[0].y()};
-  for (const Vec2& p : pts) {
-    b.x0 = std::min(b.x0, p.x()); b.x1 = std::max(b.x1, p.x());
-    b.y0 = std::min(b.y0, p.y()); b.y1 = std::max(b.y1, p.y());
-  }
-  return b;
-}
-
-void bucket_world(const BucketShape& shape, const BucketPose& pose, std::vector<Vec2>& out) {
-  const double c = std::cos(pose.angle), s = std::sin(pose.angle);
-  out.clear();
-  for (const Vec2& q : shape.outline.points)
-    out.emplace_back(pose.x + c * q.x() - s * q.y(), pose.y + s * q.x() + c * q.y());
-}
-
-std::vector<Vec2> bucket_world(const BucketShape& shape, const BucketPose& pose) {
-  std::vector<Vec2> out;
-  bucket_world(shape, pose, out);
-  return out;
-}
 
 namespace {
 
@@ -293,20 +271,16 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
   sc.pair_touching = 0;
   for (int c = 0; c < sc.pair_chunks; ++c) sc.pair_touching += sc.chunk_touching[c];
 
-  if (sc.segment_of.size() != size_t(model.static_segments())) {
-    sc.segment_of.clear();
-    for (int w = 0; w < int(model.walls.size()); ++w)
-      for (int k = 0; k < model.walls[w].segments(); ++k) sc.segment_of.emplace_back(w, k);
-  }
   for (int k : sc.active_walls) {
     WallContact& c = s.wall_pairs[k];
-    const auto& wl = model.walls[sc.segment_of[c.segment].first];
+    const std::pair<int, int> ws = model.static_segment(c.segment);
+    const auto& wl = model.walls[ws.first];
     const Vec2 ctr(s.x[c.i], s.y[c.i]);
     Vec2 p;
     bool touching = false;
     double dx = 0, dy = 0, d2 = 0;
     const double r = s.radius[c.i];
-    if (owned_contact_point(wl.points, sc.segment_of[c.segment].second, ctr, &p)) {
+    if (owned_contact_point(wl.points, ws.second, ctr, &p)) {
       dx = ctr.x() - p.x();
       dy = ctr.y() - p.y();
       d2 = dx * dx + dy * dy;
@@ -322,10 +296,9 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
 
   // Bucket: candidates from the grid, contacts in (particle, segment) order.
   sc.next_bucket.clear();
-  if (model.has_bucket && model.bucket.outline.segments() > 0) {
-    bucket_world(model.bucket, s.bucket, sc.bucket_now);
-    const auto& bw = sc.bucket_now;
-    const Box box = bounding_box(bw);
+  if (sc.bucket.present) {
+    const auto& bw = sc.bucket.outline;
+    const Box& box = sc.bucket.box;
     const double bx0 = box.x0, bx1 = box.x1, by0 = box.y0, by1 = box.y1;
     if (sc.candidates_grid != sc.grid_builds || max_vertex_shift(sc.bucket_at_candidates, bw) >= kBucketReuse) {
       particles_near(model, s, sc, bx0, bx1, by0, by1, kBucketReuse, sc.bucket_candidates);

@@ -1,12 +1,13 @@
 // Forces stage: per-disc sums of the pair slots (the pair law ran in the
-// contacts stage), gravity and air drag, then the wall and bucket contact laws. The frame of a contact is n (from j or the wall towards i)
-// and t = perp(n); the tangential spring is a scalar along t, so it turns
-// with the contact as the paper's incremental law implies in 2D.
+// contacts stage), gravity and air drag, then the wall and bucket contact
+// laws. The frame of a contact is n (from j or the wall towards i) and
+// t = perp(n); the tangential spring is a scalar along t, so it turns with
+// the contact as the paper's incremental law implies in 2D.
 #include <algorithm>
 #include <cmath>
 
-#include "loader_dem/contact_law.h"
-#include "loader_dem/step.h"
+#include "contact_law.h"
+#include "stages.h"
 
 namespace loader_dem {
 
@@ -102,17 +103,15 @@ void stage_forces(const Model& model, State& s, Scratch& sc, StepReport& rep) {
 
   for (const Touch& t : sc.touch_walls) acc.wall(pw, t, s.wall_pairs[t.k], 0.0, 0.0, 0.0);
 
-  // Bucket: velocity of the bucket material point now at p, from the
-  // discrete rigid displacement over the step, p - (tip_prev + R(dth)^-1 (p - tip)).
-  const double dth = s.bucket.angle - s.bucket_prev.angle;
-  const double c = std::cos(-dth), sn = std::sin(-dth);
+  // Bucket: the wall moves with the bucket material point at the contact.
+  const BucketStep& bucket = sc.bucket;
   for (const Touch& t : sc.touch_bucket) {
     const double qx = t.px - s.bucket.x, qy = t.py - s.bucket.y;
-    const double wvx = (t.px - (s.bucket_prev.x + c * qx - sn * qy)) / dt;
-    const double wvy = (t.py - (s.bucket_prev.y + sn * qx + c * qy)) / dt;
+    double wvx, wvy;
+    bucket.velocity_at(t.px, t.py, dt, &wvx, &wvy);
     WallContact& h = s.bucket_contacts[t.k];
     double fx, fy;
-    acc.wall(pb, t, h, wvx, wvy, dth / dt, &fx, &fy);
+    acc.wall(pb, t, h, wvx, wvy, bucket.turn / dt, &fx, &fy);
     // Reaction on the bucket, torque about its tip.
     rep.fx -= fx;
     rep.fy -= fy;
@@ -120,7 +119,6 @@ void stage_forces(const Model& model, State& s, Scratch& sc, StepReport& rep) {
   }
   rep.bucket_contacts = int(sc.touch_bucket.size());
   rep.contacts = int(sc.pair_touching + int64_t(sc.touch_walls.size() + sc.touch_bucket.size()));
-
 }
 
 }  // namespace loader_dem

@@ -1,5 +1,5 @@
 // Integrate stage: semi-implicit Euler (see step.h for why), awake discs only.
-#include "loader_dem/step.h"
+#include "stages.h"
 
 namespace loader_dem {
 
@@ -33,16 +33,6 @@ void stage_integrate(const Model& model, State& s, Scratch& sc) {
     pool->run(n, [&](int, int64_t b, int64_t e) { advance(b, e); });
   else
     advance(0, n);
-}
-
-double kinetic_energy(const State& s) {
-  double e = 0.0;
-  for (int i = 0; i < s.size(); ++i) {
-    if (s.asleep[i]) continue;
-    e += 0.5 * (s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i]) / s.inv_mass[i] +
-         0.5 * s.omega[i] * s.omega[i] / s.inv_inertia[i];
-  }
-  return e;
 }
 
 }  // namespace loader_dem

@@ -27,6 +27,16 @@ int Model::static_segments() const {
   return n;
 }
 
+std::pair<int, int> Model::static_segment(int k) const {
+  if (k < 0) return {-1, -1};
+  for (int w = 0; w < int(walls.size()); ++w) {
+    const int n = walls[w].segments();
+    if (k < n) return {w, k};
+    k -= n;
+  }
+  return {-1, -1};
+}
+
 double Model::mass(double r) const {
   if (material.mass_model == MassModel::kSphere)
     return material.density * 4.0 / 3.0 * M_PI * r * r * r;

@@ -7,7 +7,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "loader_dem/step.h"
+#include "stages.h"
 
 namespace loader_dem {
 

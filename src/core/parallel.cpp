@@ -1,6 +1,9 @@
-#include "loader_dem/parallel.h"
+// The worker pool and the chunked loops of the step (parallel.h).
+#include "parallel.h"
 
 #include <chrono>
+
+#include "scratch.h"
 
 namespace loader_dem {
 
@@ -91,6 +94,29 @@ void WorkerPool::worker(int id) {
     (*job)(id, b, e);
     pending_.fetch_sub(1, std::memory_order_acq_rel);
   }
+}
+
+WorkerPool* pool_for(const Model& model, Scratch& sc, size_t work) {
+  const int t = model.parallel.threads;
+  if (t <= 1 || work < size_t(model.parallel.min_contacts)) return nullptr;
+  if (!sc.pool || sc.pool->threads() != t) sc.pool = std::make_unique<WorkerPool>(t);
+  return sc.pool.get();
+}
+
+int for_chunks(const Model& model, Scratch& sc, int64_t n,
+               const std::function<void(int, int64_t, int64_t)>& fn) {
+  WorkerPool* pool = pool_for(model, sc, size_t(n));
+  const int chunks = pool ? pool->threads() : 1;
+  if (int(sc.chunk_overlap.size()) < chunks) {
+    sc.chunk_overlap.resize(chunks);
+    sc.chunk_touching.resize(chunks);
+    sc.chunk_wake.resize(chunks);
+  }
+  if (pool)
+    pool->run(n, fn);
+  else
+    fn(0, 0, n);
+  return chunks;
 }
 
 }  // namespace loader_dem

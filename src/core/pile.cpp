@@ -6,7 +6,7 @@
 #include <random>
 #include <stdexcept>
 
-#include "loader_dem/step.h"
+#include "stages.h"
 
 namespace loader_dem {
 

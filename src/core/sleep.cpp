@@ -13,8 +13,8 @@
 #include <cmath>
 #include <limits>
 
-#include "loader_dem/geometry.h"
-#include "loader_dem/step.h"
+#include "geometry.h"
+#include "stages.h"
 
 namespace loader_dem {
 
@@ -36,17 +36,18 @@ double bucket_gap(const std::vector<Vec2>& bw, double x, double y, double r) {
 
 void stage_sleep(const Model& model, State& s, Scratch& sc) {
   const SleepParams& sp = model.sleep;
-  const bool bucket = model.has_bucket && sc.bucket_now.size() >= 2;
+  const bool bucket = sc.bucket.present;
   const double travel = 0.1 * sp.bucket_margin;     // bucket travel between scans [m]
   const double margin = sp.bucket_margin + travel;  // [m]
   // Wake: pressed by a moving disc or touched by the bucket (this step), or
   // the bucket within the margin.
-  if (bucket && sp.enabled && !(max_vertex_shift(sc.bucket_at_wake_scan, sc.bucket_now) < travel)) {
-    sc.bucket_at_wake_scan = sc.bucket_now;
-    const Box box = bounding_box(sc.bucket_now);
+  const std::vector<Vec2>& outline = sc.bucket.outline;
+  if (bucket && sp.enabled && !(max_vertex_shift(sc.bucket_at_wake_scan, outline) < travel)) {
+    sc.bucket_at_wake_scan = outline;
+    const Box& box = sc.bucket.box;
     particles_near(model, s, sc, box.x0, box.x1, box.y0, box.y1, margin, sc.near_bucket);
     for (int i : sc.near_bucket)
-      if (s.asleep[i] && bucket_gap(sc.bucket_now, s.x[i], s.y[i], s.radius[i]) < margin) sc.wake.push_back(i);
+      if (s.asleep[i] && bucket_gap(outline, s.x[i], s.y[i], s.radius[i]) < margin) sc.wake.push_back(i);
   }
   for (int i : sc.wake) {
     if (!s.asleep[i]) continue;
@@ -69,7 +70,7 @@ void stage_sleep(const Model& model, State& s, Scratch& sc) {
     }
     s.rest_time[i] += float(model.dt);
     if (!check || s.rest_time[i] < sp.time) continue;
-    if (bucket && bucket_gap(sc.bucket_now, s.x[i], s.y[i], s.radius[i]) < margin) continue;
+    if (bucket && bucket_gap(outline, s.x[i], s.y[i], s.radius[i]) < margin) continue;
     s.asleep[i] = 1;
     s.vx[i] = s.vy[i] = s.omega[i] = 0.0;
     sc.lists_valid = false;

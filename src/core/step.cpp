@@ -1,7 +1,10 @@
-// The step pipeline (see step.h), with optional per-stage timing.
+// The step pipeline (see step.h), with optional per-stage timing, and the
+// public Stepper around it.
 #include "loader_dem/step.h"
 
 #include <chrono>
+
+#include "stages.h"
 
 namespace loader_dem {
 
@@ -11,32 +14,10 @@ const char* stage_name(int stage) {
   return stage >= 0 && stage < kStageCount ? names[stage] : "?";
 }
 
-WorkerPool* pool_for(const Model& model, Scratch& sc, size_t work) {
-  const int t = model.parallel.threads;
-  if (t <= 1 || work < size_t(model.parallel.min_contacts)) return nullptr;
-  if (!sc.pool || sc.pool->threads() != t) sc.pool = std::make_unique<WorkerPool>(t);
-  return sc.pool.get();
-}
-
-int for_chunks(const Model& model, Scratch& sc, int64_t n,
-               const std::function<void(int, int64_t, int64_t)>& fn) {
-  WorkerPool* pool = pool_for(model, sc, size_t(n));
-  const int chunks = pool ? pool->threads() : 1;
-  if (int(sc.chunk_overlap.size()) < chunks) {
-    sc.chunk_overlap.resize(chunks);
-    sc.chunk_touching.resize(chunks);
-    sc.chunk_wake.resize(chunks);
-  }
-  if (pool)
-    pool->run(n, fn);
-  else
-    fn(0, 0, n);
-  return chunks;
-}
-
-void stage_bucket(const Model&, State& s, const BucketPose& next) {
+void stage_bucket(const Model& model, State& s, Scratch& sc, const BucketPose& next) {
   s.bucket_prev = s.bucket;
   s.bucket = next;
+  update_bucket_step(model, s, sc.bucket);
 }
 
 StepReport step(const Model& model, State& s, Scratch& sc, const BucketPose& bucket_next) {
@@ -52,7 +33,7 @@ StepReport step(const Model& model, State& s, Scratch& sc, const BucketPose& buc
   auto toc = [&](int st) {
     if (sc.profile) sc.stage_seconds[st] += std::chrono::duration<double>(clock::now() - t0).count();
   };
-  tic(); stage_bucket(model, s, bucket_next); toc(kStageBucket);
+  tic(); stage_bucket(model, s, sc, bucket_next); toc(kStageBucket);
   tic(); stage_neighbours(model, s, sc); toc(kStageNeighbours);
   tic(); stage_contacts(model, s, sc); toc(kStageContacts);
   tic(); stage_forces(model, s, sc, rep); toc(kStageForces);
@@ -64,5 +45,18 @@ StepReport step(const Model& model, State& s, Scratch& sc, const BucketPose& buc
   rep.awake = int(sc.awake.size());
   return rep;
 }
+
+Stepper::Stepper() : impl_(std::make_unique<StepperImpl>()) {}
+Stepper::~Stepper() = default;
+Stepper::Stepper(Stepper&&) noexcept = default;
+Stepper& Stepper::operator=(Stepper&&) noexcept = default;
+
+StepReport Stepper::step(const Model& model, State& state, const BucketPose& bucket_next) {
+  return loader_dem::step(model, state, impl_->scratch, bucket_next);
+}
+
+void Stepper::reset() { impl_->scratch = Scratch{}; }
+
+int64_t Stepper::rebuilds() const { return impl_->scratch.rebuilds; }
 
 }  // namespace loader_dem

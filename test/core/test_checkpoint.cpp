@@ -17,7 +17,7 @@
 #include "loader_dem/guard.h"
 #include "loader_dem/safe_file.h"
 #include "loader_dem/scene_file.h"
-#include "loader_dem/step.h"
+#include "stages.h"
 
 namespace loader_dem {
 namespace {

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <random>
 
-#include "loader_dem/contact_law.h"
+#include "contact_law.h"
 
 namespace loader_dem {
 namespace {

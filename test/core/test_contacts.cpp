@@ -6,9 +6,9 @@
 #include <cmath>
 #include <random>
 
-#include "loader_dem/contact_law.h"
-#include "loader_dem/geometry.h"
-#include "loader_dem/step.h"
+#include "contact_law.h"
+#include "geometry.h"
+#include "stages.h"
 
 namespace loader_dem {
 namespace {

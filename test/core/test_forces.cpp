@@ -21,8 +21,8 @@
 
 #include <cmath>
 
-#include "loader_dem/geometry.h"
-#include "loader_dem/step.h"
+#include "geometry.h"
+#include "stages.h"
 
 namespace loader_dem {
 namespace {

@@ -14,9 +14,12 @@
 #include <string>
 
 #include "loader_dem/guard.h"
+#include "loader_dem/timestep.h"
+#include "loader_dem/relax.h"
+#include "loader_dem/energy.h"
 #include "loader_dem/run_output.h"
 #include "loader_dem/scene_file.h"
-#include "loader_dem/step.h"
+#include "stages.h"
 
 namespace loader_dem {
 namespace {

@@ -7,7 +7,8 @@
 #include <cmath>
 #include <random>
 
-#include "loader_dem/step.h"
+#include "loader_dem/energy.h"
+#include "stages.h"
 
 namespace loader_dem {
 namespace {

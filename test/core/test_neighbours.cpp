@@ -8,8 +8,8 @@
 #include <random>
 #include <set>
 
-#include "loader_dem/geometry.h"
-#include "loader_dem/step.h"
+#include "geometry.h"
+#include "stages.h"
 
 namespace loader_dem {
 namespace {

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "loader_dem/step.h"
+#include "stages.h"
 
 namespace loader_dem {
 namespace {

@@ -7,7 +7,7 @@
 #include <map>
 #include <random>
 
-#include "loader_dem/step.h"
+#include "stages.h"
 
 namespace loader_dem {
 namespace {

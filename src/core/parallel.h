@@ -1,4 +1,4 @@
-// A small persistent worker pool for the step's data-parallel loops.
+// A small persistent worker pool (internal) for the step's data-parallel loops.
 // Work is split into fixed contiguous chunks, one per thread, so a loop that
 // writes per-item results gives the same bytes for any thread count; the
 // order-dependent sums stay in a fixed order.
@@ -18,6 +18,9 @@
 #include <vector>
 
 namespace loader_dem {
+
+struct Model;
+struct Scratch;
 
 class WorkerPool {
  public:
@@ -42,5 +45,15 @@ class WorkerPool {
   std::atomic<int> pending_{0};
   std::atomic<bool> stop_{false};
 };
+
+// The scratch's pool when `model` asks for threads and `work` items justify
+// them, else nullptr (run serially).
+WorkerPool* pool_for(const Model& model, Scratch& scratch, size_t work);
+
+// Runs fn(chunk, begin, end) over [0, n): in parallel chunks on the pool
+// when pool_for gives one, else as chunk 0 alone. Returns the chunk count;
+// the per-chunk vectors of the scratch hold at least that many entries.
+int for_chunks(const Model& model, Scratch& scratch, int64_t n,
+               const std::function<void(int, int64_t, int64_t)>& fn);
 
 }  // namespace loader_dem

@@ -1,0 +1,69 @@
+// The bucket: outline, box, motion over a step, pose limit, work (bucket.h).
+#include "bucket.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "loader_dem/step.h"
+
+namespace loader_dem {
+
+Box bounding_box(const std::vector<Vec2>& pts) {
+  Box b{pts[0].x(), pts[0].x(), pts[0].y(), pts[0].y()};
+  for (const Vec2& p : pts) {
+    b.x0 = std::min(b.x0, p.x()); b.x1 = std::max(b.x1, p.x());
+    b.y0 = std::min(b.y0, p.y()); b.y1 = std::max(b.y1, p.y());
+  }
+  return b;
+}
+
+void bucket_world(const BucketShape& shape, const BucketPose& pose, std::vector<Vec2>& out) {
+  const double c = std::cos(pose.angle), s = std::sin(pose.angle);
+  out.clear();
+  for (const Vec2& q : shape.outline.points)
+    out.emplace_back(pose.x + c * q.x() - s * q.y(), pose.y + s * q.x() + c * q.y());
+}
+
+std::vector<Vec2> bucket_world(const BucketShape& shape, const BucketPose& pose) {
+  std::vector<Vec2> out;
+  bucket_world(shape, pose, out);
+  return out;
+}
+
+void update_bucket_step(const Model& model, const State& s, BucketStep& b) {
+  b.present = model.has_bucket && model.bucket.outline.segments() > 0;
+  if (!b.present) {
+    b.outline.clear();
+    return;
+  }
+  bucket_world(model.bucket, s.bucket, b.outline);
+  b.box = bounding_box(b.outline);
+  b.turn = s.bucket.angle - s.bucket_prev.angle;
+  b.cos_back = std::cos(-b.turn);
+  b.sin_back = std::sin(-b.turn);
+  b.tip_x = s.bucket.x;
+  b.tip_y = s.bucket.y;
+  b.prev_x = s.bucket_prev.x;
+  b.prev_y = s.bucket_prev.y;
+}
+
+BucketPose limit_bucket_pose(const BucketPose& from, const BucketPose& target, double max_move, double max_turn,
+                             bool* limited) {
+  const double dx = target.x - from.x, dy = target.y - from.y;
+  const double da = target.angle - from.angle;
+  const double dist = std::hypot(dx, dy);
+  *limited = !(dist <= max_move && std::abs(da) <= max_turn);
+  if (!*limited) return target;
+  const double u = dist > max_move ? max_move / dist : 1.0;
+  BucketPose out{from.x + u * dx, from.y + u * dy, from.angle};
+  out.angle += std::clamp(da, -max_turn, max_turn);
+  return out;
+}
+
+double bucket_work(const State& s, double dt, double fx, double fy, double torque) {
+  const double vx = (s.bucket.x - s.bucket_prev.x) / dt, vy = (s.bucket.y - s.bucket_prev.y) / dt;
+  const double w = (s.bucket.angle - s.bucket_prev.angle) / dt;
+  return -(fx * vx + fy * vy + torque * w) * dt;
+}
+
+}  // namespace loader_dem

@@ -1,0 +1,29 @@
+// The step's stages (internal). Each stage reads the const Model, updates
+// State and uses Scratch for derived data; step() is the list of them, in
+// the order step.h describes.
+#pragma once
+
+#include "loader_dem/model.h"
+#include "loader_dem/state.h"
+#include "loader_dem/step.h"
+#include "scratch.h"
+
+namespace loader_dem {
+
+// Advances state by model.dt, moving the bucket to `bucket_next`.
+StepReport step(const Model& model, State& state, Scratch& scratch, const BucketPose& bucket_next);
+
+// The stages, for step(), tests and profiling.
+void stage_bucket(const Model&, State&, Scratch&, const BucketPose& next);
+void stage_neighbours(const Model&, State&, Scratch&);
+void stage_contacts(const Model&, State&, Scratch&);
+void stage_forces(const Model&, State&, Scratch&, StepReport&);
+void stage_integrate(const Model&, State&, Scratch&);
+void stage_sleep(const Model&, State&, Scratch&);
+
+// Particles whose list-anchor cell lies within `margin` [m] of the box
+// [x0, x1] x [y0, y1] (plus the largest radius and half the skin), sorted.
+void particles_near(const Model& model, const State& state, const Scratch& scratch, double x0,
+                    double x1, double y0, double y1, double margin, std::vector<int32_t>& out);
+
+}  // namespace loader_dem

@@ -1,0 +1,47 @@
+// Time-step limits (timestep.h; derived in docs/stability.md).
+#include "loader_dem/timestep.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace loader_dem {
+
+TimestepLimits timestep_limits(const Model& model, double min_radius) {
+  TimestepLimits t;
+  const Material& m = model.material;
+  t.min_mass = model.mass(min_radius);
+  // The normal and the tangential law each bound the step; the smaller wins.
+  auto bound = [&](double k, double eta) {
+    const double w_max = std::sqrt(2.0 * kCoordinationBound * k / t.min_mass);
+    // C = (eta / k) K: the stiffest mode is also the most damped one.
+    const double zeta = eta * w_max / (2.0 * k);
+    // (2 / w)(sqrt(1 + z^2) - z), written without the cancellation at large z.
+    return 2.0 / w_max / (std::sqrt(1.0 + zeta * zeta) + zeta);
+  };
+  t.critical = std::min(bound(m.k_n, m.eta_n), bound(m.k_s, m.eta_s));
+  // Every disc turning the same way against sticking tangential springs:
+  // omega_r^2 = 2 Z k_s r^2 / I. Only friction makes the springs stick.
+  const double mu = std::max({m.friction_particle, m.friction_bucket, m.friction_wall});
+  t.rotational = mu > 0 ? bound(m.k_s / model.inertia_factor(), m.eta_s / model.inertia_factor()) : INFINITY;
+  const double ms = 0.5 * t.min_mass;
+  const double g = m.eta_n / (2.0 * ms);
+  const double w2 = m.k_n / ms - g * g;
+  t.contact_time = w2 > 0 ? M_PI / std::sqrt(w2) : INFINITY;
+  t.safe = std::min(kSafeFraction * t.critical, t.rotational);
+  return t;
+}
+
+std::string check_timestep(const Model& model, double min_radius) {
+  const TimestepLimits t = timestep_limits(model, min_radius);
+  if (model.dt <= t.safe) return "";
+  std::ostringstream os;
+  os << "time step " << model.dt << " s exceeds the safe limit " << t.safe << " s (the smaller of " << kSafeFraction
+     << " x critical " << t.critical << " s and the rotational limit " << t.rotational << " s, for k "
+     << std::max(model.material.k_n, model.material.k_s) << " N/m, smallest disc mass " << t.min_mass
+     << " kg, coordination " << kCoordinationBound << "; contact time " << t.contact_time
+     << " s); set time.allow_unsafe_dt: true to override";
+  return os.str();
+}
+
+}  // namespace loader_dem
