@@ -134,7 +134,7 @@ if(BUILD_TESTING)
   add_test(NAME bench.smoke COMMAND dem_bench --smoke --out ${CMAKE_BINARY_DIR}/bench_smoke)
 endif()
 
-# ------------------------------------------- stability stress suite (issue 5)
+# ------------------------------------------------------ stability stress suite
 # dem_stress measures (docs/stability.md); the guard's tests assert.
 add_executable(dem_stress bench/stress/dem_stress.cpp)
 target_link_libraries(dem_stress loader_dem_io)
@@ -153,7 +153,7 @@ if(BUILD_TESTING)
   add_test(NAME stress.quick COMMAND dem_stress --quick --out ${CMAKE_BINARY_DIR}/stress_quick)
 endif()
 
-# --------------------------------------------------- libFuzzer targets (issue 5)
+# ------------------------------------------------------------ libFuzzer targets
 # A separate build, with clang: fuzz/run configures build/fuzz with
 # -DLOADER_DEM_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++. Every target in that build
 # gets AddressSanitizer and UndefinedBehaviorSanitizer (flags set here apply to

@@ -1,4 +1,4 @@
-// dem_stress: the numerical-stability stress suite (issue 5). A program that
+// dem_stress: the numerical-stability stress suite. A program that
 // measures; nothing here asserts (the tests in test/core/test_guard.cpp do).
 //
 //   dem_stress [--quick] [--only sweep,energy,extreme,jammed] [--scene FILE]

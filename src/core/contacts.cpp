@@ -1,11 +1,11 @@
 // Contacts stage: narrow phase over the active candidates and the walls.
-// A candidate that does not touch has its history cleared (separation
-// clears it); candidates between two sleepers are not visited, so their
-// contacts stay frozen. Pair contacts run the law where they are found: a
-// vectorized pass (pair_kernel) when enough candidates touch, a scalar one
-// otherwise or with rolling resistance; both give the same bits. Bucket
-// contacts are found from the cell grid around the bucket and keep their
-// history by a sorted merge.
+// Separation clears a candidate's history. Candidates between two sleepers
+// are not visited, so their contacts stay frozen. Pair contacts run the law
+// where they are found: in a vectorized pass (pair_kernel) when enough
+// candidates touch, otherwise (or with rolling resistance) in a scalar
+// pass; both give the same bits. Bucket contacts are found from the cell
+// grid around the bucket (its outline and box come from the bucket stage)
+// and keep their history by a sorted merge.
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -142,7 +142,8 @@ void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairSlot<Real
       continue;
     }
     ++touching;
-    // The rolling terms (two divisions) only when rolling resistance is on.
+    // The rolling terms cost two divisions, so they are computed only when
+    // rolling resistance is on.
     const ContactKinematicsT<Real> k{f.overlap, f.v_n, f.v_t, Real(om[i] - om[j]),
                                      roll ? f.ri * f.rj / (f.ri + f.rj) : Real(0),
                                      roll ? Real(1.0 / (im[i] + im[j])) : Real(0)};
@@ -164,7 +165,7 @@ void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairSlot<Real
 
 // The same pair_frame and normal_tangential for double without rolling
 // resistance, in a loop the compiler vectorizes: every candidate is
-// computed and the non-touching ones are masked to zero, and nothing in the
+// computed, the non-touching ones are masked to zero, and nothing in the
 // loop branches or calls. The history goes back to State::pairs in a
 // second, scalar loop (a scatter), and the wake checks run over the pairs
 // with one sleeper only. *worst_bits is the largest overlap / smaller

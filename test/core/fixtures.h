@@ -1,7 +1,13 @@
 // Small fixtures shared by the core tests.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+#include "loader_dem/model.h"
 #include "loader_dem/state.h"
+#include "loader_dem/step.h"
 
 namespace loader_dem::test_fixtures {
 
@@ -10,6 +16,55 @@ inline State empty_state() {
   State s;
   s.bucket = s.bucket_prev = BucketPose{-10.0, -10.0, 0.0};
   return s;
+}
+
+// The guard tests' stack: paper-sized discs on a floor, sleep off.
+inline constexpr double kR = 0.006;  // d = 12 mm, the paper's discs
+
+// A hexagonal lattice of touching discs on a floor, `cols` x `rows`, centre
+// spacing 2 kR (1 - f): f > 0 starts it with overlaps (a jammed start).
+inline State lattice(const Model& m, int cols, int rows, double f = 0.0) {
+  State s;
+  s.bucket = s.bucket_prev = BucketPose{-10.0, -10.0, 0.0};
+  const double a = 2.0 * kR * (1.0 - f), h = a * std::sqrt(3.0) / 2.0;
+  for (int j = 0; j < rows; ++j)
+    for (int i = 0; i < cols; ++i) s.add_particle(m, i * a + (j % 2) * 0.5 * a, kR + j * h, kR);
+  return s;
+}
+
+inline Model floor_model() {
+  Model m;
+  m.has_bucket = false;
+  m.walls = {Polyline{{Vec2(-0.5, 0.0), Vec2(0.5, 0.0)}}};
+  m.domain = Domain{-1.0, 1.0, -0.5, 1.0};
+  m.sleep.enabled = false;
+  return m;
+}
+
+inline bool finite(const State& s) {
+  for (int i = 0; i < s.size(); ++i)
+    if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i]) || !std::isfinite(s.vx[i]) || !std::isfinite(s.vy[i]) ||
+        !std::isfinite(s.omega[i]))
+      return false;
+  return true;
+}
+
+inline double max_speed(const State& s) {
+  double v = 0;
+  for (int i = 0; i < s.size(); ++i) v = std::max(v, std::hypot(s.vx[i], s.vy[i]));
+  return v;
+}
+
+// Raw step() for `t` seconds: false once anything blows up.
+inline bool stays_sane(const Model& m, State s, double t) {
+  Stepper stepper;
+  const int64_t n = int64_t(std::llround(t / m.dt));
+  for (int64_t k = 0; k < n; ++k) {
+    const StepReport r = stepper.step(m, s, s.bucket);
+    if (!(r.max_overlap_ratio < 0.5)) return false;
+    if (k % 50 == 0 && (!finite(s) || max_speed(s) > 5.0)) return false;
+  }
+  return finite(s);
 }
 
 }  // namespace loader_dem::test_fixtures

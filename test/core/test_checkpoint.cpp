@@ -198,8 +198,7 @@ TEST(Checkpoint, FieldsOutOfRangeAreRejected) {
   expect_rejected(m, with([](State& c) { c.rest_time[0] = -1; }), "negative rest time");
   expect_rejected(m, with([](State& c) { c.bucket.x = 1e12; }), "bucket at 1e12 m");
   expect_rejected(m, with([](State& c) { c.bucket_prev.angle = 1e9; }), "bucket angle 1e9 rad");
-  // The exact bytes the issue describes: the time double with its top
-  // exponent bit flipped.
+  // A stored time whose top exponent bit is flipped.
   std::string flipped = checkpoint_bytes(m, s);
   double t;
   std::memcpy(&t, &flipped[16], 8);

@@ -1,5 +1,6 @@
-// Contacts stage and disc-wall geometry (geometry.h): contact frames,
-// overlap, wall contact points, vertex ownership and history lifecycle.
+// Contacts stage: contact frames, overlap, wall contact points (one per
+// corner), pair slots against the law and history lifecycle. The geometry
+// itself (geometry.h) is tested in test_geometry.cpp.
 #include "fixtures.h"
 #include <gtest/gtest.h>
 
@@ -25,63 +26,16 @@ Model quiet_model() {
   return m;
 }
 
-// Runs the neighbour and contact stages only.
+// Runs the bucket (in place), neighbour and contact stages only.
 void find_contacts(const Model& model, State& s, Scratch& sc) {
+  stage_bucket(model, s, sc, s.bucket);
   stage_neighbours(model, s, sc);
   stage_contacts(model, s, sc);
 }
 
-// Returned points of every segment of `pts` for a disc centred at c.
-std::vector<std::pair<int, Vec2>> owned_points(const std::vector<Vec2>& pts, const Vec2& c) {
-  std::vector<std::pair<int, Vec2>> out;
-  for (int k = 0; k + 1 < int(pts.size()); ++k) {
-    Vec2 p;
-    if (owned_contact_point(pts, k, c, &p)) out.emplace_back(k, p);
-  }
-  return out;
-}
-
-// Property over 20000 random centres around a zig-zag polyline with convex
-// and concave corners: (a) no vertex is returned by two segments, (b) the
-// closest point of the whole polyline is always among the returned points
-// (1e-15), so ownership never loses the real contact.
-void check_ownership(const std::vector<Vec2>& pts, uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(-0.03, 0.03);
-  for (int n = 0; n < 20000; ++n) {
-    const Vec2& v = pts[n % pts.size()];
-    const Vec2 c = v + Vec2(u(rng), u(rng));
-    const auto got = owned_points(pts, c);
-    for (const Vec2& q : pts) {
-      int hits = 0;
-      for (const auto& g : got) hits += (g.second - q).norm() < 1e-15;
-      ASSERT_LE(hits, 1) << "vertex (" << q.x() << ", " << q.y() << ") owned twice, centre ("
-                         << c.x() << ", " << c.y() << ")";
-    }
-    double best = 1e9;
-    for (int k = 0; k + 1 < int(pts.size()); ++k)
-      best = std::min(best, (closest_on_segment(pts[k], pts[k + 1], c, nullptr) - c).norm());
-    double got_best = 1e9;
-    for (const auto& g : got) got_best = std::min(got_best, (g.second - c).norm());
-    ASSERT_NEAR(got_best, best, 1e-15) << "centre (" << c.x() << ", " << c.y() << ")";
-  }
-}
-
-TEST(Geometry, OpenPolylineVertexOwnedByOneSegment) {
-  check_ownership({Vec2(-0.1, 0.0), Vec2(0.0, 0.0), Vec2(0.0, 0.1), Vec2(0.05, 0.12),
-                   Vec2(0.1, 0.05)}, 1);
-}
-
-// A closed polyline (last point = first point, e.g. a block in the scene):
-// the shared start/end vertex must not be owned by both segment 0 and the
-// last segment, or a disc outside that corner feels a doubled force.
-TEST(Geometry, ClosedPolylineVertexOwnedByOneSegment) {
-  check_ownership({Vec2(0.0, 0.0), Vec2(0.1, 0.0), Vec2(0.1, 0.1), Vec2(0.0, 0.1), Vec2(0.0, 0.0)}, 2);
-}
-
 // A disc outside a convex corner: one vertex contact, normal along
 // (centre - vertex), overlap r - |centre - vertex| (1e-15).
-TEST(Geometry, ConvexCornerGivesOneVertexContact) {
+TEST(Contacts, ConvexCornerGivesOneVertexContact) {
   Model model = quiet_model();
   model.walls = {Polyline{{Vec2(-0.1, 0.0), Vec2(0.0, 0.0), Vec2(0.0, 0.1)}}};
   State s = empty_state();
@@ -102,7 +56,7 @@ TEST(Geometry, ConvexCornerGivesOneVertexContact) {
 // Through the step: a disc pressed onto the shared start/end corner of a
 // closed square block from outside feels one vertex contact, of the
 // single-contact force k_n delta along (centre - vertex) (1e-9 relative).
-TEST(Geometry, ClosedBlockCornerPushesOnce) {
+TEST(Contacts, ClosedBlockCornerPushesOnce) {
   Model model = quiet_model();
   model.walls = {Polyline{{Vec2(0, 0), Vec2(0.1, 0), Vec2(0.1, 0.1), Vec2(0, 0.1), Vec2(0, 0)}}};
   State s = empty_state();

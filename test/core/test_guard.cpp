@@ -1,8 +1,8 @@
-// Guards (guard.h): the critical time step holds where it is computed, the
-// scene refuses an unsafe dt unless told, blow-ups are rolled back or stop
-// the run without a bad value reaching the caller, escaped discs are removed,
-// the bucket never teleports, and a jammed start relaxes instead of exploding.
-// dem_stress (bench/stress) measures the same things at full size.
+// The guarded stepper (guard.h): blow-ups are rolled back or stop the run
+// without a bad value reaching the caller, escaped discs are removed, the
+// bucket never teleports, and only the accepted history is released. The
+// time-step limit is tested in test_timestep.cpp, relaxation in
+// test_relax.cpp. dem_stress (bench/stress) measures the same things at full size.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -19,155 +19,18 @@
 #include "loader_dem/energy.h"
 #include "loader_dem/run_output.h"
 #include "loader_dem/scene_file.h"
+#include "fixtures.h"
 #include "stages.h"
 
 namespace loader_dem {
 namespace {
 
-constexpr double kR = 0.006;  // d = 12 mm, the paper's discs
-
-// A hexagonal lattice of touching discs on a floor, `cols` x `rows`, centre
-// spacing 2 kR (1 - f): f > 0 starts it with overlaps (a jammed start).
-State lattice(const Model& m, int cols, int rows, double f = 0.0) {
-  State s;
-  s.bucket = s.bucket_prev = BucketPose{-10.0, -10.0, 0.0};
-  const double a = 2.0 * kR * (1.0 - f), h = a * std::sqrt(3.0) / 2.0;
-  for (int j = 0; j < rows; ++j)
-    for (int i = 0; i < cols; ++i) s.add_particle(m, i * a + (j % 2) * 0.5 * a, kR + j * h, kR);
-  return s;
-}
-
-Model floor_model() {
-  Model m;
-  m.has_bucket = false;
-  m.walls = {Polyline{{Vec2(-0.5, 0.0), Vec2(0.5, 0.0)}}};
-  m.domain = Domain{-1.0, 1.0, -0.5, 1.0};
-  return m;
-}
-
-bool finite(const State& s) {
-  for (int i = 0; i < s.size(); ++i)
-    if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i]) || !std::isfinite(s.vx[i]) || !std::isfinite(s.vy[i]) ||
-        !std::isfinite(s.omega[i]))
-      return false;
-  return true;
-}
-
-double max_speed(const State& s) {
-  double v = 0;
-  for (int i = 0; i < s.size(); ++i) v = std::max(v, std::hypot(s.vx[i], s.vy[i]));
-  return v;
-}
-
-// Raw step() for `t` seconds: false once anything blows up.
-bool stays_sane(const Model& m, State s, double t) {
-  Scratch sc;
-  const int64_t n = int64_t(std::llround(t / m.dt));
-  for (int64_t k = 0; k < n; ++k) {
-    const StepReport r = step(m, s, sc, s.bucket);
-    if (!(r.max_overlap_ratio < 0.5)) return false;
-    if (k % 50 == 0 && (!finite(s) || max_speed(s) > 5.0)) return false;
-  }
-  return finite(s);
-}
-
-// ------------------------------------------------------------ time step
-
-TEST(Timestep, FormulaMatchesTheDocumentedBound) {
-  Model m;
-  const double r = 0.00588, mass = m.mass(r), k = m.material.k_n, eta = m.material.eta_n;
-  const TimestepLimits t = timestep_limits(m, r);
-  const double w = std::sqrt(2.0 * kCoordinationBound * k / mass), z = eta * w / (2.0 * k);
-  EXPECT_NEAR(t.critical, 2.0 / w * (std::sqrt(1.0 + z * z) - z), 1e-12);
-  // All discs turning against sticking tangential springs: 2 Z k_s r^2 / I.
-  const double wr = std::sqrt(2.0 * kCoordinationBound * m.material.k_s * r * r / m.inertia(r));
-  const double zr = m.material.eta_s * wr / (2.0 * m.material.k_s);
-  EXPECT_NEAR(t.rotational, 2.0 / wr * (std::sqrt(1.0 + zr * zr) - zr), 1e-12);
-  EXPECT_DOUBLE_EQ(t.safe, std::min(kSafeFraction * t.critical, t.rotational));
-  EXPECT_NEAR(t.rotational, 1.27e-5, 0.01e-5);
-  Model frictionless = m;
-  frictionless.material.friction_particle = frictionless.material.friction_wall = 0.0;
-  frictionless.material.friction_bucket = 0.0;
-  EXPECT_TRUE(std::isinf(timestep_limits(frictionless, r).rotational));
-  Model soft_t = m;
-  soft_t.material.k_s = m.material.k_n / 16;  // stiff normal, soft tangential: only half the normal bound
-  EXPECT_DOUBLE_EQ(timestep_limits(soft_t, r).safe, kSafeFraction * timestep_limits(soft_t, r).critical);
-  // Heavily damped, rotational / critical tends to I / m r^2 = 0.4 < 0.5: the
-  // rotational bound is the tighter one.
-  Model damped = m;
-  damped.material.eta_n = damped.material.eta_s = 800.0;
-  EXPECT_DOUBLE_EQ(timestep_limits(damped, r).safe, timestep_limits(damped, r).rotational);
-  EXPECT_DOUBLE_EQ(t.min_mass, mass);
-  const double ms = 0.5 * mass, g = eta / (2.0 * ms);
-  EXPECT_NEAR(t.contact_time, M_PI / std::sqrt(k / ms - g * g), 1e-12);
-  // Paper material, d = 12 mm (1 - 2 %): 2.49e-5 s; the default 1e-5 s is safe.
-  EXPECT_NEAR(t.critical, 2.49e-5, 0.01e-5);
-  EXPECT_EQ(check_timestep(m, r), "");
-  // More damping, a smaller step; no damping, the undamped 2 / omega.
-  Model heavy = m, none = m;
-  heavy.material.eta_n = heavy.material.eta_s = 200.0;
-  none.material.eta_n = none.material.eta_s = 0.0;
-  EXPECT_LT(timestep_limits(heavy, r).critical, t.critical);
-  EXPECT_NEAR(timestep_limits(none, r).critical, 2.0 / w, 1e-12);
-  // The stiffer law sets it.
-  Model stiff_t = m;
-  stiff_t.material.k_s = 4.0 * k;
-  EXPECT_LT(timestep_limits(stiff_t, r).critical, t.critical);
-}
-
-// The bound holds where it is computed: a damped, frictional hexagonal stack
-// (coordination 6, the bound's case) stays sane at dt = critical, for light
-// and heavy damping. The old formula took the damping ratio of one disc on
-// one spring and, at eta = 200, allowed a guard limit above the true edge.
-TEST(Timestep, StackIsStableAtTheCriticalStep) {
-  for (double eta : {0.0, 8.0, 200.0}) {
-    Model m = floor_model();
-    m.material.eta_n = m.material.eta_s = eta;
-    m.dt = timestep_limits(m, kR).critical;
-    EXPECT_TRUE(stays_sane(m, lattice(m, 10, 6), 0.03)) << "eta " << eta << ", dt " << m.dt;
-  }
-  // And the bound is not absurdly low: well above it the stack does blow up.
-  Model m = floor_model();
-  m.dt = 4.0 * timestep_limits(m, kR).critical;
-  EXPECT_FALSE(stays_sane(m, lattice(m, 10, 6), 0.03));
-}
-
-TEST(Timestep, SceneRefusesUnsafeDtUnlessOverridden) {
-  try {
-    load_scene_text("time:\n  dt: 2.0e-5\n");
-    FAIL() << "dt 2e-5 s was accepted";
-  } catch (const SceneError& e) {
-    EXPECT_EQ(e.key(), "time.dt");
-    EXPECT_NE(std::string(e.what()).find("time.allow_unsafe_dt"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("critical"), std::string::npos) << e.what();
-  }
-  const Scene s = load_scene_text("time:\n  dt: 2.0e-5\n  allow_unsafe_dt: true\n");
-  EXPECT_EQ(s.model.dt, 2e-5);
-  EXPECT_NE(s.dt_warning.find("allow_unsafe_dt"), std::string::npos);
-  EXPECT_EQ(load_scene_text("time:\n  dt: 1.0e-5\n").dt_warning, "");
-  // auto: t_c / 10, within the guard's limit.
-  const Scene a = load_scene_text("time:\n  dt: auto\n");
-  const TimestepLimits t = timestep_limits(a.model, 0.5 * a.pile.diameter * (1.0 - a.pile.size_spread));
-  EXPECT_LE(a.model.dt, t.safe * (1 + 1e-12));
-  EXPECT_LE(a.model.dt, t.contact_time / kAutoDtDivisor * (1 + 1e-12));
-}
-
-TEST(Timestep, SummaryReportsCriticalAndSafeDt) {
-  const std::string dir = ::testing::TempDir() + "/guard_summary";
-  Scene scene = load_scene_text("particles:\n  source: list\n  list: [[0.0, 0.006, 0.006, 0, 0, 0]]\n"
-                                "motion:\n  plan: none\ntime:\n  duration: 0.001\noutput:\n  particle_rate: 0\n");
-  PreparedScene p = prepare_scene(scene);
-  run_scene(scene, p, dir, "inline");
-  std::ifstream in(dir + "/summary.json");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string j = ss.str();
-  const TimestepLimits t = timestep_limits(p.model, 0.006);
-  for (const char* key : {"\"critical_dt_s\": ", "\"safe_dt_s\": ", "\"rotational_dt_s\": ", "\"contact_time_s\": "})
-    ASSERT_NE(j.find(key), std::string::npos) << key << " missing from " << j;
-  const size_t at = j.find("\"critical_dt_s\": ") + std::string("\"critical_dt_s\": ").size();
-  EXPECT_NEAR(std::stod(j.substr(at)), t.critical, 1e-6 * t.critical);
-}
+using test_fixtures::floor_model;
+using test_fixtures::kR;
+using test_fixtures::lattice;
+using test_fixtures::max_speed;
+using test_fixtures::stays_sane;
+using test_fixtures::finite;
 
 // ------------------------------------------------------------ blow-ups
 
@@ -181,14 +44,14 @@ TEST(Guard, RebuildsCountedAcrossRollbacks) {
   GuardedStepper g(m);
   g.advance(s, 0.03, [&](double) { return s.bucket; }, [](const StepRecord&) {});
   ASSERT_GT(g.status().recoveries, 0);
-  EXPECT_GE(g.rebuilds(), g.scratch().rebuilds + g.status().recoveries);
+  EXPECT_GE(g.rebuilds(), g.stepper().rebuilds() + g.status().recoveries);
   // Without rollbacks the two counts agree.
   Model calm = floor_model();
   State c = lattice(calm, 10, 6);
   GuardedStepper h(calm);
   h.advance(c, 0.01, [&](double) { return c.bucket; }, [](const StepRecord&) {});
   ASSERT_EQ(h.status().recoveries, 0);
-  EXPECT_EQ(h.rebuilds(), h.scratch().rebuilds);
+  EXPECT_EQ(h.rebuilds(), h.stepper().rebuilds());
   EXPECT_GT(h.rebuilds(), 0);
 }
 
@@ -631,80 +494,6 @@ TEST(Release, RunSceneWritesOnlyTheAcceptedHistory) {
     ++force_rows;
   }
   EXPECT_GE(force_rows, 29);
-}
-
-// ------------------------------------------------------------ jammed start
-
-// Discs listed with 20 % overlap (of the diameter) would leave at tens of
-// m/s; relaxed first, the same start stays calm.
-TEST(Relax, JammedLatticeRelaxesWithoutExploding) {
-  Model m = floor_model();
-  const State jammed = lattice(m, 8, 5, 0.2);
-  ASSERT_NEAR(max_overlap_ratio(m, jammed), 0.4, 1e-9);  // 0.4 r = 20 % of d
-  {
-    // Released as is: an explosion.
-    State s = jammed;
-    Scratch sc;
-    double vmax = 0;
-    for (int k = 0; k < 500; ++k) {
-      step(m, s, sc, s.bucket);
-      vmax = std::max(vmax, max_speed(s));
-    }
-    EXPECT_GT(vmax, 10.0);
-  }
-  State s = jammed;
-  const RelaxReport r = relax_overlaps(m, s);
-  EXPECT_TRUE(r.relaxed);
-  EXPECT_TRUE(r.converged);
-  EXPECT_NEAR(r.initial_overlap, 0.4, 1e-9);
-  EXPECT_LE(r.final_overlap, RelaxParams{}.target_overlap_ratio);
-  EXPECT_LE(max_overlap_ratio(m, s), RelaxParams{}.target_overlap_ratio * (1 + 1e-9));
-  EXPECT_GT(r.max_displacement, 0.0);
-  EXPECT_LE(r.max_displacement, 0.05);
-  // Only positions changed.
-  EXPECT_EQ(s.time, jammed.time);
-  EXPECT_EQ(s.step, jammed.step);
-  EXPECT_EQ(s.vx, jammed.vx);
-  EXPECT_EQ(s.size(), jammed.size());
-  // Then a guarded run under gravity: calm, nothing to recover from.
-  GuardedStepper g(m);
-  double vmax = 0;
-  StagedValues<double> speeds;
-  EXPECT_TRUE(g.advance(
-      s, 0.05, [&](double) { return s.bucket; },
-      [&](const StepRecord& rec) {
-        speeds.release(rec.time, [&](double, double v) { vmax = std::max(vmax, v); });
-      },
-      [&](const State& st, const StepRecord&) { speeds.stage(st.time, max_speed(st)); },
-      [&](double t) { speeds.discard_after(t); }));
-  EXPECT_TRUE(speeds.empty());
-  EXPECT_LT(vmax, 0.5);
-  EXPECT_EQ(g.status().recoveries, 0);
-}
-
-TEST(Relax, LooseStartIsLeftAlone) {
-  Model m = floor_model();
-  State s = lattice(m, 5, 2, -0.01);  // 1 % gaps
-  const uint64_t before = s.hash();
-  const RelaxReport r = relax_overlaps(m, s);
-  EXPECT_FALSE(r.relaxed);
-  EXPECT_TRUE(r.converged);
-  EXPECT_EQ(s.hash(), before);
-}
-
-// prepare_scene relaxes an explicit list; listed velocities are kept.
-TEST(Relax, PrepareSceneRelaxesAJammedList) {
-  std::ostringstream y;
-  y << "particles:\n  source: list\n  list: [[0, 0.006, 0.006, 0.1, 0, 0], [0.0096, 0.006, 0.006, 0, 0, 0], "
-       "[0.0048, 0.0143, 0.006, 0, 0, 2.0]]\n"
-    << "motion:\n  plan: none\nwalls: [[[-0.3, 0.0], [0.3, 0.0]]]\n";
-  const PreparedScene p = prepare_scene(load_scene_text(y.str()));
-  EXPECT_TRUE(p.relax.relaxed);
-  EXPECT_GT(p.relax.initial_overlap, 0.3);
-  EXPECT_LE(max_overlap_ratio(p.model, p.state), RelaxParams{}.target_overlap_ratio * (1 + 1e-9));
-  EXPECT_EQ(p.state.vx[0], 0.1);
-  EXPECT_EQ(p.state.omega[2], 2.0);
-  EXPECT_EQ(p.state.time, 0.0);
 }
 
 }  // namespace

@@ -30,7 +30,7 @@ State parked() {
 // Table 1 pile (374 discs, d = 12 mm, 34 deg, hex, paper material): exactly
 // 374 discs; settled with every disc slower than settle_speed (the report's
 // max_speed is the true maximum, 1e-15); realized slope within 3 deg of 34
-// (the hex lattice holds it; measured ~33); all discs inside the walls;
+// (the hex lattice holds it); all discs inside the walls;
 // packing fraction between 0.80 and 0.95 (hex is 0.907; the column fit
 // adds slack).
 TEST(Pile, PaperHexPile) {

@@ -1,0 +1,135 @@
+// The bucket (bucket.h): outline and box at a pose, the velocity of its
+// material points over a step, the pose limit and the work it does, and
+// the bucket stage filling them once per step.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "bucket.h"
+#include "fixtures.h"
+#include "stages.h"
+
+namespace loader_dem {
+namespace {
+
+Model bucket_model() {
+  Model m;
+  m.has_bucket = true;
+  m.bucket.outline.points = {Vec2(0.0, 0.0), Vec2(-0.1, 0.0), Vec2(-0.1, 0.08)};
+  return m;
+}
+
+// The outline is the shape turned by the pose's angle about the tip and
+// moved to it (1e-15); the box bounds its vertices exactly.
+TEST(Bucket, OutlineAndBoxAtAPose) {
+  const Model m = bucket_model();
+  const BucketPose pose{0.3, 0.1, 0.5 * M_PI};
+  const std::vector<Vec2> w = bucket_world(m.bucket, pose);
+  ASSERT_EQ(w.size(), 3u);
+  EXPECT_NEAR((w[0] - Vec2(0.3, 0.1)).norm(), 0.0, 1e-15);
+  EXPECT_NEAR((w[1] - Vec2(0.3, 0.0)).norm(), 0.0, 1e-15);
+  EXPECT_NEAR((w[2] - Vec2(0.22, 0.0)).norm(), 0.0, 1e-15);
+  const Box b = bounding_box(w);
+  EXPECT_EQ(b.x0, std::min({w[0].x(), w[1].x(), w[2].x()}));
+  EXPECT_EQ(b.x1, std::max({w[0].x(), w[1].x(), w[2].x()}));
+  EXPECT_EQ(b.y0, std::min({w[0].y(), w[1].y(), w[2].y()}));
+  EXPECT_EQ(b.y1, std::max({w[0].y(), w[1].y(), w[2].y()}));
+}
+
+// The bucket stage moves the pose and computes the step's outline, box and
+// turn; without a bucket (or with an empty outline) nothing is present.
+TEST(Bucket, StageFillsTheStepOnce) {
+  Model m = bucket_model();
+  State s = test_fixtures::empty_state();
+  s.bucket = s.bucket_prev = BucketPose{0.0, 0.0, 0.0};
+  Scratch sc;
+  const BucketPose next{0.01, 0.02, 0.03};
+  stage_bucket(m, s, sc, next);
+  EXPECT_EQ(s.bucket_prev.x, 0.0);
+  EXPECT_EQ(s.bucket.x, next.x);
+  ASSERT_TRUE(sc.bucket.present);
+  EXPECT_EQ(sc.bucket.outline, bucket_world(m.bucket, next));
+  EXPECT_EQ(sc.bucket.box.x1, bounding_box(sc.bucket.outline).x1);
+  EXPECT_EQ(sc.bucket.turn, 0.03);
+  m.has_bucket = false;
+  stage_bucket(m, s, sc, next);
+  EXPECT_FALSE(sc.bucket.present);
+  EXPECT_TRUE(sc.bucket.outline.empty());
+  m = bucket_model();
+  m.bucket.outline.points.clear();
+  stage_bucket(m, s, sc, next);
+  EXPECT_FALSE(sc.bucket.present);
+}
+
+// Velocity of a bucket material point: a pure translation moves every point
+// by the tip's displacement; a pure turn by theta about the tip moves a point
+// at distance r along the chord 2 r sin(theta / 2), perpendicular to the
+// bisector (1e-9 relative: the velocity is a difference of nearly equal
+// positions).
+TEST(Bucket, MaterialPointVelocity) {
+  const Model m = bucket_model();
+  const double dt = 1e-5;
+  State s = test_fixtures::empty_state();
+  s.bucket_prev = BucketPose{0.2, 0.1, 0.3};
+  s.bucket = BucketPose{0.2 + 3e-6, 0.1 - 4e-6, 0.3};
+  BucketStep b;
+  update_bucket_step(m, s, b);
+  double vx, vy;
+  b.velocity_at(0.15, 0.12, dt, &vx, &vy);
+  EXPECT_NEAR(vx, 0.3, 1e-9 * 0.3);
+  EXPECT_NEAR(vy, -0.4, 1e-9 * 0.4);
+
+  const double theta = 2e-4, r = 0.05;
+  s.bucket_prev = BucketPose{0.2, 0.1, 0.3};
+  s.bucket = BucketPose{0.2, 0.1, 0.3 + theta};
+  update_bucket_step(m, s, b);
+  const double px = 0.2 + r, py = 0.1;  // a point now r to the right of the tip
+  b.velocity_at(px, py, dt, &vx, &vy);
+  const double chord = 2.0 * r * std::sin(0.5 * theta);
+  EXPECT_NEAR(std::hypot(vx, vy) * dt, chord, 1e-9 * chord);
+  // The point came from angle -theta: the chord points along (sin(theta/2), cos(theta/2)).
+  EXPECT_NEAR(vx / std::hypot(vx, vy), std::sin(0.5 * theta), 1e-9);
+  EXPECT_NEAR(vy / std::hypot(vx, vy), std::cos(0.5 * theta), 1e-9);
+  EXPECT_EQ(b.turn, (0.3 + theta) - 0.3);
+}
+
+TEST(Bucket, PoseLimitCapsMoveAndTurn) {
+  bool limited = true;
+  const BucketPose from{0.0, 0.0, 0.0};
+  const BucketPose near{3e-6, 4e-6, 1e-5};
+  BucketPose out = limit_bucket_pose(from, near, 1e-5, 1e-4, &limited);
+  EXPECT_FALSE(limited);
+  EXPECT_EQ(out.x, near.x);
+  EXPECT_EQ(out.angle, near.angle);
+  // A jump of 0.5 m and 1 rad: 1e-5 m along the jump, 1e-4 rad of the turn.
+  out = limit_bucket_pose(from, BucketPose{0.3, 0.4, -1.0}, 1e-5, 1e-4, &limited);
+  EXPECT_TRUE(limited);
+  EXPECT_NEAR(out.x, 0.6e-5, 1e-18);
+  EXPECT_NEAR(out.y, 0.8e-5, 1e-18);
+  EXPECT_EQ(out.angle, -1e-4);
+  // A turn alone is capped without moving the tip.
+  out = limit_bucket_pose(from, BucketPose{0.0, 0.0, 0.5}, 1e-5, 1e-4, &limited);
+  EXPECT_TRUE(limited);
+  EXPECT_EQ(out.x, 0.0);
+  EXPECT_EQ(out.angle, 1e-4);
+  // A non-finite command is limited, never passed on.
+  out = limit_bucket_pose(from, BucketPose{NAN, 0.0, 0.0}, 1e-5, 1e-4, &limited);
+  EXPECT_TRUE(limited);
+}
+
+// Work on the discs: the bucket moving at v against a force F of the discs
+// on it does -F . v dt; turning at w against a torque T, -T w dt (1e-15 J).
+TEST(Bucket, WorkOnTheDiscs) {
+  State s = test_fixtures::empty_state();
+  s.bucket_prev = BucketPose{0.0, 0.0, 0.0};
+  s.bucket = BucketPose{1e-6, 0.0, 0.0};
+  const double dt = 1e-5;
+  EXPECT_NEAR(bucket_work(s, dt, -20.0, 5.0, 0.0), 20.0 * 1e-6, 1e-15);
+  s.bucket = BucketPose{0.0, 2e-6, 1e-5};
+  EXPECT_NEAR(bucket_work(s, dt, 0.0, -10.0, -0.5), 10.0 * 2e-6 + 0.5 * 1e-5, 1e-15);
+}
+
+}  // namespace
+}  // namespace loader_dem

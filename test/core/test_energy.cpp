@@ -1,0 +1,66 @@
+// Energies (energy.h) against their closed forms: kinetic of the awake
+// discs only, potential in the model's gravity, spring energy of a touching
+// pair and of a disc pressed into a wall, and the total as their sum.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "fixtures.h"
+#include "loader_dem/energy.h"
+#include "loader_dem/step.h"
+
+namespace loader_dem {
+namespace {
+
+using test_fixtures::empty_state;
+
+constexpr double kR = 0.006;
+
+TEST(Energy, KineticOfTheAwakeDiscs) {
+  Model m;
+  State s = empty_state();
+  s.add_particle(m, 0.0, 0.1, kR, 0.3, -0.4, 20.0);
+  s.add_particle(m, 0.1, 0.1, kR, 1.0, 0.0, 0.0);
+  const double e0 = 0.5 * m.mass(kR) * 0.25 + 0.5 * m.inertia(kR) * 400.0;
+  EXPECT_NEAR(kinetic_energy(s), e0 + 0.5 * m.mass(kR), 1e-12 * e0);
+  s.asleep[1] = 1;  // a sleeper is not integrated and counts nothing
+  EXPECT_NEAR(kinetic_energy(s), e0, 1e-12 * e0);
+}
+
+TEST(Energy, PotentialInTheModelsGravity) {
+  Model m;
+  m.gravity = Vec2(1.0, -9.81);
+  State s = empty_state();
+  s.add_particle(m, 0.2, 0.5, kR);
+  const double e = m.mass(kR) * (9.81 * 0.5 - 1.0 * 0.2);
+  EXPECT_NEAR(potential_energy(m, s), e, 1e-12 * std::abs(e));
+}
+
+// One pair overlapping by delta with a tangential spring s_t, and one disc
+// pressed delta_w into the floor: 1/2 k_n delta^2 + 1/2 k_s s_t^2 each.
+TEST(Energy, SpringsOfTouchingContacts) {
+  Model m;
+  m.has_bucket = false;
+  m.gravity = Vec2(0.0, 0.0);
+  m.walls = {Polyline{{Vec2(-0.5, 0.0), Vec2(0.5, 0.0)}}};
+  State s = empty_state();
+  const double delta = 2e-5, delta_w = 1e-5;
+  s.add_particle(m, 0.0, 0.1, kR);
+  s.add_particle(m, 2 * kR - delta, 0.1, kR);
+  s.add_particle(m, 0.3, kR - delta_w, kR);
+  m.dt = 1e-9;  // one step finds the contacts and moves nothing measurably
+  Stepper stepper;
+  stepper.step(m, s, s.bucket);
+  ASSERT_EQ(s.pairs.size(), 1u);
+  ASSERT_EQ(s.wall_pairs.size(), 1u);
+  const double e = 0.5 * m.material.k_n * (delta * delta + delta_w * delta_w);
+  EXPECT_NEAR(elastic_energy(m, s), e, 1e-6 * e);
+  // A tangential spring adds 1/2 k_s s_t^2.
+  s.pairs[0].spring_t = 1e-5;
+  EXPECT_NEAR(elastic_energy(m, s), e + 0.5 * m.material.k_s * 1e-10, 1e-6 * e);
+  EXPECT_NEAR(total_energy(m, s), kinetic_energy(s) + potential_energy(m, s) + elastic_energy(m, s),
+              1e-15 * total_energy(m, s) + 1e-18);
+}
+
+}  // namespace
+}  // namespace loader_dem

@@ -1,0 +1,124 @@
+// Time-step limits (timestep.h): the critical time step holds where it is
+// computed, and a scene refuses an unsafe dt unless told.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "fixtures.h"
+#include "loader_dem/run_output.h"
+#include "loader_dem/scene_file.h"
+#include "loader_dem/timestep.h"
+
+namespace loader_dem {
+namespace {
+
+using test_fixtures::floor_model;
+using test_fixtures::kR;
+using test_fixtures::lattice;
+using test_fixtures::max_speed;
+using test_fixtures::stays_sane;
+
+// ------------------------------------------------------------ time step
+
+TEST(Timestep, FormulaMatchesTheDocumentedBound) {
+  Model m;
+  const double r = 0.00588, mass = m.mass(r), k = m.material.k_n, eta = m.material.eta_n;
+  const TimestepLimits t = timestep_limits(m, r);
+  const double w = std::sqrt(2.0 * kCoordinationBound * k / mass), z = eta * w / (2.0 * k);
+  EXPECT_NEAR(t.critical, 2.0 / w * (std::sqrt(1.0 + z * z) - z), 1e-12);
+  // All discs turning against sticking tangential springs: 2 Z k_s r^2 / I.
+  const double wr = std::sqrt(2.0 * kCoordinationBound * m.material.k_s * r * r / m.inertia(r));
+  const double zr = m.material.eta_s * wr / (2.0 * m.material.k_s);
+  EXPECT_NEAR(t.rotational, 2.0 / wr * (std::sqrt(1.0 + zr * zr) - zr), 1e-12);
+  EXPECT_DOUBLE_EQ(t.safe, std::min(kSafeFraction * t.critical, t.rotational));
+  EXPECT_NEAR(t.rotational, 1.27e-5, 0.01e-5);
+  Model frictionless = m;
+  frictionless.material.friction_particle = frictionless.material.friction_wall = 0.0;
+  frictionless.material.friction_bucket = 0.0;
+  EXPECT_TRUE(std::isinf(timestep_limits(frictionless, r).rotational));
+  Model soft_t = m;
+  soft_t.material.k_s = m.material.k_n / 16;  // stiff normal, soft tangential: only half the normal bound
+  EXPECT_DOUBLE_EQ(timestep_limits(soft_t, r).safe, kSafeFraction * timestep_limits(soft_t, r).critical);
+  // Heavily damped, rotational / critical tends to I / m r^2 = 0.4 < 0.5: the
+  // rotational bound is the tighter one.
+  Model damped = m;
+  damped.material.eta_n = damped.material.eta_s = 800.0;
+  EXPECT_DOUBLE_EQ(timestep_limits(damped, r).safe, timestep_limits(damped, r).rotational);
+  EXPECT_DOUBLE_EQ(t.min_mass, mass);
+  const double ms = 0.5 * mass, g = eta / (2.0 * ms);
+  EXPECT_NEAR(t.contact_time, M_PI / std::sqrt(k / ms - g * g), 1e-12);
+  // Paper material, d = 12 mm (1 - 2 %): 2.49e-5 s; the default 1e-5 s is safe.
+  EXPECT_NEAR(t.critical, 2.49e-5, 0.01e-5);
+  EXPECT_EQ(check_timestep(m, r), "");
+  // More damping, a smaller step; no damping, the undamped 2 / omega.
+  Model heavy = m, none = m;
+  heavy.material.eta_n = heavy.material.eta_s = 200.0;
+  none.material.eta_n = none.material.eta_s = 0.0;
+  EXPECT_LT(timestep_limits(heavy, r).critical, t.critical);
+  EXPECT_NEAR(timestep_limits(none, r).critical, 2.0 / w, 1e-12);
+  // The stiffer law sets it.
+  Model stiff_t = m;
+  stiff_t.material.k_s = 4.0 * k;
+  EXPECT_LT(timestep_limits(stiff_t, r).critical, t.critical);
+}
+
+// The bound holds where it is computed: a damped, frictional hexagonal stack
+// (coordination 6, the bound's case) stays sane at dt = critical, for light
+// and heavy damping. The old formula took the damping ratio of one disc on
+// one spring and, at eta = 200, allowed a guard limit above the true edge.
+TEST(Timestep, StackIsStableAtTheCriticalStep) {
+  for (double eta : {0.0, 8.0, 200.0}) {
+    Model m = floor_model();
+    m.material.eta_n = m.material.eta_s = eta;
+    m.dt = timestep_limits(m, kR).critical;
+    EXPECT_TRUE(stays_sane(m, lattice(m, 10, 6), 0.03)) << "eta " << eta << ", dt " << m.dt;
+  }
+  // And the bound is not absurdly low: well above it the stack does blow up.
+  Model m = floor_model();
+  m.dt = 4.0 * timestep_limits(m, kR).critical;
+  EXPECT_FALSE(stays_sane(m, lattice(m, 10, 6), 0.03));
+}
+
+TEST(Timestep, SceneRefusesUnsafeDtUnlessOverridden) {
+  try {
+    load_scene_text("time:\n  dt: 2.0e-5\n");
+    FAIL() << "dt 2e-5 s was accepted";
+  } catch (const SceneError& e) {
+    EXPECT_EQ(e.key(), "time.dt");
+    EXPECT_NE(std::string(e.what()).find("time.allow_unsafe_dt"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("critical"), std::string::npos) << e.what();
+  }
+  const Scene s = load_scene_text("time:\n  dt: 2.0e-5\n  allow_unsafe_dt: true\n");
+  EXPECT_EQ(s.model.dt, 2e-5);
+  EXPECT_NE(s.dt_warning.find("allow_unsafe_dt"), std::string::npos);
+  EXPECT_EQ(load_scene_text("time:\n  dt: 1.0e-5\n").dt_warning, "");
+  // auto: t_c / 10, within the guard's limit.
+  const Scene a = load_scene_text("time:\n  dt: auto\n");
+  const TimestepLimits t = timestep_limits(a.model, 0.5 * a.pile.diameter * (1.0 - a.pile.size_spread));
+  EXPECT_LE(a.model.dt, t.safe * (1 + 1e-12));
+  EXPECT_LE(a.model.dt, t.contact_time / kAutoDtDivisor * (1 + 1e-12));
+}
+
+TEST(Timestep, SummaryReportsCriticalAndSafeDt) {
+  const std::string dir = ::testing::TempDir() + "/guard_summary";
+  Scene scene = load_scene_text("particles:\n  source: list\n  list: [[0.0, 0.006, 0.006, 0, 0, 0]]\n"
+                                "motion:\n  plan: none\ntime:\n  duration: 0.001\noutput:\n  particle_rate: 0\n");
+  PreparedScene p = prepare_scene(scene);
+  run_scene(scene, p, dir, "inline");
+  std::ifstream in(dir + "/summary.json");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string j = ss.str();
+  const TimestepLimits t = timestep_limits(p.model, 0.006);
+  for (const char* key : {"\"critical_dt_s\": ", "\"safe_dt_s\": ", "\"rotational_dt_s\": ", "\"contact_time_s\": "})
+    ASSERT_NE(j.find(key), std::string::npos) << key << " missing from " << j;
+  const size_t at = j.find("\"critical_dt_s\": ") + std::string("\"critical_dt_s\": ").size();
+  EXPECT_NEAR(std::stod(j.substr(at)), t.critical, 1e-6 * t.critical);
+}
+
+}  // namespace
+}  // namespace loader_dem
