@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <random>
+#include <utility>
 
 #include "contact_law.h"
 #include "geometry.h"
@@ -238,6 +239,32 @@ TEST(Contacts, WallHistoryKeysStaticThenBucket) {
   EXPECT_EQ(s.wall_pairs[sc.touch_walls[0].k].segment, 0);
   // Squeezed symmetrically: the two normal forces cancel (1e-9 of k delta).
   EXPECT_NEAR(r.fy, model.material.k_n * 1e-5, 1e-9 * model.material.k_n * 1e-5);
+}
+
+// Static segments are numbered wall after wall (Model::static_segment); a
+// disc pressed 1e-5 m into the second segment of the second wall touches
+// that segment, with its contact point at the foot of the perpendicular
+// (1e-15) and overlap 1e-5 m (1e-12).
+TEST(Contacts, StaticSegmentsNumberedWallAfterWall) {
+  Model model = quiet_model();
+  model.walls = {Polyline{{Vec2(-1, 0), Vec2(1, 0)}},
+                 Polyline{{Vec2(0.5, 0.5), Vec2(0.5, 0.6), Vec2(0.7, 0.6)}}};
+  ASSERT_EQ(model.static_segments(), 3);
+  EXPECT_EQ(model.static_segment(0), std::make_pair(0, 0));
+  EXPECT_EQ(model.static_segment(1), std::make_pair(1, 0));
+  EXPECT_EQ(model.static_segment(2), std::make_pair(1, 1));
+  EXPECT_EQ(model.static_segment(3), std::make_pair(-1, -1));
+  EXPECT_EQ(model.static_segment(-1), std::make_pair(-1, -1));
+  State s = empty_state();
+  s.add_particle(model, 0.62, 0.6 + kR - 1e-5, kR);
+  Scratch sc;
+  find_contacts(model, s, sc);
+  ASSERT_EQ(sc.touch_walls.size(), 1u);
+  const Touch& t = sc.touch_walls[0];
+  EXPECT_EQ(s.wall_pairs[t.k].segment, 2);
+  EXPECT_NEAR(t.px, 0.62, 1e-15);
+  EXPECT_NEAR(t.py, 0.6, 1e-15);
+  EXPECT_NEAR(t.overlap, 1e-5, 1e-12);
 }
 
 }  // namespace
