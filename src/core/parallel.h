@@ -4,9 +4,8 @@
 // order-dependent sums stay in a fixed order.
 //
 // A step runs a few short loops, so waking sleeping threads through a
-// condition variable for each (tens of microseconds) would cost more than
-// the loop. Workers spin on the job counter for a while after each job and
-// only then block.
+// condition variable for each would cost more than the loop. Workers spin
+// on the job counter for a while after each job and only then block.
 #pragma once
 
 #include <atomic>
