@@ -30,6 +30,7 @@ add_library(loader_dem_core STATIC
   src/core/integrate.cpp
   src/core/sleep.cpp
   src/core/step.cpp
+  src/core/bucket.cpp
   src/core/trajectory.cpp
   src/core/scoop.cpp
   src/core/pile.cpp
@@ -37,12 +38,20 @@ add_library(loader_dem_core STATIC
   src/core/checkpoint.cpp
   src/core/parallel.cpp
   src/core/guard.cpp
+  src/core/timestep.cpp
+  src/core/relax.cpp
+  src/core/energy.cpp
   src/core/safe_file.cpp
   src/core/sampler.cpp
   src/core/command.cpp
   src/core/session.cpp
 )
 target_include_directories(loader_dem_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# src/core holds the engine's internal headers (Scratch, the stages, the
+# bucket, the pool): the core, its tests and the benchmarks include them by
+# this path; nothing installed does.
+target_include_directories(loader_dem_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/core)
+set(LOADER_DEM_INTERNAL_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src/core)
 target_link_libraries(loader_dem_core PUBLIC Eigen3::Eigen Threads::Threads)
 set_target_properties(loader_dem_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # Without contraction (no a*b+c fused where one instruction set has FMA
@@ -93,7 +102,8 @@ set_target_properties(dem_run PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${LOADER_DEM_B
 include(CTest)
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)
-  set(CORE_TESTS safe_file checkpoint contact_law forces integrate neighbours contacts sleep trajectory scoop pile scene state run_output sampler session hash command)
+  set(CORE_TESTS safe_file checkpoint contact_law forces integrate neighbours contacts sleep trajectory scoop pile scene state run_output
+    sampler session hash command step geometry parallel bucket timestep staged relax energy)
   foreach(t ${CORE_TESTS})
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test/core/test_${t}.cpp)
       add_executable(test_${t} test/core/test_${t}.cpp)
@@ -127,7 +137,7 @@ if(BUILD_TESTING)
   add_test(NAME bench.smoke COMMAND dem_bench --smoke --out ${CMAKE_BINARY_DIR}/bench_smoke)
 endif()
 
-# ------------------------------------------- stability stress suite (issue 5)
+# ------------------------------------------------------ stability stress suite
 # dem_stress measures (docs/stability.md); the guard's tests assert.
 add_executable(dem_stress bench/stress/dem_stress.cpp)
 target_link_libraries(dem_stress loader_dem_io)
@@ -146,7 +156,7 @@ if(BUILD_TESTING)
   add_test(NAME stress.quick COMMAND dem_stress --quick --out ${CMAKE_BINARY_DIR}/stress_quick)
 endif()
 
-# --------------------------------------------------- libFuzzer targets (issue 5)
+# ------------------------------------------------------------ libFuzzer targets
 # A separate build, with clang: fuzz/run configures build/fuzz with
 # -DLOADER_DEM_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++. Every target in that build
 # gets AddressSanitizer and UndefinedBehaviorSanitizer (flags set here apply to
@@ -169,4 +179,19 @@ if(LOADER_DEM_FUZZ)
   add_executable(make_checkpoint_seeds fuzz/make_checkpoint_seeds.cpp)
   target_link_libraries(make_checkpoint_seeds loader_dem_core)
   set_target_properties(make_checkpoint_seeds PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+endif()
+
+# ------------------------------------ the engine's internal headers (src/core)
+# Tests, benchmarks and fuzz targets that drive the stages or read Scratch.
+foreach(t test_guard dem_bench step_probe dem_stress fuzz_checkpoint make_checkpoint_seeds)
+  if(TARGET ${t})
+    target_include_directories(${t} PRIVATE ${LOADER_DEM_INTERNAL_INCLUDE})
+  endif()
+endforeach()
+if(BUILD_TESTING)
+  foreach(t ${CORE_TESTS})
+    if(TARGET test_${t})
+      target_include_directories(test_${t} PRIVATE ${LOADER_DEM_INTERNAL_INCLUDE})
+    endif()
+  endforeach()
 endif()

@@ -1,4 +1,4 @@
-// dem_stress: the numerical-stability stress suite (issue 5). A program that
+// dem_stress: the numerical-stability stress suite. A program that
 // measures; nothing here asserts (the tests in test/core/test_guard.cpp do).
 //
 //   dem_stress [--quick] [--only sweep,energy,extreme,jammed] [--scene FILE]
@@ -29,8 +29,11 @@
 
 #include "../bench_util.h"
 #include "loader_dem/guard.h"
+#include "loader_dem/timestep.h"
+#include "loader_dem/relax.h"
+#include "loader_dem/energy.h"
 #include "loader_dem/scene_file.h"
-#include "loader_dem/step.h"
+#include "stages.h"
 
 using namespace loader_dem;
 
