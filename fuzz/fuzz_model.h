@@ -13,6 +13,7 @@ inline Model fuzz_model() {
   m.walls = {Polyline{{Vec2(-0.5, 0.0), Vec2(0.3, 0.0), Vec2(0.3, 0.5)}}};
   m.bucket.outline.points = {Vec2(0, 0), Vec2(-0.1, 0), Vec2(-0.1, 0.08), Vec2(-0.075, 0.095)};
   m.domain = Domain{-0.5, 1.5, -0.2, 1.5};
+  m.sleep.enabled = false;
   return m;
 }
 

@@ -49,18 +49,20 @@ struct Polyline {
 
 // The bucket outline in the bucket frame: origin at the tip, x towards the
 // opening. points[0] must be the tip and points[1] the heel, so the first
-// segment is the bottom plate of length L.
+// segment is the bottom plate of length L. The defaults are the scene
+// schema's (src/io/scene_schema.cpp); test_scene checks that they agree.
 struct BucketShape {
-  Polyline outline;     // [m], bucket frame
-  double width = 0.3;   // real bucket width W used to scale slice forces [m]
+  // [m], bucket frame: tip, heel, back wall top, rim end
+  Polyline outline{{Vec2(0.0, 0.0), Vec2(-0.1, 0.005), Vec2(-0.1, 0.08), Vec2(-0.075, 0.095)}};
+  double width = 0.2;   // real bucket width W used to scale slice forces [m]
   double bottom_length() const;  // L [m]
   double area() const;           // area enclosed by the outline and the chord rim-tip [m^2]
 };
 
 // Axis-aligned box outside which particles are removed (they left the scene).
 struct Domain {
-  double x_min = -1.0, x_max = 2.0;  // [m]
-  double y_min = -0.5, y_max = 2.0;  // [m]
+  double x_min = -0.5, x_max = 1.5;  // [m]
+  double y_min = -0.2, y_max = 1.5;  // [m]
 };
 
 struct NeighbourParams {
@@ -90,7 +92,7 @@ struct NumericsParams {
 
 // Sleeping: resting discs far from the bucket stop being integrated.
 struct SleepParams {
-  bool enabled = false;
+  bool enabled = true;
   double speed = 2e-3;       // a disc slower than this counts as resting [m/s]
   double time = 0.05;        // it must rest this long before it sleeps [s]
   double bucket_margin = 0.03;  // discs nearer the bucket than this stay awake [m]
@@ -99,6 +101,9 @@ struct SleepParams {
   double wake_force = 1.0;
 };
 
+// A default-constructed Model is what an empty scene file loads (before
+// prepare_scene resolves the automatic walls): every default below equals
+// the scene schema's, and test_scene checks it field by field.
 struct Model {
   Material material;
   Vec2 gravity{0.0, -9.81};       // [m/s^2]

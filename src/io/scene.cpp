@@ -563,6 +563,7 @@ Scene build_scene(const Reader& r) {
   }
 
   s.model.has_bucket = r.boolean("bucket.enabled");
+  s.model.bucket.outline.points.clear();  // the file's shape replaces the default one
   for (const auto& v : r.rows("bucket.shape", 2, 3, "[x, y]"))
     s.model.bucket.outline.points.emplace_back(v[0], v[1]);
   require(s.model.bucket.outline.points[0].norm() < 1e-12, "bucket.shape",

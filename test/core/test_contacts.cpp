@@ -20,6 +20,8 @@ using test_fixtures::empty_state;
 Model quiet_model() {
   Model m;
   m.has_bucket = false;
+  m.sleep.enabled = false;
+  m.domain = Domain{-1.0, 2.0, -0.5, 2.0};
   m.gravity = Vec2(0, 0);
   m.material.air_drag = 0.0;
   return m;

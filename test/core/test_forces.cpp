@@ -45,6 +45,8 @@ Prediction predict(const Material& m, double m_star) {
 // no drag and no bucket, dt small enough that discretization is < 0.2 %.
 Model free_model(bool no_tension) {
   Model m;
+  m.sleep.enabled = false;
+  m.domain = Domain{-1.0, 2.0, -0.5, 2.0};
   m.material.no_tension = no_tension;
   m.material.air_drag = 0.0;
   m.gravity = Vec2(0.0, 0.0);
@@ -265,6 +267,8 @@ TEST(ObliqueImpact, StickingReversesContactVelocity) {
 // Within 1e-4 of m g after 0.05 s of settling.
 TEST(BucketReaction, RestingDiscWeighsOnBucket) {
   Model model;
+  model.sleep.enabled = false;
+  model.domain = Domain{-1.0, 2.0, -0.5, 2.0};
   model.material.air_drag = 0.1;
   model.bucket.outline.points = {Vec2(0, 0), Vec2(-0.1, 0), Vec2(-0.1, 0.08)};
   const double k = model.material.k_n, m = model.mass(kR), g = 9.81;
@@ -315,6 +319,8 @@ TEST(BucketReaction, RotatedBucketTorqueAboutTip) {
 // (within 1 %), and the bucket feels the friction backwards (fx < 0).
 TEST(BucketReaction, MovingBucketSetsDiscRolling) {
   Model model;
+  model.sleep.enabled = false;
+  model.domain = Domain{-1.0, 2.0, -0.5, 2.0};
   model.material.air_drag = 0.0;
   model.bucket.outline.points = {Vec2(0, 0), Vec2(-0.1, 0), Vec2(-0.1, 0.08)};
   const double m = model.mass(kR), g = 9.81, k = model.material.k_n, f = model.inertia_factor();

@@ -37,6 +37,7 @@ State lattice(const Model& m, int cols, int rows, double f = 0.0) {
 Model floor_model() {
   Model m;
   m.has_bucket = false;
+  m.sleep.enabled = false;
   m.walls = {Polyline{{Vec2(-0.5, 0.0), Vec2(0.5, 0.0)}}};
   m.domain = Domain{-1.0, 1.0, -0.5, 1.0};
   return m;
@@ -250,6 +251,8 @@ struct BoxRun {
 BoxRun budget_box(double eta, double window) {
   Model m;
   m.has_bucket = false;
+  m.sleep.enabled = false;
+  m.domain = Domain{-1.0, 2.0, -0.5, 2.0};
   m.gravity = Vec2::Zero();
   Material& a = m.material;
   a.eta_n = a.eta_s = eta;

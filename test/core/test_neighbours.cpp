@@ -19,6 +19,8 @@ constexpr double kBox = 0.12;
 Model box_model() {
   Model m;
   m.has_bucket = false;
+  m.sleep.enabled = false;
+  m.domain = Domain{-1.0, 2.0, -0.5, 2.0};
   m.gravity = Vec2(0, 0);
   m.material.air_drag = 0.0;
   m.walls = {Polyline{{Vec2(0, kBox), Vec2(0, 0), Vec2(kBox, 0), Vec2(kBox, kBox)}}};

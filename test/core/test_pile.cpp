@@ -16,6 +16,8 @@ namespace {
 Model pile_model(const PileSpec& spec) {
   Model m;
   m.has_bucket = false;
+  m.sleep.enabled = false;
+  m.domain = Domain{-1.0, 2.0, -0.5, 2.0};
   const double back = pile_back_x(spec), top = spec.floor_y + 2.0 * pile_height(spec) + 0.1;
   m.walls = {Polyline{{Vec2(m.domain.x_min, spec.floor_y), Vec2(back, spec.floor_y), Vec2(back, top)}}};
   return m;
@@ -160,6 +162,8 @@ TEST(Pile, MeasureHexLatticeCut) {
 TEST(Pile, SettleNeedsQuietSpell) {
   Model model;
   model.has_bucket = false;
+  model.sleep.enabled = false;
+  model.domain = Domain{-1.0, 2.0, -0.5, 2.0};
   model.walls = {Polyline{{Vec2(-1, 0), Vec2(1, 0)}}};
   State s = parked();
   s.add_particle(model, 0.0, 0.006 - model.mass(0.006) * 9.81 / model.material.k_n, 0.006);

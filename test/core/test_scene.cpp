@@ -411,5 +411,94 @@ TEST_F(DemRun, GoodSceneWritesOutputs) {
   EXPECT_EQ(rows, 11);
 }
 
+// A default written in one place: the structs' defaults are the schema's.
+// Every field a scene file sets is compared exactly; the walls stay empty
+// here (auto walls are resolved by prepare_scene).
+void expect_same_model(const Model& a, const Model& b) {
+  const Material &p = a.material, &q = b.material;
+  EXPECT_EQ(p.density, q.density);
+  EXPECT_EQ(p.friction_particle, q.friction_particle);
+  EXPECT_EQ(p.friction_bucket, q.friction_bucket);
+  EXPECT_EQ(p.friction_wall, q.friction_wall);
+  EXPECT_EQ(p.k_n, q.k_n);
+  EXPECT_EQ(p.k_s, q.k_s);
+  EXPECT_EQ(p.eta_n, q.eta_n);
+  EXPECT_EQ(p.eta_s, q.eta_s);
+  EXPECT_EQ(p.air_drag, q.air_drag);
+  EXPECT_EQ(p.no_tension, q.no_tension);
+  EXPECT_EQ(p.rolling_friction, q.rolling_friction);
+  EXPECT_EQ(p.rolling_damping_ratio, q.rolling_damping_ratio);
+  EXPECT_EQ(p.mass_model, q.mass_model);
+  EXPECT_EQ(p.thickness, q.thickness);
+  EXPECT_EQ(a.gravity, b.gravity);
+  EXPECT_EQ(a.dt, b.dt);
+  ASSERT_EQ(a.walls.size(), b.walls.size());
+  for (size_t w = 0; w < a.walls.size(); ++w) EXPECT_EQ(a.walls[w].points, b.walls[w].points) << "wall " << w;
+  EXPECT_EQ(a.bucket.outline.points, b.bucket.outline.points);
+  EXPECT_EQ(a.bucket.width, b.bucket.width);
+  EXPECT_EQ(a.has_bucket, b.has_bucket);
+  EXPECT_EQ(a.domain.x_min, b.domain.x_min);
+  EXPECT_EQ(a.domain.x_max, b.domain.x_max);
+  EXPECT_EQ(a.domain.y_min, b.domain.y_min);
+  EXPECT_EQ(a.domain.y_max, b.domain.y_max);
+  EXPECT_EQ(a.neighbour.skin, b.neighbour.skin);
+  EXPECT_EQ(a.neighbour.rebuild_every, b.neighbour.rebuild_every);
+  EXPECT_EQ(a.sleep.enabled, b.sleep.enabled);
+  EXPECT_EQ(a.sleep.speed, b.sleep.speed);
+  EXPECT_EQ(a.sleep.time, b.sleep.time);
+  EXPECT_EQ(a.sleep.bucket_margin, b.sleep.bucket_margin);
+  EXPECT_EQ(a.sleep.wake_force, b.sleep.wake_force);
+  EXPECT_EQ(a.parallel.threads, b.parallel.threads);
+  EXPECT_EQ(a.parallel.min_contacts, b.parallel.min_contacts);
+  EXPECT_EQ(a.numerics.contact_precision, b.numerics.contact_precision);
+  EXPECT_EQ(a.slice_thickness, b.slice_thickness);
+}
+
+TEST(Scene, EmptySceneIsTheDefaultConstructedOne) {
+  const Scene s = load_scene_text("{}");
+  const Scene d;
+  expect_same_model(s.model, d.model);
+  expect_same_model(s.model, Model{});
+  EXPECT_EQ(s.walls_auto, d.walls_auto);
+  EXPECT_EQ(s.use_pile, d.use_pile);
+  const PileSpec &p = s.pile, &q = d.pile;
+  EXPECT_EQ(p.count, q.count);
+  EXPECT_EQ(p.diameter, q.diameter);
+  EXPECT_EQ(p.size_spread, q.size_spread);
+  EXPECT_EQ(p.slope_deg, q.slope_deg);
+  EXPECT_EQ(p.packing, q.packing);
+  EXPECT_EQ(p.seed, q.seed);
+  EXPECT_EQ(p.toe_x, q.toe_x);
+  EXPECT_EQ(p.floor_y, q.floor_y);
+  EXPECT_EQ(p.settle_time, q.settle_time);
+  EXPECT_EQ(p.settle_speed, q.settle_speed);
+  EXPECT_EQ(s.particles, d.particles);
+  EXPECT_EQ(s.motion, d.motion);
+  EXPECT_EQ(s.penetration_speed, d.penetration_speed);
+  EXPECT_EQ(s.lift_speed, d.lift_speed);
+  EXPECT_EQ(s.lift_angle_deg, d.lift_angle_deg);
+  EXPECT_EQ(s.depth, d.depth);
+  EXPECT_EQ(s.start_gap, d.start_gap);
+  EXPECT_TRUE(s.waypoints.empty());
+  EXPECT_TRUE(d.waypoints.empty());
+  EXPECT_EQ(s.duration, d.duration);
+  EXPECT_EQ(s.allow_unsafe_dt, d.allow_unsafe_dt);
+  EXPECT_EQ(s.dt_warning, d.dt_warning);
+  const GuardParams &g = s.guard, &h = d.guard;
+  EXPECT_EQ(g.policy, h.policy);
+  EXPECT_EQ(g.max_overlap_ratio, h.max_overlap_ratio);
+  EXPECT_EQ(g.energy_slack, h.energy_slack);
+  EXPECT_EQ(g.check_interval, h.check_interval);
+  EXPECT_EQ(g.budget_window, h.budget_window);
+  EXPECT_EQ(g.retry_factor, h.retry_factor);
+  EXPECT_EQ(g.retry_time, h.retry_time);
+  EXPECT_EQ(g.max_retries, h.max_retries);
+  EXPECT_EQ(g.max_bucket_speed, h.max_bucket_speed);
+  EXPECT_EQ(g.max_bucket_rate, h.max_bucket_rate);
+  EXPECT_EQ(s.max_removed_fraction, d.max_removed_fraction);
+  EXPECT_EQ(s.force_rate, d.force_rate);
+  EXPECT_EQ(s.particle_rate, d.particle_rate);
+}
+
 }  // namespace
 }  // namespace loader_dem

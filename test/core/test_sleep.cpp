@@ -16,6 +16,7 @@ Model sleepy_model() {
   m.walls = {Polyline{{Vec2(-1, 0), Vec2(1, 0)}}};
   m.bucket.outline.points = {Vec2(0, 0), Vec2(-0.1, 0), Vec2(-0.1, 0.08)};
   m.sleep.enabled = true;
+  m.domain = Domain{-1.0, 2.0, -0.5, 2.0};
   return m;
 }
 

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <map>
 #include <random>
+#include <type_traits>
 
 #include "loader_dem/step.h"
 
@@ -16,6 +17,8 @@ namespace {
 // paper's friction, the bucket sweeping through: contacts of every kind.
 Model bin_model() {
   Model m;
+  m.sleep.enabled = false;
+  m.domain = Domain{-1.0, 2.0, -0.5, 2.0};
   m.walls = {Polyline{{Vec2(-0.1, 0.2), Vec2(-0.1, 0.0), Vec2(0.0, -0.03), Vec2(0.1, 0.0),
                        Vec2(0.1, 0.2)}}};
   m.bucket.outline.points = {Vec2(0, 0), Vec2(-0.1, 0), Vec2(-0.1, 0.08), Vec2(-0.075, 0.095)};
@@ -86,6 +89,35 @@ TEST(State, HashSeesEveryGroup) {
   ASSERT_FALSE(a.pairs.empty());
   EXPECT_TRUE(differs([](State& b) { b.pairs[0].spring_t += 1e-12; }));
   EXPECT_EQ(State(a).hash(), h);
+}
+
+// Every per-disc array goes through State::for_each_disc_field: appending
+// gives each the same length, the hash sees each, and removing a disc drops
+// exactly its element from each (the rest keep their order).
+TEST(State, DiscFieldVisitorCoversEveryArray) {
+  const Model model = bin_model();
+  State a = bin_state(model);
+  Scratch sc;
+  run(model, a, sc, 500);
+  const size_t n = size_t(a.size());
+  const uint64_t h = a.hash();
+  int fields = 0;
+  State::for_each_disc_field([&](const char* name, auto field) {
+    ++fields;
+    EXPECT_EQ((a.*field).size(), n) << name;
+    State b = a;
+    auto& v = b.*field;
+    using T = typename std::decay_t<decltype(v)>::value_type;
+    v[3] = T(v[3] + T(1));
+    EXPECT_NE(b.hash(), h) << name;
+    State c = a;
+    c.remove_particle(3);
+    const auto& w = c.*field;
+    ASSERT_EQ(w.size(), n - 1) << name;
+    EXPECT_EQ(w[3], (a.*field)[4]) << name;
+    EXPECT_EQ(w[2], (a.*field)[2]) << name;
+  });
+  EXPECT_EQ(fields, 12);
 }
 
 // Removing a disc: no list entry refers to it, every other entry keeps its
