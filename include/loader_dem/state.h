@@ -38,6 +38,7 @@ struct State {
   int64_t step = 0;   // steps taken
 
   // Particles, structure of arrays (hot loop layout). All the same length.
+  // A new per-disc array is declared here and listed in for_each_disc_field.
   std::vector<int32_t> id;   // stable particle id (survives removals), increasing along the array
   std::vector<double> x, y;      // centre [m]
   std::vector<double> vx, vy;    // velocity [m/s]
@@ -48,6 +49,28 @@ struct State {
   std::vector<double> inv_inertia;  // [1/(kg*m^2)]
   std::vector<uint8_t> asleep;      // 1 = not integrated
   std::vector<float> rest_time;     // time spent below the sleep speed [s]
+
+  // Calls f(name, &State::array) for every per-disc array above, in the
+  // order hash() and the checkpoint format store them (so appending keeps
+  // old hashes and checkpoints of the other arrays). add_particle,
+  // remove_particle, hash, the checkpoint and relax_overlaps all go through
+  // here: an array listed here is appended (value-initialized), removed,
+  // hashed, saved, length-checked and restored with no other edit.
+  template <class F>
+  static void for_each_disc_field(F&& f) {
+    f("id", &State::id);
+    f("x", &State::x);
+    f("y", &State::y);
+    f("vx", &State::vx);
+    f("vy", &State::vy);
+    f("angle", &State::angle);
+    f("omega", &State::omega);
+    f("radius", &State::radius);
+    f("inv_mass", &State::inv_mass);
+    f("inv_inertia", &State::inv_inertia);
+    f("asleep", &State::asleep);
+    f("rest_time", &State::rest_time);
+  }
 
   // Neighbour list and contact histories. The Verlet candidates are part of
   // the state (with the positions they were built at), so a copied state
@@ -63,7 +86,8 @@ struct State {
   int64_t removed = 0;      // particles that left the domain
 
   int size() const { return int(x.size()); }
-  // Appends a disc at rest, with mass and inertia from the model.
+  // Appends a disc at rest, with mass and inertia from the model; every
+  // other per-disc value starts value-initialized (0).
   void add_particle(const Model& model, double px, double py, double r,
                     double pvx = 0.0, double pvy = 0.0, double pomega = 0.0);
   // Removes particle k, keeping contact indices consistent.

@@ -8,6 +8,7 @@
 #include <istream>
 #include <ostream>
 #include <sstream>
+#include <type_traits>
 
 #include "loader_dem/safe_file.h"
 
@@ -146,8 +147,7 @@ void write_checkpoint(std::ostream& out, const Model& model, const State& s) {
   out.write(kMagic, sizeof kMagic);
   w.pod(model_fingerprint(model));
   w.pod(s.time); w.pod(s.step); w.pod(s.removed);
-  w.vec(s.id); w.vec(s.x); w.vec(s.y); w.vec(s.vx); w.vec(s.vy); w.vec(s.angle); w.vec(s.omega);
-  w.vec(s.radius); w.vec(s.inv_mass); w.vec(s.inv_inertia); w.vec(s.asleep); w.vec(s.rest_time);
+  State::for_each_disc_field([&](const char*, auto field) { w.vec(s.*field); });
   w.vec(s.pairs); w.vec(s.wall_pairs); w.vec(s.bucket_contacts); w.vec(s.anchor_x); w.vec(s.anchor_y);
   w.pod(s.bucket); w.pod(s.bucket_prev);
   if (!out) throw CheckpointError("checkpoint write failed");
@@ -165,20 +165,21 @@ State read_checkpoint(std::istream& in, const Model& model) {
   s.step = r.pod<int64_t>();
   s.removed = r.pod<int64_t>();
   const uint64_t L = kMaxParticles;
-  r.vec(s.id, L); r.vec(s.x, L); r.vec(s.y, L); r.vec(s.vx, L); r.vec(s.vy, L); r.vec(s.angle, L);
-  r.vec(s.omega, L); r.vec(s.radius, L); r.vec(s.inv_mass, L); r.vec(s.inv_inertia, L);
-  r.vec(s.asleep, L); r.vec(s.rest_time, L);
+  State::for_each_disc_field([&](const char*, auto field) { r.vec(s.*field, L); });
   r.vec(s.pairs, 20 * L); r.vec(s.wall_pairs, 20 * L); r.vec(s.bucket_contacts, 20 * L);
   r.vec(s.anchor_x, L); r.vec(s.anchor_y, L);
   s.bucket = r.pod<BucketPose>();
   s.bucket_prev = r.pod<BucketPose>();
 
   const size_t n = s.x.size();
-  for (size_t len : {s.id.size(), s.y.size(), s.vx.size(), s.vy.size(), s.angle.size(), s.omega.size(),
-                     s.radius.size(), s.inv_mass.size(), s.inv_inertia.size(), s.asleep.size(), s.rest_time.size()})
-    if (len != n) throw CheckpointError("checkpoint particle arrays differ in length");
-  for (const auto* v : {&s.x, &s.y, &s.vx, &s.vy, &s.angle, &s.omega, &s.radius, &s.inv_mass, &s.inv_inertia})
-    if (!finite_all(*v)) throw CheckpointError("checkpoint holds non-finite particle values");
+  bool same_length = true, finite = true;
+  State::for_each_disc_field([&](const char*, auto field) {
+    const auto& v = s.*field;
+    same_length = same_length && v.size() == n;
+    if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::vector<double>>) finite = finite && finite_all(v);
+  });
+  if (!same_length) throw CheckpointError("checkpoint particle arrays differ in length");
+  if (!finite) throw CheckpointError("checkpoint holds non-finite particle values");
   for (size_t k = 0; k < n; ++k) {
     if (!(s.radius[k] > 0) || !(s.inv_mass[k] > 0) || !(s.inv_inertia[k] > 0))
       throw CheckpointError("checkpoint holds a non-positive radius or mass");

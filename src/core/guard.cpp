@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <string_view>
 #include <vector>
 
 #include "loader_dem/geometry.h"
@@ -325,12 +326,9 @@ RelaxReport relax_overlaps(const Model& model, State& s, const RelaxParams& par)
   for (int i = 0; i < n; ++i)
     rep.max_displacement = std::max(rep.max_displacement, std::hypot(s.x[i] - start.x[i], s.y[i] - start.y[i]));
   // Keep the relaxed positions only: what the caller listed stays as it was.
-  s.vx = start.vx;
-  s.vy = start.vy;
-  s.omega = start.omega;
-  s.angle = start.angle;
-  s.asleep = start.asleep;
-  s.rest_time = start.rest_time;
+  State::for_each_disc_field([&](std::string_view name, auto field) {
+    if (name != "x" && name != "y") s.*field = start.*field;
+  });
   s.time = start.time;
   s.step = start.step;
   s.bucket = start.bucket;

@@ -10,27 +10,23 @@ void State::add_particle(const Model& model, double px, double py, double r,
   // Ids increase along the arrays (appends take the next id, removals keep
   // the order, checkpoints are checked for it), so the last is the largest.
   const int32_t next_id = id.empty() ? 0 : id.back() + 1;
-  id.push_back(next_id);
-  x.push_back(px);
-  y.push_back(py);
-  vx.push_back(pvx);
-  vy.push_back(pvy);
-  angle.push_back(0.0);
-  omega.push_back(pomega);
-  radius.push_back(r);
-  inv_mass.push_back(1.0 / model.mass(r));
-  inv_inertia.push_back(1.0 / model.inertia(r));
-  asleep.push_back(0);
-  rest_time.push_back(0.0f);
+  for_each_disc_field([this](const char*, auto field) { (this->*field).emplace_back(); });
+  id.back() = next_id;
+  x.back() = px;
+  y.back() = py;
+  vx.back() = pvx;
+  vy.back() = pvy;
+  omega.back() = pomega;
+  radius.back() = r;
+  inv_mass.back() = 1.0 / model.mass(r);
+  inv_inertia.back() = 1.0 / model.inertia(r);
 }
 
-template <class V>
-static void erase_at(V& v, int k) { v.erase(v.begin() + k); }
-
 void State::remove_particle(int k) {
-  erase_at(id, k); erase_at(x, k); erase_at(y, k); erase_at(vx, k); erase_at(vy, k);
-  erase_at(angle, k); erase_at(omega, k); erase_at(radius, k); erase_at(inv_mass, k);
-  erase_at(inv_inertia, k); erase_at(asleep, k); erase_at(rest_time, k);
+  for_each_disc_field([this, k](const char*, auto field) {
+    auto& v = this->*field;
+    v.erase(v.begin() + k);
+  });
   // Drop its contacts and shift higher indices down; order is preserved.
   auto drop_pairs = [k](std::vector<PairContact>& v) {
     v.erase(std::remove_if(v.begin(), v.end(), [k](const PairContact& c) { return c.i == k || c.j == k; }),
@@ -72,8 +68,7 @@ struct Fnv {
 uint64_t State::hash() const {
   Fnv f;
   f.pod(time); f.pod(step);
-  f.vec(id); f.vec(x); f.vec(y); f.vec(vx); f.vec(vy); f.vec(angle); f.vec(omega);
-  f.vec(radius); f.vec(inv_mass); f.vec(inv_inertia); f.vec(asleep); f.vec(rest_time);
+  for_each_disc_field([&](const char*, auto field) { f.vec(this->*field); });
   for (const auto& c : pairs) { f.pod(c.i); f.pod(c.j); f.pod(c.spring_t); f.pod(c.rolling_m); }
   for (const auto* v : {&wall_pairs, &bucket_contacts})
     for (const auto& c : *v) { f.pod(c.i); f.pod(c.segment); f.pod(c.spring_t); f.pod(c.rolling_m); }
