@@ -1,5 +1,9 @@
 cmake_minimum_required(VERSION 3.16)
 project(loader_dem CXX)
+# The shell scripts in scripts/, bench/ and fuzz/ drive this source tree
+# (build, test, demo, benchmarks): they are not installed. The plotting
+# scripts a user runs are (cmake/ros.cmake).
+#catkin_lint: ignore uninstalled_script
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -19,6 +23,27 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+
+# ------------------------------------------------- sanitizers (fuzz build)
+# A separate build, with clang: fuzz/run configures build/fuzz with
+# -DLOADER_DEM_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++. Every target in that build
+# gets AddressSanitizer and UndefinedBehaviorSanitizer (set here, before the
+# first target, so they apply to all); the fuzz targets (below) also link
+# libFuzzer's driver.
+option(LOADER_DEM_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
+if(LOADER_DEM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "LOADER_DEM_FUZZ needs clang++ (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g
+    -fsanitize=fuzzer-no-link)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# ------------------------------------------- catkin package (before targets)
+if(LOADER_DEM_ROS)
+  include(cmake/ros_package.cmake)
+endif()
 
 # ---------------------------------------------------------------- ROS-free core
 add_library(loader_dem_core STATIC
@@ -106,6 +131,9 @@ if(BUILD_TESTING)
 endif()
 
 # ----------------------------------------------------------------- benchmark
+# The benchmark and stress programs read this source tree (scenes, results):
+# developer tools, not installed.
+#catkin_lint: ignore uninstalled_target
 add_executable(dem_bench bench/dem_bench.cpp)
 target_link_libraries(dem_bench loader_dem_io)
 target_compile_definitions(dem_bench PRIVATE LOADER_DEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
@@ -143,19 +171,11 @@ if(BUILD_TESTING)
   add_test(NAME stress.quick COMMAND dem_stress --quick --out ${CMAKE_BINARY_DIR}/stress_quick)
 endif()
 
-# --------------------------------------------------- libFuzzer targets (issue 5)
-# A separate build, with clang: fuzz/run configures build/fuzz with
-# -DLOADER_DEM_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++. Every target in that build
-# gets AddressSanitizer and UndefinedBehaviorSanitizer (flags set here apply to
-# the whole directory); the fuzz targets also link libFuzzer's driver.
-option(LOADER_DEM_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
+# --------------------------------------------------------- libFuzzer targets
+# Sanitizer flags: see LOADER_DEM_FUZZ at the top. Developer tools, built
+# in their own build folder, never installed.
 if(LOADER_DEM_FUZZ)
-  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-    message(FATAL_ERROR "LOADER_DEM_FUZZ needs clang++ (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
-  endif()
-  set(LOADER_DEM_SANITIZE "-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g")
-  set(CMAKE_CXX_FLAGS "${CMAKE_CXX_FLAGS} ${LOADER_DEM_SANITIZE} -fsanitize=fuzzer-no-link")
-  set(CMAKE_EXE_LINKER_FLAGS "${CMAKE_EXE_LINKER_FLAGS} -fsanitize=address,undefined")
+  #catkin_lint: ignore uninstalled_target
   foreach(f scene trajectory checkpoint)
     add_executable(fuzz_${f} fuzz/fuzz_${f}.cpp)
     target_link_libraries(fuzz_${f} loader_dem_io)
@@ -166,4 +186,26 @@ if(LOADER_DEM_FUZZ)
   add_executable(make_checkpoint_seeds fuzz/make_checkpoint_seeds.cpp)
   target_link_libraries(make_checkpoint_seeds loader_dem_core)
   set_target_properties(make_checkpoint_seeds PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+endif()
+
+# ------------------------------------------------------------------ install
+# What a user runs or links: the engine's libraries and public headers and
+# dem_run (the ROS programs, launch files, config and rviz: cmake/ros.cmake).
+# The benchmarks and stress programs read the source tree and stay there.
+if(LOADER_DEM_ROS)
+  install(TARGETS loader_dem_core loader_dem_io
+    ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+    LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+    RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
+  install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+  install(TARGETS dem_run RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+else()
+  # Plain CMake: the usual prefix layout (no catkin destinations here).
+  include(GNUInstallDirs)
+  install(TARGETS loader_dem_core loader_dem_io dem_run
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  #catkin_lint: ignore_once wrong_install_destination
+  install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/${PROJECT_NAME})
 endif()

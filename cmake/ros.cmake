@@ -1,34 +1,5 @@
-# ROS wrapper: messages, the node, bag replay and rostests. Included from
-# CMakeLists.txt only when LOADER_DEM_ROS is on.
-add_message_files(DIRECTORY msg FILES
-  BucketWaypoint.msg
-  BucketTrajectory.msg
-  ResistiveForce.msg
-)
-add_service_files(DIRECTORY srv FILES
-  SaveState.srv
-  LoadState.srv
-  Predict.srv
-  GetState.srv
-)
-generate_messages(DEPENDENCIES std_msgs geometry_msgs)
-
-# The rostests import the generated Python messages. catkin snapshots the
-# environment for ctest (catkin_generated/setup_cached.sh) at the start of
-# configure and leaves out the devel Python folder when it does not exist
-# yet, as on a clean workspace, so the first ctest run could not import
-# loader_dem.msg. Make the folder and refresh the snapshot, as
-# catkin_python_setup() does.
-file(MAKE_DIRECTORY "${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_PYTHON_DESTINATION}")
-safe_execute_process(COMMAND ${GENERATE_ENVIRONMENT_CACHE_COMMAND})
-
-catkin_package(
-  INCLUDE_DIRS include
-  LIBRARIES loader_dem_core loader_dem_io
-  CATKIN_DEPENDS roscpp std_msgs geometry_msgs visualization_msgs diagnostic_msgs std_srvs tf2 tf2_ros
-    message_runtime
-)
-
+# ROS wrapper: the node, bag replay and rostests. Included from
+# CMakeLists.txt only when LOADER_DEM_ROS is on, after cmake/ros_package.cmake.
 # The wrapper: everything but main(), so tests and tools link the same code.
 add_library(loader_dem_ros STATIC
   src/ros/plan.cpp
@@ -39,10 +10,10 @@ add_library(loader_dem_ros STATIC
   src/ros/tf_follow.cpp
   src/ros/dem_node.cpp
 )
-target_include_directories(loader_dem_ros PUBLIC
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/ros
-  ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_INCLUDE_DESTINATION}
-  ${catkin_INCLUDE_DIRS})
+# The ROS headers, for the wrapper, its programs and its tests alike (the
+# generated message headers come with generate_messages()).
+include_directories(${catkin_INCLUDE_DIRS})
+target_include_directories(loader_dem_ros PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src/ros)
 target_link_libraries(loader_dem_ros PUBLIC loader_dem_io ${catkin_LIBRARIES} Threads::Threads)
 add_dependencies(loader_dem_ros ${PROJECT_NAME}_generate_messages_cpp)
 
@@ -53,9 +24,12 @@ target_link_libraries(scoop_commander loader_dem_ros)
 add_executable(bag_predict src/tools/bag_predict.cpp)
 target_link_libraries(bag_predict loader_dem_ros)
 
-install(TARGETS dem_node scoop_commander bag_predict
+install(TARGETS bag_predict dem_node scoop_commander
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY config launch rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+# The plotting scripts a user runs on dem_run's and the node's outputs.
+catkin_install_python(PROGRAMS scripts/plot_bag.py scripts/plot_paper.py
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # Two tiers (as robot_localization): a gtest with no master for the
 # conversions, plans and session, and rostests against a real master. The

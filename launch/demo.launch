@@ -1,5 +1,8 @@
 <!-- The paper's scoop, unattended: dem.launch plus scoop_commander, which sends
-     the scene's penetrate-then-lift plan and ends the launch when it is done.
+     the scene's penetrate-then-lift plan and, when it is done, asks the node,
+     the recorder and rviz to shut down; the launch then ends as every process
+     finishes (no node is required: roslaunch reports the exit of a required
+     one as "REQUIRED process has died").
      roslaunch loader_dem demo.launch [rviz:=true] [record:=true bag:=PATH] -->
 <launch>
   <arg name="scene" default="$(find loader_dem)/config/paper.yaml"/>
@@ -16,10 +19,13 @@
     <arg name="record" value="$(arg record)"/>
     <arg name="bag" value="$(arg bag)"/>
     <arg name="node_name" value="loader_dem"/>
+    <arg name="required" value="false"/>
   </include>
 
-  <node pkg="loader_dem" type="scoop_commander" name="scoop_commander" output="screen" required="true">
+  <node pkg="loader_dem" type="scoop_commander" name="scoop_commander" output="screen">
     <param name="plan_topic" value="/loader_dem/scene_trajectory"/>
     <param name="timeout" value="$(arg timeout)"/>
+    <param name="watch_node" value="/loader_dem"/>
+    <rosparam param="end_nodes">[/loader_dem, /record_loader_dem, /rviz]</rosparam>
   </node>
 </launch>

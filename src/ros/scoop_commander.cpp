@@ -1,7 +1,10 @@
 // scoop_commander: sends the scene's own penetrate-then-lift plan (the
 // node's latched ~scene_trajectory) to bucket_trajectory once, follows the
-// forces, and exits when the scoop is done, so a launch with required="true"
-// ends by itself (launch/demo.launch).
+// forces, and when the scoop is done asks the nodes in `end_nodes` to shut
+// down (the master's node API, as `rosnode kill`) and exits, so the launch
+// ends by itself with every process finishing cleanly (launch/demo.launch).
+// A required node would end it too, but roslaunch reports any exit of a
+// required node as "REQUIRED process has died", which reads like a failure.
 //
 // It starts the plan `lead` seconds after the simulation's current time (the
 // stamp of the latest ResistiveForce), so it works however far the node lags
@@ -9,15 +12,55 @@
 // plus `hold`.
 //
 // Params (private): plan_topic (default /loader_dem/scene_trajectory), lead [s] (0.05),
-// hold [s] (0.2), timeout [s] wall (600; exit 1 when exceeded).
+// hold [s] (0.2), timeout [s] wall (600; exit 1 when exceeded), end_nodes (list of
+// node names, default none), watch_node (a node name, default none: when it
+// leaves the master, the commander ends the others and exits 1).
 #include <cmath>
+#include <string>
+#include <vector>
 
+#include <XmlRpcClient.h>
+#include <ros/network.h>
 #include <ros/ros.h>
 
 #include "loader_dem/BucketTrajectory.h"
 #include "loader_dem/ResistiveForce.h"
 #include "conversions.h"
 #include "names.h"
+
+namespace {
+
+// The XML-RPC URI of node `name`, or "" when the master does not know it.
+std::string node_uri(const std::string& name) {
+  XmlRpc::XmlRpcValue args, result, payload;
+  args[0] = ros::this_node::getName();
+  args[1] = name;
+  if (!ros::master::execute("lookupNode", args, result, payload, false) ||
+      payload.getType() != XmlRpc::XmlRpcValue::TypeString)
+    return "";
+  return std::string(payload);
+}
+
+// Asks each node to shut down, as `rosnode kill` does; one already gone is skipped.
+void end_nodes(const std::vector<std::string>& names, const std::string& why) {
+  for (const std::string& name : names) {
+    const std::string uri = node_uri(name);
+    std::string host;
+    uint32_t port = 0;
+    if (uri.empty() || !ros::network::splitURI(uri, host, port)) continue;
+    XmlRpc::XmlRpcClient client(host.c_str(), int(port), "/");
+    XmlRpc::XmlRpcValue args, result;
+    args[0] = ros::this_node::getName();
+    args[1] = why;
+    if (client.execute("shutdown", args, result))
+      ROS_INFO("scoop_commander: asked %s to shut down", name.c_str());
+    else
+      ROS_WARN("scoop_commander: could not ask %s to shut down", name.c_str());
+    client.close();
+  }
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   ros::init(argc, argv, "scoop_commander");
@@ -28,6 +71,10 @@ int main(int argc, char** argv) {
   pnh.param("lead", lead, 0.05);
   pnh.param("hold", hold, 0.2);
   pnh.param("timeout", timeout, 600.0);
+  std::vector<std::string> ends;
+  std::string watch;
+  pnh.param("end_nodes", ends, std::vector<std::string>{});
+  pnh.param<std::string>("watch_node", watch, "");
 
   loader_dem::BucketTrajectory plan;
   bool have_plan = false, sent = false, done = false;
@@ -49,12 +96,25 @@ int main(int argc, char** argv) {
       });
 
   const ros::WallTime start = ros::WallTime::now();
+  ros::WallTime next_watch = start;
+  bool watched = false;  // the watched node has registered once
   ros::WallRate rate(50.0);
   while (ros::ok() && !done) {
     ros::spinOnce();
     if ((ros::WallTime::now() - start).toSec() > timeout) {
       ROS_ERROR("scoop_commander: no end of the scoop after %.0f s wall", timeout);
+      end_nodes(ends, "scoop_commander: timed out");
       return 1;
+    }
+    if (!watch.empty() && ros::WallTime::now() >= next_watch) {
+      next_watch += ros::WallDuration(1.0);
+      const bool known = !node_uri(watch).empty();
+      if (watched && !known) {
+        ROS_ERROR("scoop_commander: %s is gone before the end of the scoop", watch.c_str());
+        end_nodes(ends, "scoop_commander: " + watch + " is gone");
+        return 1;
+      }
+      watched = watched || known;
     }
     if (!sent && have_plan && !last_stamp.isZero() && pub.getNumSubscribers() > 0) {
       // Stamps come from the node's messages: checked, never thrown on.
@@ -74,5 +134,6 @@ int main(int argc, char** argv) {
     rate.sleep();
   }
   if (done) ROS_INFO("scoop_commander: scoop done; peak filtered force %.0f N", peak);
+  end_nodes(ends, done ? "scoop_commander: scoop done" : "scoop_commander: ended");
   return done ? 0 : 1;
 }
