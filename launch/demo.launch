@@ -1,8 +1,8 @@
 <!-- The paper's scoop, unattended: dem.launch plus scoop_commander, which sends
      the scene's penetrate-then-lift plan and, when it is done, asks the node,
-     the recorder and rviz to shut down; the launch then ends as every process
-     finishes (no node is required: roslaunch reports the exit of a required
-     one as "REQUIRED process has died").
+     the recorder and rviz to shut down, then ends the launch as Ctrl-C would
+     (no node is required: roslaunch reports the exit of a required one as
+     "REQUIRED process has died").
      roslaunch loader_dem demo.launch [rviz:=true] [record:=true bag:=PATH] -->
 <launch>
   <arg name="scene" default="$(find loader_dem)/config/paper.yaml"/>
@@ -27,5 +27,6 @@
     <param name="timeout" value="$(arg timeout)"/>
     <param name="watch_node" value="/loader_dem"/>
     <rosparam param="end_nodes">[/loader_dem, /record_loader_dem, /rviz]</rosparam>
+    <param name="end_launch" value="true"/>
   </node>
 </launch>

@@ -1,10 +1,12 @@
 // scoop_commander: sends the scene's own penetrate-then-lift plan (the
 // node's latched ~scene_trajectory) to bucket_trajectory once, follows the
 // forces, and when the scoop is done asks the nodes in `end_nodes` to shut
-// down (the master's node API, as `rosnode kill`) and exits, so the launch
+// down (the master's node API, as `rosnode kill`), then, with `end_launch`,
+// ends the roslaunch that started it as Ctrl-C would (SIGINT), so the launch
 // ends by itself with every process finishing cleanly (launch/demo.launch).
 // A required node would end it too, but roslaunch reports any exit of a
-// required node as "REQUIRED process has died", which reads like a failure.
+// required node as "REQUIRED process has died", which reads like a failure;
+// and a launch whose nodes have all exited keeps running for rosout.
 //
 // It starts the plan `lead` seconds after the simulation's current time (the
 // stamp of the latest ResistiveForce), so it works however far the node lags
@@ -14,8 +16,15 @@
 // Params (private): plan_topic (default /loader_dem/scene_trajectory), lead [s] (0.05),
 // hold [s] (0.2), timeout [s] wall (600; exit 1 when exceeded), end_nodes (list of
 // node names, default none), watch_node (a node name, default none: when it
-// leaves the master, the commander ends the others and exits 1).
+// leaves the master, the commander ends the others and exits 1), end_launch
+// (false; true: SIGINT to the parent process once the end_nodes are gone,
+// only when that parent is roslaunch).
+#include <signal.h>
+#include <unistd.h>
+
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -60,6 +69,25 @@ void end_nodes(const std::vector<std::string>& names, const std::string& why) {
   }
 }
 
+// Ends the roslaunch that started this process, as Ctrl-C in its terminal
+// would, after the nodes asked to shut down have left the master (at most
+// 10 s), so their clean ends come first in its output. Does nothing when
+// the parent is not roslaunch.
+void end_parent_launch(const std::vector<std::string>& names) {
+  const pid_t parent = getppid();
+  std::ifstream in("/proc/" + std::to_string(parent) + "/cmdline");
+  const std::string cmdline((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (cmdline.find("roslaunch") == std::string::npos) {
+    ROS_WARN("scoop_commander: end_launch set, but the parent process is not roslaunch");
+    return;
+  }
+  const ros::WallTime give_up = ros::WallTime::now() + ros::WallDuration(10.0);
+  for (const std::string& name : names)
+    while (!node_uri(name).empty() && ros::WallTime::now() < give_up) ros::WallDuration(0.1).sleep();
+  ROS_INFO("scoop_commander: ending the launch");
+  kill(parent, SIGINT);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -75,6 +103,14 @@ int main(int argc, char** argv) {
   std::string watch;
   pnh.param("end_nodes", ends, std::vector<std::string>{});
   pnh.param<std::string>("watch_node", watch, "");
+  bool end_launch = false;
+  pnh.param("end_launch", end_launch, false);
+  // Every way out ends the listed nodes (and the launch, when asked).
+  auto finish = [&](int status, const std::string& why) {
+    end_nodes(ends, why);
+    if (end_launch) end_parent_launch(ends);
+    return status;
+  };
 
   loader_dem::BucketTrajectory plan;
   bool have_plan = false, sent = false, done = false;
@@ -103,16 +139,14 @@ int main(int argc, char** argv) {
     ros::spinOnce();
     if ((ros::WallTime::now() - start).toSec() > timeout) {
       ROS_ERROR("scoop_commander: no end of the scoop after %.0f s wall", timeout);
-      end_nodes(ends, "scoop_commander: timed out");
-      return 1;
+      return finish(1, "scoop_commander: timed out");
     }
     if (!watch.empty() && ros::WallTime::now() >= next_watch) {
       next_watch += ros::WallDuration(1.0);
       const bool known = !node_uri(watch).empty();
       if (watched && !known) {
         ROS_ERROR("scoop_commander: %s is gone before the end of the scoop", watch.c_str());
-        end_nodes(ends, "scoop_commander: " + watch + " is gone");
-        return 1;
+        return finish(1, "scoop_commander: " + watch + " is gone");
       }
       watched = watched || known;
     }
@@ -123,7 +157,7 @@ int main(int argc, char** argv) {
           !loader_dem::conv::checked_stamp(plan.header.stamp, span + hold, &end_stamp)) {
         ROS_ERROR("scoop_commander: the force stamp %.3f s plus the plan (%g s) leaves ROS time's range",
                   last_stamp.toSec(), span + lead + hold);
-        return 1;
+        return finish(1, "scoop_commander: the plan leaves ROS time's range");
       }
       pub.publish(plan);
       sent = true;
@@ -134,6 +168,5 @@ int main(int argc, char** argv) {
     rate.sleep();
   }
   if (done) ROS_INFO("scoop_commander: scoop done; peak filtered force %.0f N", peak);
-  end_nodes(ends, done ? "scoop_commander: scoop done" : "scoop_commander: ended");
-  return done ? 0 : 1;
+  return finish(done ? 0 : 1, done ? "scoop_commander: scoop done" : "scoop_commander: ended");
 }
