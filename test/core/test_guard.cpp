@@ -116,6 +116,8 @@ struct BoxRun {
 BoxRun budget_box(double eta, double window) {
   Model m;
   m.has_bucket = false;
+  m.sleep.enabled = false;
+  m.domain = Domain{-1.0, 2.0, -0.5, 2.0};
   m.gravity = Vec2::Zero();
   Material& a = m.material;
   a.eta_n = a.eta_s = eta;

@@ -40,8 +40,10 @@ TEST(Hash, VecHashesTheCountThenTheElements) {
 
 TEST(Hash, StateHashAndModelFingerprintArePinned) {
   // Recorded hashes (bench/results, checkpoints) were made with these: the
-  // values below are the ones the engine has always given.
+  // values below are the ones the engine has always given. The model is
+  // pinned as it was built when they were recorded: no bucket outline.
   Model m;
+  m.bucket.outline.points.clear();
   State s;
   s.add_particle(m, 0.1, 0.2, 0.01, 0.5, -0.25, 2.0);
   s.add_particle(m, 0.13, 0.2, 0.012);
