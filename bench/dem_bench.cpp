@@ -200,7 +200,6 @@ int main(int argc, char** argv) {
       {"dt=2e-5", "dt", {"time.dt=2e-5", "time.allow_unsafe_dt=true", "sleep.enabled=false"}},
       {"dt=3e-5", "dt", {"time.dt=3e-5", "time.allow_unsafe_dt=true", "sleep.enabled=false"}},
       {"dt=4e-5", "dt", {"time.dt=4e-5", "time.allow_unsafe_dt=true", "sleep.enabled=false"}},
-      {"dt=1e-5 float", "float vs double", {"time.dt=1e-5", "numerics.contact_precision=float", "sleep.enabled=false"}},
       {"dt=1e-5 skin=0.5mm", "skin", {"time.dt=1e-5", "neighbour.skin=0.0005", "sleep.enabled=false"}},
       {"dt=1e-5 skin=4mm", "skin", {"time.dt=1e-5", "neighbour.skin=0.004", "sleep.enabled=false"}},
       {"dt=1e-5 rebuild every 1000", "rebuild policy", {"time.dt=1e-5", "neighbour.rebuild_every=1000", "sleep.enabled=false"}},
@@ -213,7 +212,6 @@ int main(int argc, char** argv) {
       {"dt=1e-5 sleep wake_force=0", "sleep", {"time.dt=1e-5", "sleep.enabled=true", "sleep.wake_force=0"}},
       {"dt=1e-5 sleep zone=1cm", "active zone", {"time.dt=1e-5", "sleep.enabled=true", "sleep.bucket_margin=0.01"}},
       {"dt=1e-5 sleep zone=6cm", "active zone", {"time.dt=1e-5", "sleep.enabled=true", "sleep.bucket_margin=0.06"}},
-      {"dt=1e-5 sleep float", "combined", {"time.dt=1e-5", "sleep.enabled=true", "numerics.contact_precision=float"}},
       {"dt=2e-5 sleep", "combined", {"time.dt=2e-5", "time.allow_unsafe_dt=true", "sleep.enabled=true"}},
       {"dt=2e-5 sleep v<5mm/s", "combined", {"time.dt=2e-5", "time.allow_unsafe_dt=true", "sleep.enabled=true", "sleep.speed=5e-3"}},
       {"dt=3e-5 sleep", "combined", {"time.dt=3e-5", "time.allow_unsafe_dt=true", "sleep.enabled=true"}},
@@ -258,7 +256,6 @@ int main(int argc, char** argv) {
       m.dt = sc.model.dt;
       m.neighbour = sc.model.neighbour;
       m.sleep = sc.model.sleep;
-      m.numerics = sc.model.numerics;
       row.dt = m.dt;
       const RunResult r = run_one(m, p.state, p, false);
       wall += r.wall; sim += r.sim; steps += r.steps; awake += r.mean_awake;

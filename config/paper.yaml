@@ -93,10 +93,6 @@ parallel:
   threads: 1                # worker threads for the step [-], default 1; results are the same bytes
                             #   for any count (fixed chunks, sums in a fixed order)
   min_contacts: 4000        # loops with fewer items than this run on one thread [-], default 4000
-numerics:
-  contact_precision: double # double | float, default double: arithmetic of the pair contacts (narrow
-                            #   phase, law, per-contact forces); state, per-disc sums, walls and bucket stay
-                            #   double. float: about 1e-7 relative rounding per contact force
 sleep:
   enabled: true             # stop integrating resting discs far from the bucket [bool], default true
                             #   (bench/results: error within the seed spread at half the integrated discs)

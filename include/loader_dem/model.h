@@ -82,15 +82,6 @@ struct ParallelParams {
   int min_contacts = 4000;    // below this many candidates a loop runs on one thread [-]
 };
 
-// Arithmetic of the pair contacts (narrow phase, contact law, per-contact
-// forces). The state, the sums per disc and the wall and bucket contacts are
-// double always; float halves the per-contact memory traffic at a relative
-// rounding of about 1e-7 per contact force (bench/results: error vs the reference).
-enum class Precision { kDouble, kFloat };
-struct NumericsParams {
-  Precision contact_precision = Precision::kDouble;
-};
-
 // Sleeping: resting discs far from the bucket stop being integrated.
 struct SleepParams {
   bool enabled = true;
@@ -116,7 +107,6 @@ struct Model {
   NeighbourParams neighbour;
   SleepParams sleep;
   ParallelParams parallel;
-  NumericsParams numerics;
   double slice_thickness = 0.012;  // t in F_W = F_slice * W / t [m]
 
   int static_segments() const;     // total segments over all static walls

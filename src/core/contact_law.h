@@ -22,8 +22,8 @@
 
 namespace loader_dem {
 
-// The law is written once for a scalar type: double everywhere, except the
-// pair contacts under numerics.contact_precision = float (step.h).
+// The law is written once, as templates over its scalar type; the engine
+// instantiates them for double only.
 template <class Real>
 struct ContactKinematicsT {
   Real overlap;    // delta > 0 when touching [m]

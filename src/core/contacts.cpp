@@ -72,65 +72,59 @@ bool vector_pass_available() {
 // One candidate pair (i, j) in its contact frame: n from j towards i,
 // t = perp(n). Written once, branch-free, for both pair passes (the scalar
 // one and the vectorized pair_kernel), so they compute the same operations
-// in the same order. Positions are differenced in double before the
-// conversion to Real, so float loses nothing to the pile's absolute
-// coordinates. Not touching (or coincident): touching = false and the
-// other fields are finite but meaningless.
-template <class Real>
+// in the same order. Not touching (or coincident): touching = false and
+// the other fields are finite but meaningless.
 struct PairFrame {
   bool touching;
-  Real nx, ny, tx, ty;  // [-]
-  Real overlap;         // [m]
-  Real v_n, v_t;        // relative velocity of i against j, normal (> 0 separating) and tangential [m/s]
-  Real ri, rj;          // [m]
+  double nx, ny, tx, ty;  // [-]
+  double overlap;         // [m]
+  double v_n, v_t;        // relative velocity of i against j, normal (> 0 separating) and tangential [m/s]
+  double ri, rj;          // [m]
 };
 
-template <class Real>
-__attribute__((always_inline)) inline PairFrame<Real> pair_frame(
-    const double* __restrict x, const double* __restrict y, const double* __restrict vx,
-    const double* __restrict vy, const double* __restrict om, const double* __restrict rad, int i, int j) {
-  const double dxd = x[i] - x[j], dyd = y[i] - y[j], rsumd = rad[i] + rad[j];
-  const double d2d = dxd * dxd + dyd * dyd;
-  PairFrame<Real> f;
-  f.touching = (d2d < rsumd * rsumd) & (d2d > 0.0);
-  const Real dx = Real(dxd), dy = Real(dyd);
-  f.ri = Real(rad[i]);
-  f.rj = Real(rad[j]);
-  const Real d = std::sqrt(f.touching ? Real(d2d) : Real(1)), inv = Real(1) / d;
+__attribute__((always_inline)) inline PairFrame pair_frame(const double* __restrict x, const double* __restrict y,
+                                                           const double* __restrict vx, const double* __restrict vy,
+                                                           const double* __restrict om,
+                                                           const double* __restrict rad, int i, int j) {
+  const double dx = x[i] - x[j], dy = y[i] - y[j], rsum = rad[i] + rad[j];
+  const double d2 = dx * dx + dy * dy;
+  PairFrame f;
+  f.touching = (d2 < rsum * rsum) & (d2 > 0.0);
+  f.ri = rad[i];
+  f.rj = rad[j];
+  const double d = std::sqrt(f.touching ? d2 : 1.0), inv = 1.0 / d;
   f.nx = dx * inv;
   f.ny = dy * inv;
   f.tx = -f.ny;
   f.ty = f.nx;
   f.overlap = (f.ri + f.rj) - d;
-  const Real w = Real(om[i]) * f.ri + Real(om[j]) * f.rj;
-  const Real vrx = Real(vx[i] - vx[j]) - w * f.tx, vry = Real(vy[i] - vy[j]) - w * f.ty;
+  const double w = om[i] * f.ri + om[j] * f.rj;
+  const double vrx = (vx[i] - vx[j]) - w * f.tx, vry = (vy[i] - vy[j]) - w * f.ty;
   f.v_n = vrx * f.nx + vry * f.ny;
   f.v_t = vrx * f.tx + vry * f.ty;
   return f;
 }
 
 // The slot of a touching pair: force on i, torques on i and j.
-template <class Real>
-__attribute__((always_inline)) inline Scratch::PairSlot<Real> pair_slot(const PairFrame<Real>& f, Real fn, Real ft,
-                                                                        Real m_roll) {
+__attribute__((always_inline)) inline Scratch::PairForce pair_slot(const PairFrame& f, double fn, double ft,
+                                                                   double m_roll) {
   return {fn * f.nx - ft * f.tx, fn * f.ny - ft * f.ty, f.ri * ft - m_roll, f.rj * ft + m_roll};
 }
 
-// Narrow phase and contact law of active pairs [b, e) into their slots, in
-// Real arithmetic, skipping the law for pairs that do not touch; with
-// rolling resistance when mu_r > 0.
-template <class Real>
-void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairSlot<Real>* __restrict out, int chunk,
-               int64_t b, int64_t e) {
+// Narrow phase and contact law of active pairs [b, e) into their slots,
+// skipping the law for pairs that do not touch; with rolling resistance
+// when mu_r > 0.
+void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairForce* __restrict out, int chunk, int64_t b,
+               int64_t e) {
   const double* __restrict rad = s.radius.data();
   const double* __restrict im = s.inv_mass.data();
   const double* __restrict om = s.omega.data();
   const uint8_t* __restrict asleep = s.asleep.data();
   const int32_t* __restrict act = sc.active_pairs.data();
   PairContact* __restrict pairs = s.pairs.data();
-  const ContactParamsT<Real> par = contact_params<Real>(model.material, model.material.friction_particle);
-  const Real dt = Real(model.dt);
-  const bool roll = par.mu_r > Real(0);
+  const ContactParams par = contact_params(model.material, model.material.friction_particle);
+  const double dt = model.dt;
+  const bool roll = par.mu_r > 0.0;
   double worst = 0.0;
   int32_t touching = 0;
   std::vector<int32_t>& wake = sc.chunk_wake[chunk];
@@ -138,29 +132,25 @@ void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairSlot<Real
   for (int64_t q = b; q < e; ++q) {
     PairContact& c = pairs[act[q]];
     const int i = c.i, j = c.j;
-    const PairFrame<Real> f = pair_frame<Real>(s.x.data(), s.y.data(), s.vx.data(), s.vy.data(), om, rad, i, j);
+    const PairFrame f = pair_frame(s.x.data(), s.y.data(), s.vx.data(), s.vy.data(), om, rad, i, j);
     if (!f.touching) {
       c.spring_t = c.rolling_m = 0.0;
-      out[q] = {Real(0), Real(0), Real(0), Real(0)};
+      out[q] = {0.0, 0.0, 0.0, 0.0};
       continue;
     }
     ++touching;
     // The rolling terms cost two divisions, so they are computed only when
     // rolling resistance is on.
-    const ContactKinematicsT<Real> k{f.overlap, f.v_n, f.v_t, Real(om[i] - om[j]),
-                                     roll ? f.ri * f.rj / (f.ri + f.rj) : Real(0),
-                                     roll ? Real(1.0 / (im[i] + im[j])) : Real(0)};
-    Real spring = Real(c.spring_t), rolling = Real(c.rolling_m);
-    const ContactForceT<Real> law = evaluate_contact(par, k, dt, spring, rolling);
-    c.spring_t = spring;
-    c.rolling_m = rolling;
+    const ContactKinematics k{f.overlap, f.v_n, f.v_t, om[i] - om[j], roll ? f.ri * f.rj / (f.ri + f.rj) : 0.0,
+                              roll ? 1.0 / (im[i] + im[j]) : 0.0};
+    const ContactForce law = evaluate_contact(par, k, dt, c.spring_t, c.rolling_m);
     out[q] = pair_slot(f, law.f_n, law.f_t, law.m_roll);
     if (asleep[i] != asleep[j]) {
-      const int woken = woken_by_pair(model, s, i, j, double(law.f_n));
+      const int woken = woken_by_pair(model, s, i, j, law.f_n);
       if (woken >= 0) wake.push_back(woken);
     }
     const double r_min = std::min(rad[i], rad[j]);
-    if (double(f.overlap) > worst * r_min) worst = double(f.overlap) / r_min;  // divides only on a new maximum
+    if (f.overlap > worst * r_min) worst = f.overlap / r_min;  // divides only on a new maximum
   }
   sc.chunk_overlap[chunk] = worst;
   sc.chunk_touching[chunk] = touching;
@@ -184,7 +174,7 @@ void pair_kernel(const double* __restrict x, const double* __restrict y, const d
                  double* __restrict fn_out, int64_t* worst_bits) {
   int64_t worst = 0;
   for (int64_t q = 0; q < n; ++q) {
-    const PairFrame<double> f = pair_frame<double>(x, y, vx, vy, om, rad, pi[q], pj[q]);
+    const PairFrame f = pair_frame(x, y, vx, vy, om, rad, pi[q], pj[q]);
     const bool t = f.touching;
     const NormalTangentialT<double> law =
         normal_tangential(par, fn_floor, f.overlap, f.v_n, f.v_t, dt, hist[act[q]].spring_t);
@@ -246,24 +236,16 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
   // Pairs: narrow phase and contact law in one pass, one slot per active
   // pair (parallel chunks; each slot depends only on its own pair).
   const int64_t n_pairs = int64_t(sc.active_pairs.size());
-  if (model.numerics.contact_precision == Precision::kFloat) {
-    sc.pair_force.clear();
-    sc.pair_force_f.resize(n_pairs);
-    sc.pair_chunks = for_chunks(model, sc, n_pairs, [&](int c, int64_t b, int64_t e) {
-      pair_pass<float>(model, s, sc, sc.pair_force_f.data(), c, b, e);
-    });
-  } else if (!vector_pass_available() || model.material.rolling_friction > 0.0 ||
+  if (!vector_pass_available() || model.material.rolling_friction > 0.0 ||
              (sc.pair_touching >= 0 && double(sc.pair_touching) < kVectorMinTouching * double(n_pairs))) {
     // No fast vector unit, rolling resistance, or few candidates touching
     // (a loose or falling bed): the scalar pass, which skips the law for
     // non-touching pairs.
-    sc.pair_force_f.clear();
     sc.pair_force.resize(n_pairs);
     sc.pair_chunks = for_chunks(model, sc, n_pairs, [&](int c, int64_t b, int64_t e) {
-      pair_pass<double>(model, s, sc, sc.pair_force.data(), c, b, e);
+      pair_pass(model, s, sc, sc.pair_force.data(), c, b, e);
     });
   } else {
-    sc.pair_force_f.clear();
     sc.pair_force.resize(n_pairs);
     sc.pair_spring.resize(n_pairs);
     sc.pair_fn.resize(n_pairs);

@@ -41,8 +41,7 @@ struct Accumulate {
 
 // Sums for awake discs [b, e) of `awake`: gravity, air drag and the pair
 // slots in the disc's fixed entry order.
-template <class Real>
-void gather(const Model& model, State& s, Scratch& sc, const Scratch::PairSlot<Real>* __restrict slot, int64_t b,
+void gather(const Model& model, State& s, Scratch& sc, const Scratch::PairForce* __restrict slot, int64_t b,
             int64_t e) {
   const double gx = model.gravity.x(), gy = model.gravity.y(), cd = model.material.air_drag;
   const double* __restrict vx = s.vx.data();
@@ -61,11 +60,11 @@ void gather(const Model& model, State& s, Scratch& sc, const Scratch::PairSlot<R
     const int32_t q1 = start_of[a + 1];
     for (int32_t q = start_of[a]; q < q1; ++q) {
       const int32_t en = entry[q];
-      const Scratch::PairSlot<Real>& f = slot[en >> 1];
+      const Scratch::PairForce& f = slot[en >> 1];
       const double sign = (en & 1) ? -1.0 : 1.0;
-      fx += sign * double(f.fx);
-      fy += sign * double(f.fy);
-      tq += double((en & 1) ? f.tj : f.ti);
+      fx += sign * f.fx;
+      fy += sign * f.fy;
+      tq += (en & 1) ? f.tj : f.ti;
     }
     fxs[i] = fx;
     fys[i] = fy;
@@ -96,10 +95,7 @@ void stage_forces(const Model& model, State& s, Scratch& sc, StepReport& rep) {
     sc.wake.insert(sc.wake.end(), sc.chunk_wake[c].begin(), sc.chunk_wake[c].end());
   }
   const int64_t n_awake = int64_t(sc.awake.size());
-  if (model.numerics.contact_precision == Precision::kFloat)
-    for_chunks(model, sc, n_awake, [&](int, int64_t b, int64_t e) { gather(model, s, sc, sc.pair_force_f.data(), b, e); });
-  else
-    for_chunks(model, sc, n_awake, [&](int, int64_t b, int64_t e) { gather(model, s, sc, sc.pair_force.data(), b, e); });
+  for_chunks(model, sc, n_awake, [&](int, int64_t b, int64_t e) { gather(model, s, sc, sc.pair_force.data(), b, e); });
 
   for (const Touch& t : sc.touch_walls) acc.wall(pw, t, s.wall_pairs[t.k], 0.0, 0.0, 0.0);
 

@@ -58,16 +58,11 @@ struct Scratch {
   // Narrow phase output.
   // Pair slot q belongs to active_pairs[q]: the law's force on i (j gets
   // the opposite) and the torques on i and j; zero when not touching.
-  // Float slots under numerics.contact_precision = float. 32 bytes for
-  // double: the per-disc sums read each slot twice.
-  template <class Real>
-  struct PairSlot {
-    Real fx, fy;   // [N]
-    Real ti, tj;   // [N*m]
+  struct PairForce {
+    double fx, fy;   // [N]
+    double ti, tj;   // [N*m]
   };
-  using PairForce = PairSlot<double>;
-  std::vector<PairSlot<double>> pair_force;
-  std::vector<PairSlot<float>> pair_force_f;
+  std::vector<PairForce> pair_force;
   std::vector<double> pair_spring;     // tangential spring of each slot, this step [m]
   std::vector<double> pair_fn;         // normal force of each slot, -inf when not touching [N]
   std::vector<Touch> touch_walls, touch_bucket;

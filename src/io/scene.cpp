@@ -31,6 +31,29 @@ bool is_section(const std::string& prefix) {
   return false;
 }
 
+// Keys that scenes once set and may no longer, with the reason and what to
+// do; a scene that still sets one gets this message, not "unknown key".
+struct RemovedKey {
+  const char* key;
+  const char* why;
+};
+constexpr RemovedKey kRemovedKeys[] = {
+    {"numerics.contact_precision",
+     "was removed: the float path was slower and no more accurate (bench/results/results.md); remove the key"},
+};
+
+const RemovedKey* find_removed(const std::string& key) {
+  for (const auto& k : kRemovedKeys)
+    if (key == k.key) return &k;
+  return nullptr;
+}
+
+bool is_removed_section(const std::string& prefix) {
+  for (const auto& k : kRemovedKeys)
+    if (std::string(k.key).rfind(prefix + ".", 0) == 0) return true;
+  return false;
+}
+
 std::string text_of(const YAML::Node& n) {
   if (n.IsScalar()) return n.Scalar();
   YAML::Emitter e;
@@ -341,10 +364,11 @@ void check_known(const YAML::Node& node, const std::string& prefix) {
     if (name.find('.') != std::string::npos || name.empty())
       throw SceneError(path, "unknown key (see config/paper.yaml for the schema)");
     if (find_key(path)) continue;
-    if (is_section(path)) {
+    if (is_section(path) || is_removed_section(path)) {
       check_known(kv.second, path);
       continue;
     }
+    if (const RemovedKey* gone = find_removed(path)) throw SceneError(path, gone->why);
     throw SceneError(path, "unknown key (see config/paper.yaml for the schema)");
   }
 }
@@ -599,8 +623,6 @@ Scene build_scene(const Reader& r) {
   s.model.neighbour.rebuild_every = int(r.integer("neighbour.rebuild_every"));
   s.model.parallel.threads = int(r.integer("parallel.threads"));
   s.model.parallel.min_contacts = int(r.integer("parallel.min_contacts"));
-  s.model.numerics.contact_precision =
-      r.choice("numerics.contact_precision") == "float" ? Precision::kFloat : Precision::kDouble;
   SleepParams& sl = s.model.sleep;
   sl.enabled = r.boolean("sleep.enabled");
   sl.speed = r.number("sleep.speed");
@@ -687,6 +709,7 @@ Scene load_checked(Document& doc, const std::vector<std::string>& overrides) {
     if (eq == std::string::npos || eq == 0)
       throw SceneError(o, "override must be key=value");
     const std::string key = o.substr(0, eq);
+    if (const RemovedKey* gone = find_removed(key)) throw SceneError(key, gone->why);
     if (!find_key(key)) throw SceneError(key, "unknown key in override");
     Document value = parse_yaml(o.substr(eq + 1), key == "particles.list", key, key);
     if (key == "particles.list") {  // the override's list replaces the file's

@@ -157,31 +157,5 @@ TEST(ContactLaw, RandomCallsKeepCoulombAndNoTension) {
   EXPECT_GT(clipped, 100);
 }
 
-// The float instantiation (numerics.contact_precision = float) gives the
-// double law's forces to float rounding: 1e-5 relative to the largest force
-// of the call, over random sticking and sliding contacts.
-TEST(ContactLaw, FloatAgreesWithDouble) {
-  std::mt19937_64 rng(7);
-  std::uniform_real_distribution<double> u(-1.0, 1.0), u01(0.0, 1.0);
-  Material m;
-  const ContactParams pd = contact_params(m, 0.93);
-  const ContactParamsT<float> pf = contact_params<float>(m, 0.93);
-  int slid = 0;
-  for (int n = 0; n < 5000; ++n) {
-    const ContactKinematics kd = kin(1e-4 * u01(rng), 0.1 * u(rng), 0.1 * u(rng));
-    const ContactKinematicsT<float> kf{float(kd.overlap), float(kd.v_n), float(kd.v_t), 0.0f, 0.003f, 1e-3f};
-    double sd = 1e-5 * u(rng), rd = 0.0;
-    float sf = float(sd), rf = 0.0f;
-    const ContactForce fd = evaluate_contact(pd, kd, 1e-5, sd, rd);
-    const ContactForceT<float> ff = evaluate_contact(pf, kf, 1e-5f, sf, rf);
-    const double scale = std::max({std::abs(fd.f_n), std::abs(fd.f_t), 1e-3});
-    ASSERT_NEAR(ff.f_n, fd.f_n, 1e-5 * scale) << n;
-    ASSERT_NEAR(ff.f_t, fd.f_t, 1e-5 * scale) << n;
-    slid += fd.sliding;
-  }
-  EXPECT_GT(slid, 100);  // both regimes were exercised
-  EXPECT_LT(slid, 4900);
-}
-
 }  // namespace
 }  // namespace loader_dem

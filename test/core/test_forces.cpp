@@ -77,9 +77,8 @@ Measured run_collision(const Model& model, State& s, Done done) {
   return out;
 }
 
-void head_on(bool no_tension, Precision precision = Precision::kDouble) {
+void head_on(bool no_tension) {
   Model model = free_model(no_tension);
-  model.numerics.contact_precision = precision;
   State s = empty_state();
   const double v0 = 0.5;  // relative approach speed [m/s]
   s.add_particle(model, -kR - 5e-8, 0.0, kR, 0.5 * v0, 0.0);
@@ -93,7 +92,7 @@ void head_on(bool no_tension, Precision precision = Precision::kDouble) {
   EXPECT_NEAR(e, p.e, 0.01 * p.e) << "no_tension " << no_tension;
   EXPECT_NEAR(t.t_force, p.t_contact, 0.01 * p.t_contact) << "no_tension " << no_tension;
   // Momentum is conserved exactly up to rounding (1e-12 of m v0): each
-  // disc gets the same slot with opposite signs, in float mode too.
+  // disc gets the same slot with opposite signs.
   EXPECT_NEAR(s.vx[0] + s.vx[1], 0.0, 1e-12 * v0);
   if (!no_tension) {
     EXPECT_NEAR(t.t_overlap, p.t_contact, 0.01 * p.t_contact);
@@ -108,11 +107,6 @@ void head_on(bool no_tension, Precision precision = Precision::kDouble) {
 
 TEST(PairCollision, LiteralRuleMatchesDampedOscillator) { head_on(false); }
 TEST(PairCollision, NoTensionMatchesSchwagerPoschel) { head_on(true); }
-// Float pair contacts: the same closed forms within the same 1 %.
-TEST(PairCollision, FloatContactsMatchClosedForms) {
-  head_on(false, Precision::kFloat);
-  head_on(true, Precision::kFloat);
-}
 
 // The two rules differ by more than the tolerance, so the tests above tell
 // them apart (e: 0.585 vs 0.620, t_c: 152 vs 135 us for the paper's values).

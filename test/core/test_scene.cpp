@@ -181,6 +181,29 @@ TEST(Scene, UnknownKeysRejected) {
   expect_rejected("material:\n  \"\": 1\n", "material.");
 }
 
+// A removed key names itself, says why it went and what to do, in a file
+// and in an override; a removed key's section is no section of its own.
+TEST(Scene, RemovedKeysSayWhy) {
+  const std::string key = "numerics.contact_precision";
+  const std::string why = "scene key 'numerics.contact_precision': was removed: the float path was slower and no "
+                          "more accurate (bench/results/results.md); remove the key";
+  const auto rejected_with = [&](const std::string& yaml, const std::vector<std::string>& overrides) {
+    try {
+      load_scene_text(yaml, overrides);
+      ADD_FAILURE() << "accepted: " << yaml;
+    } catch (const SceneError& e) {
+      EXPECT_EQ(e.key(), key);
+      EXPECT_EQ(std::string(e.what()), why);
+    }
+  };
+  rejected_with("numerics:\n  contact_precision: double\n", {});
+  rejected_with(paper_text() + "numerics:\n  contact_precision: float\n", {});
+  rejected_with(paper_text(), {key + "=float"});
+  // Other keys under the old section are unknown, as anywhere.
+  expect_rejected("numerics:\n  other: 1\n", "numerics.other");
+  expect_rejected(paper_text(), "numerics.other", {"numerics.other=1"});
+}
+
 TEST(Scene, OverridesApplyAndAreChecked) {
   const Scene s = load_scene_text(paper_text(), {"pile.count=100", "material.no_tension=false",
                                                  "sleep.enabled=true"});
@@ -450,7 +473,6 @@ void expect_same_model(const Model& a, const Model& b) {
   EXPECT_EQ(a.sleep.wake_force, b.sleep.wake_force);
   EXPECT_EQ(a.parallel.threads, b.parallel.threads);
   EXPECT_EQ(a.parallel.min_contacts, b.parallel.min_contacts);
-  EXPECT_EQ(a.numerics.contact_precision, b.numerics.contact_precision);
   EXPECT_EQ(a.slice_thickness, b.slice_thickness);
 }
 

@@ -186,21 +186,18 @@ TEST(State, RemoveParticleKeepsContactsConsistent) {
 // bin run with 2 and 3 worker threads (every loop parallel: min_contacts 0)
 // ends with the same hash as the serial run.
 TEST(State, ThreadCountDoesNotChangeResult) {
-  for (Precision precision : {Precision::kDouble, Precision::kFloat}) {
-    Model serial = bin_model();
-    serial.numerics.contact_precision = precision;
-    State a = bin_state(serial);
-    Scratch sa;
-    run(serial, a, sa, 3000);
-    for (int threads : {2, 3}) {
-      Model par = serial;
-      par.parallel.threads = threads;
-      par.parallel.min_contacts = 0;
-      State b = bin_state(par);
-      Scratch sb;
-      run(par, b, sb, 3000);
-      EXPECT_EQ(b.hash(), a.hash()) << threads << " threads, float " << (precision == Precision::kFloat);
-    }
+  const Model serial = bin_model();
+  State a = bin_state(serial);
+  Scratch sa;
+  run(serial, a, sa, 3000);
+  for (int threads : {2, 3}) {
+    Model par = serial;
+    par.parallel.threads = threads;
+    par.parallel.min_contacts = 0;
+    State b = bin_state(par);
+    Scratch sb;
+    run(par, b, sb, 3000);
+    EXPECT_EQ(b.hash(), a.hash()) << threads << " threads";
   }
 }
 
