@@ -70,6 +70,8 @@ add_library(loader_dem_core STATIC
   src/core/sampler.cpp
   src/core/command.cpp
   src/core/session.cpp
+  src/core/metrics.cpp
+  src/core/predict.cpp
 )
 target_include_directories(loader_dem_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # src/core holds the engine's internal headers (Scratch, the stages, the

@@ -19,6 +19,7 @@
 
 #include "loader_dem/command.h"
 #include "loader_dem/guard.h"
+#include "loader_dem/metrics.h"
 #include "loader_dem/sampler.h"
 #include "loader_dem/scene.h"
 
@@ -65,6 +66,12 @@ class Session {
   // Throws std::invalid_argument when below the model's dt.
   void set_sample_period(double period);
 
+  // The run's scoop metrics (metrics.h, width-scaled) since the session was
+  // built, set_state or reset_metrics, with the payload of the current state.
+  // A copy carries them on; predict_batch resets them at its fork.
+  ScoopMetrics metrics() const { return metrics_.metrics(model_, state_); }
+  void reset_metrics() { metrics_.reset(model_, state_); }
+
   // Steps until the sim time reaches `t_target` (to half a step), or
   // `wall_budget` seconds of wall time pass (checked every 64 steps; <= 0 =
   // no budget), or the guard stops the run. Appends the samples taken;
@@ -82,6 +89,7 @@ class Session {
   State state_;
   Trajectory plan_;
   ForceSampler sampler_;
+  MetricsTracker metrics_;
   double toe_x_ = 0, bottom_length_ = 1;
   bool failed_copy_ = false;  // copied from a session whose guard had stopped
 };

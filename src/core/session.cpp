@@ -12,12 +12,13 @@ Session::Session(const PreparedScene& p, const SessionConfig& config, const Guar
   bottom_length_ = model_.bucket.bottom_length();
   if (!(bottom_length_ > 0)) bottom_length_ = 1.0;
   plan_ = hold_plan(state_.time, state_.bucket);
+  metrics_.reset(model_, state_);
 }
 
 Session::Session(const Session& o)
     : model_(o.model_), guard_params_(o.guard_params_),
       stepper_(std::make_unique<GuardedStepper>(o.model_, o.guard_params_)), state_(o.state_),
-      plan_(o.plan_), sampler_(o.sampler_), toe_x_(o.toe_x_), bottom_length_(o.bottom_length_),
+      plan_(o.plan_), sampler_(o.sampler_), metrics_(o.metrics_), toe_x_(o.toe_x_), bottom_length_(o.bottom_length_),
       failed_copy_(o.diverged()) {}
 
 Session& Session::operator=(const Session& o) {
@@ -49,16 +50,21 @@ void Session::set_state(State state) {
   failed_copy_ = false;
   plan_ = hold_plan(state_.time, state_.bucket);
   sampler_.restart(state_.time);
+  metrics_.reset(model_, state_);
 }
 
 void Session::set_sample_period(double period) { sampler_.set_period(period, state_.time); }
 
 void Session::on_step(const StepRecord& s, std::vector<Sample>* samples) {
+  metrics_.release(s.time);
+  metrics_.add_step(s);
   if (!sampler_.add(s)) return;
   Sample out = sampler_.take(s);
   out.penetration = penetration(s.bucket);
   out.x_over_l = out.penetration / bottom_length_;
-  if (samples && out.finite()) samples->push_back(out);
+  if (!out.finite()) return;
+  metrics_.add_sample(out, width_scale());
+  if (samples) samples->push_back(out);
 }
 
 int64_t Session::advance(double t_target, double budget, std::vector<Sample>* samples) {
@@ -69,6 +75,10 @@ int64_t Session::advance(double t_target, double budget, std::vector<Sample>* sa
   const double dt = model_.dt;
   auto pose_at = [this](double t) { return plan_.pose_at(t); };
   auto seen = [this, samples](const StepRecord& r) { on_step(r, samples); };
+  auto stage = [this](const State& st, const StepRecord&) {
+    metrics_.stage(model_, st, sampler_.config().sample_period);
+  };
+  auto discard = [this](double t) { metrics_.discard_after(t); };
   // The chunks keep the steps after their last scheduled check pending (a
   // check per chunk would cost an O(N) energy sum and state copy every 64
   // steps); the final call checks once, so the samples, the state handed out
@@ -76,10 +86,10 @@ int64_t Session::advance(double t_target, double budget, std::vector<Sample>* sa
   // validated step.
   while (state_.time + 0.5 * dt < t_target) {
     const double chunk_end = std::min(t_target, state_.time + 64.5 * dt);
-    if (!stepper_->advance(state_, chunk_end, pose_at, seen, Release::kAtChecks)) break;
+    if (!stepper_->advance(state_, chunk_end, pose_at, seen, stage, discard, Release::kAtChecks)) break;
     if (budget > 0 && std::chrono::duration<double>(clock::now() - t0).count() > budget) break;
   }
-  if (!diverged()) stepper_->advance(state_, state_.time, pose_at, seen, Release::kValidated);
+  if (!diverged()) stepper_->advance(state_, state_.time, pose_at, seen, stage, discard, Release::kValidated);
   return state_.step - before;
 }
 
