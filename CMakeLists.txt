@@ -124,13 +124,20 @@ endif()
 add_executable(dem_run src/tools/dem_run.cpp)
 target_link_libraries(dem_run loader_dem_io)
 set_target_properties(dem_run PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${LOADER_DEM_BIN_DIR})
+# Batch prediction of candidate motions from one settled pile (docs/planning.md).
+add_executable(dem_predict src/tools/dem_predict.cpp)
+target_link_libraries(dem_predict loader_dem_io)
+# Where it finds scripts/plot_candidates.py when it is not installed beside it.
+target_compile_definitions(dem_predict PRIVATE LOADER_DEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+set_target_properties(dem_predict PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${LOADER_DEM_BIN_DIR})
 
 # --------------------------------------------------------------------- tests
 include(CTest)
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)
   set(CORE_TESTS safe_file checkpoint contact_law forces integrate neighbours contacts sleep trajectory scoop pile scene state run_output
-    sampler session hash command step geometry parallel bucket timestep staged relax energy)
+    sampler session hash command step geometry parallel bucket timestep staged relax energy
+    metrics predict candidates)
   foreach(t ${CORE_TESTS})
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test/core/test_${t}.cpp)
       add_executable(test_${t} test/core/test_${t}.cpp)
@@ -138,8 +145,9 @@ if(BUILD_TESTING)
       target_compile_definitions(test_${t} PRIVATE
         LOADER_DEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
         LOADER_DEM_DEM_RUN="$<TARGET_FILE:dem_run>"
+        LOADER_DEM_DEM_PREDICT="$<TARGET_FILE:dem_predict>"
         LOADER_DEM_PARSE_BENCH="$<TARGET_FILE:parse_bench>")
-      add_dependencies(test_${t} dem_run parse_bench)
+      add_dependencies(test_${t} dem_run dem_predict parse_bench)
       add_test(NAME core.${t} COMMAND test_${t})
     endif()
   endforeach()
@@ -228,14 +236,16 @@ if(LOADER_DEM_ROS)
     LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
     RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
   install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
-  install(TARGETS dem_run RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  install(TARGETS dem_run dem_predict RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 else()
   # Plain CMake: the usual prefix layout (no catkin destinations here).
   include(GNUInstallDirs)
-  install(TARGETS loader_dem_core loader_dem_io dem_run
+  install(TARGETS loader_dem_core loader_dem_io dem_run dem_predict
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
     LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
     RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  # dem_predict draws candidates.png with it, from beside itself.
+  install(PROGRAMS scripts/plot_candidates.py DESTINATION ${CMAKE_INSTALL_BINDIR})
   #catkin_lint: ignore_once wrong_install_destination
   install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/${PROJECT_NAME})
 endif()

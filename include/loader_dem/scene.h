@@ -65,6 +65,14 @@ PreparedScene prepare_scene(const Scene& scene);
 // PreparedScene::duration is the exact one).
 double planned_duration(const Scene& scene);
 
+// The bucket trajectory (times from 0) of `motion`'s motion block on a pile
+// already prepared from `base`: a scoop is planned on that pile's realized
+// slope and toe, as prepare_scene plans it (D = 0 giving the bucket's area),
+// waypoints are taken as given, kNone holds the start pose. Lets K
+// candidate motions share one settled pile. Throws std::invalid_argument
+// when a scoop's lift angle does not exceed the realized slope.
+Trajectory plan_motion(const Scene& base, const PreparedScene& prepared, const Scene& motion);
+
 // Horizontal penetration X [m] of the bucket tip past the toe.
 inline double penetration(const PreparedScene& p, const BucketPose& b) { return penetration(p.plan.toe_x, b); }
 

@@ -106,3 +106,27 @@ PreparedScene prepare_scene(const Scene& scene) {
 }
 
 }  // namespace loader_dem
+
+namespace loader_dem {
+
+Trajectory plan_motion(const Scene& base, const PreparedScene& p, const Scene& motion) {
+  if (!p.model.has_bucket) return p.trajectory;
+  switch (motion.motion) {
+    case MotionKind::kWaypoints: return Trajectory(motion.waypoints);
+    case MotionKind::kNone:
+      return Trajectory(std::vector<Waypoint>{{0.0, {p.plan.start_x, p.plan.floor_y, 0.0}}});
+    case MotionKind::kScoop: break;
+  }
+  const double alpha_deg = p.plan.alpha * 180.0 / M_PI;
+  if (!(motion.lift_angle_deg > alpha_deg))
+    throw std::invalid_argument("motion.lift_angle_deg " + std::to_string(motion.lift_angle_deg) +
+                                " deg does not exceed the settled pile's slope " + std::to_string(alpha_deg) +
+                                " deg");
+  // prepare_scene put the start base.start_gap before the leftmost disc.
+  const double leftmost = p.plan.start_x + base.start_gap;
+  ScoopPlan plan = make_plan(motion, alpha_deg, p.plan.toe_x, leftmost, p.model.bucket.area());
+  plan.floor_y = p.plan.floor_y;
+  return scoop_trajectory(plan);
+}
+
+}  // namespace loader_dem

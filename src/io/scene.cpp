@@ -12,6 +12,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "loader_dem/candidates.h"
 #include "loader_dem/safe_file.h"
 #include "loader_dem/scene_file.h"
 
@@ -746,6 +747,82 @@ std::string read_scene_file(const std::string& path) {
 
 Scene load_scene_file(const std::string& path, const std::vector<std::string>& overrides) {
   return load_scene_text(read_scene_file(path), overrides);
+}
+
+
+// ---------------------------------------------------------------- candidates
+// (candidates.h) Here, so a candidates file goes through the same YAML tree
+// builder (duplicate keys refused) and the same scene checks as a scene.
+
+namespace {
+
+std::string entry_name(std::size_t k, const std::string& id) {
+  return "candidates[" + std::to_string(k) + "]" + (id.empty() ? "" : " (id '" + id + "')");
+}
+
+}  // namespace
+
+std::vector<CandidateMotion> load_candidates_text(const std::string& text, const std::string& scene_yaml,
+                                                  const std::vector<std::string>& overrides) {
+  Document doc;
+  try {
+    doc = parse_yaml(text, false, "<candidates>", "candidates");
+  } catch (const SceneError& e) {
+    throw CandidatesError("candidates file: " + e.key() + ": " +
+                          std::string(e.what()).substr(std::string("scene key '").size() + e.key().size() + 3));
+  } catch (const YAML::Exception& e) {
+    throw CandidatesError(std::string("candidates file: not YAML: ") + e.what());
+  }
+  const YAML::Node& root = doc.root;
+  if (!root.IsSequence()) throw CandidatesError("candidates file: the root must be a list of {id, motion} entries");
+  if (root.size() == 0) throw CandidatesError("candidates file: the list is empty");
+  if (root.size() > kMaxCandidates)
+    throw CandidatesError("candidates file: " + std::to_string(root.size()) + " entries, more than " +
+                          std::to_string(kMaxCandidates));
+  std::vector<CandidateMotion> out;
+  std::unordered_set<std::string> ids;
+  for (std::size_t k = 0; k < root.size(); ++k) {
+    const YAML::Node e = root[k];
+    std::string id;
+    if (!e.IsMap()) throw CandidatesError(entry_name(k, id) + ": expected a mapping {id, motion}");
+    for (const auto& kv : e) {
+      const std::string key = kv.first.Scalar();
+      if (key != "id" && key != "motion")
+        throw CandidatesError(entry_name(k, id) + ": unknown key '" + key + "' (an entry has id and motion)");
+    }
+    if (!e["id"] || !e["id"].IsScalar()) throw CandidatesError(entry_name(k, id) + ": key 'id': expected a name");
+    id = e["id"].Scalar();
+    const std::string bad = check_plain_name(id);
+    if (!bad.empty()) throw CandidatesError(entry_name(k, "") + ": key 'id': " + bad);
+    if (!ids.insert(id).second) throw CandidatesError(entry_name(k, id) + ": key 'id': given to another candidate");
+    if (!e["motion"] || !e["motion"].IsMap())
+      throw CandidatesError(entry_name(k, id) + ": key 'motion': expected a mapping of motion.* scene keys");
+    std::vector<std::string> sets = overrides;
+    for (const auto& kv : e["motion"]) {
+      const std::string key = "motion." + kv.first.Scalar();
+      if (!find_key(key)) throw CandidatesError(entry_name(k, id) + ": unknown key '" + key + "'");
+      YAML::Emitter em;
+      em << YAML::Flow << kv.second;
+      sets.push_back(key + "=" + em.c_str());
+    }
+    try {
+      out.push_back(CandidateMotion{id, load_scene_text(scene_yaml, sets)});
+    } catch (const SceneError& err) {
+      throw CandidatesError(entry_name(k, id) + ": " + err.what());
+    }
+  }
+  return out;
+}
+
+std::vector<CandidateMotion> load_candidates_file(const std::string& path, const std::string& scene_yaml,
+                                                  const std::vector<std::string>& overrides) {
+  std::string text;
+  try {
+    text = read_regular_file(path, kMaxCandidatesBytes, Links::kFollow);
+  } catch (const FileError& e) {
+    throw FileError(e.kind(), std::string("candidates file: ") + e.what());
+  }
+  return load_candidates_text(text, scene_yaml, overrides);
 }
 
 }  // namespace loader_dem
