@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "loader_dem/guard.h"
+#include "loader_dem/metrics.h"
 #include "loader_dem/scene.h"
 
 namespace loader_dem {
@@ -31,6 +32,7 @@ struct RunSummary {
   double mean_awake = 0;      // integrated particles per step, mean [-]
   double mean_contacts = 0;   // touching contacts per step, mean [-]
   int64_t neighbour_rebuilds = 0;  // over the whole run, rollbacks included [-]
+  ScoopMetrics metrics;       // the planner's metrics over the run (metrics.h), width-scaled
   GuardStatus guard;          // recoveries, removals, failure
   bool failed = false;        // the guard stopped, or too many discs were lost
   std::string error;          // why, when failed

@@ -19,6 +19,7 @@
 
 #include "loader_dem/guard.h"
 #include "loader_dem/hash.h"
+#include "loader_dem/metrics.h"
 #include "loader_dem/safe_file.h"
 #include "loader_dem/sampler.h"
 #include "loader_dem/step.h"
@@ -153,6 +154,9 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
   int64_t pen_n = 0, taken = 0;
   // Interval means only: forces.csv has no filtered columns.
   ForceSampler sampler(SamplerConfig{1.0 / scene.force_rate, 0.0}, dt, st.time);
+  // The scoop metrics (metrics.h) from the same samples as forces.csv.
+  MetricsTracker metrics;
+  metrics.reset(model, st);
   const double part_dt = scene.particle_rate > 0 ? 1.0 / scene.particle_rate : 0.0;
   // Snapshots are taken from the state as it is stepped, but written only
   // once the guard releases their step (guard.h): one from a pass it rolls
@@ -166,6 +170,7 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
   double next_part = part_dt;        // of the released history [s]
   double next_part_staged = part_dt;  // of the steps stepped so far [s]
   auto stage = [&](const State& s, const StepRecord&) {
+    metrics.stage(model, s, sampler.config().sample_period);
     if (!(part_dt > 0 && parts.active() && s.time >= next_part_staged - 0.5 * dt)) return;
     std::ostringstream o;
     o.precision(9);
@@ -174,6 +179,7 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
     staged.stage(s.time, Snapshot{o.str(), next_part_staged});
   };
   auto discard = [&](double t) {
+    metrics.discard_after(t);
     staged.discard_after(t);
     next_part_staged = next_part;
   };
@@ -187,6 +193,8 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
                   [&](const StepRecord& s) {
     const StepReport& r = s.report;
     ++taken;
+    metrics.release(s.time);
+    metrics.add_step(s);
     const bool due = sampler.add(s);
     awake_sum += r.awake; contact_sum += r.contacts;
     if (s.time <= t_pen + 0.5 * dt) { pen_fx += r.fx; pen_fy += r.fy; ++pen_n; }
@@ -195,6 +203,7 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
     sum.peak_resistive_width = std::max(sum.peak_resistive_width, -r.fx * scale);
     if (due || s.time >= steps * dt - 0.5 * dt) {  // and the run's last step
       const Sample m = sampler.take(s);
+      if (m.finite()) metrics.add_sample(m, scale);
       if (forces.active())
         forces.out() << s.time << ',' << penetration(p, s.bucket) / L << ',' << s.bucket.x << ','
                      << s.bucket.y << ',' << s.bucket.angle << ',' << m.fx << ',' << m.fy << ',' << m.torque
@@ -231,6 +240,7 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
   sum.mean_fy_width = pen_n ? pen_fy / pen_n * scale : 0;
   sum.mean_awake = taken ? awake_sum / taken : 0;
   sum.mean_contacts = taken ? contact_sum / taken : 0;
+  sum.metrics = metrics.metrics(model, st);
   sum.x_over_l_end = (p.plan.toe_x + p.plan.depth - p.plan.toe_x) / L;
 
   if (summary.active()) {
@@ -284,6 +294,15 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
     o["mean_fx_penetration_width_N"] = number(sum.mean_fx_width);
     o["peak_fy_width_N"] = number(sum.peak_fy_width);
     o["mean_fy_penetration_width_N"] = number(sum.mean_fy_width);
+    // The planner's metrics (docs/planning.md), width-scaled.
+    const ScoopMetrics& sm = sum.metrics;
+    o["peak_resistive_force_N"] = number(sm.peak_resistive_force);
+    o["mean_resistive_force_N"] = number(sm.mean_resistive_force);
+    o["work_J"] = number(sm.work);
+    o["payload_kg"] = number(sm.payload);
+    o["fill_ratio"] = number(sm.fill_ratio);
+    o["spilled_kg"] = number(sm.spilled_mass);
+    o["max_torque_Nm"] = number(sm.max_torque);
     // Invalid UTF-8 (a path is bytes) is replaced, not thrown on.
     summary.out() << o.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
   }

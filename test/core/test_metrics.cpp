@@ -1,0 +1,209 @@
+// The scoop metrics (include/loader_dem/metrics.h) on scenes whose answer
+// is known by hand: discs placed inside and outside a still bucket (payload,
+// fill ratio), discs that leave it (spilled mass), a force trace with a
+// known peak and mean, and a bucket pushing a disc against a known constant
+// force (work = F d).
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "loader_dem/metrics.h"
+#include "loader_dem/scene.h"
+#include "loader_dem/session.h"
+
+namespace loader_dem {
+namespace {
+
+// The default bucket (tip (0,0), heel (-0.1,0.005), back top (-0.1,0.08),
+// rim (-0.075,0.095)) with its tip at (0.5, 0.1).
+Model still_bucket_model() {
+  Model m;
+  m.gravity = Vec2(0, 0);
+  m.sleep.enabled = false;
+  return m;
+}
+const BucketPose kPose{0.5, 0.1, 0.0};
+
+State with_discs(const Model& m, const std::vector<std::array<double, 3>>& discs) {
+  State s;
+  s.bucket = s.bucket_prev = kPose;
+  for (const auto& d : discs) s.add_particle(m, d[0], d[1], d[2]);
+  return s;
+}
+
+TEST(Metrics, InsidePolygonOfTheClosedOutline) {
+  const std::vector<Vec2> sq{Vec2(0, 0), Vec2(1, 0), Vec2(1, 1), Vec2(0, 1)};
+  EXPECT_TRUE(inside_polygon(sq, 0.5, 0.5));
+  EXPECT_FALSE(inside_polygon(sq, 1.5, 0.5));
+  EXPECT_FALSE(inside_polygon(sq, 0.5, -0.1));
+  // Open polyline closed by its last-to-first segment: the triangle's
+  // hypotenuse (1,1)-(0,0) bounds it.
+  const std::vector<Vec2> tri{Vec2(0, 0), Vec2(1, 0), Vec2(1, 1)};
+  EXPECT_TRUE(inside_polygon(tri, 0.8, 0.2));
+  EXPECT_FALSE(inside_polygon(tri, 0.2, 0.8));
+  EXPECT_FALSE(inside_polygon({Vec2(0, 0), Vec2(1, 0)}, 0.5, 0.0));
+}
+
+TEST(Metrics, PayloadAndFillRatioOfPlacedDiscs) {
+  const Model m = still_bucket_model();
+  // Inside: above the bottom plate and in front of the back wall; outside:
+  // ahead of the tip, under the bottom plate, above the rim-tip chord.
+  const double r1 = 0.004, r2 = 0.006;
+  const State s = with_discs(m, {{0.45, 0.14, r1}, {0.43, 0.12, r2}, {0.55, 0.14, 0.005},
+                                 {0.45, 0.095, 0.003}, {0.45, 0.19, 0.004}});
+  const BucketContents c = bucket_contents(m, s);
+  ASSERT_EQ(c.ids, (std::vector<int32_t>{0, 1}));
+  const double area = M_PI * (r1 * r1 + r2 * r2);
+  EXPECT_NEAR(c.area, area, 1e-18);
+  // rho pi r^2 t (the slice's prism) times W / t.
+  EXPECT_NEAR(c.mass, m.material.density * area * m.bucket.width, 1e-15);
+  EXPECT_NEAR(payload_mass(m, r1), 2500.0 * M_PI * r1 * r1 * 0.2, 1e-15);
+
+  MetricsTracker t;
+  t.reset(m, s);
+  const ScoopMetrics sm = t.metrics(m, s);
+  EXPECT_NEAR(sm.payload, c.mass, 1e-15);
+  EXPECT_NEAR(sm.fill_ratio, area / m.bucket.area(), 1e-12);
+  EXPECT_EQ(sm.spilled_mass, 0.0);
+
+  // The bucket turned a quarter turn about its tip: the same discs, moved
+  // with it, are still the ones inside.
+  State turned = s;
+  turned.bucket = {0.5, 0.1, M_PI / 2};
+  for (int i = 0; i < turned.size(); ++i) {
+    const double qx = s.x[i] - 0.5, qy = s.y[i] - 0.1;
+    turned.x[i] = 0.5 - qy;
+    turned.y[i] = 0.1 + qx;
+  }
+  EXPECT_EQ(bucket_contents(m, turned).ids, c.ids);
+  Model no_bucket = m;
+  no_bucket.has_bucket = false;
+  EXPECT_TRUE(bucket_contents(no_bucket, s).ids.empty());
+}
+
+TEST(Metrics, SpilledMassIsWhatWasInsideAndLeft) {
+  const Model m = still_bucket_model();
+  const double ra = 0.004, rb = 0.005, rc = 0.003, rd = 0.0035;
+  // a, b inside at the start; c outside at the start, inside at a sample
+  // time, outside at the end; d staged inside by a pass the guard rolled back.
+  State s = with_discs(m, {{0.45, 0.14, ra}, {0.43, 0.12, rb}, {0.55, 0.14, rc}, {0.56, 0.14, rd}});
+  MetricsTracker t;
+  t.reset(m, s);
+  const double period = 0.01;
+  State at_sample = s;
+  at_sample.time = 0.01;
+  at_sample.x[2] = 0.44;  // c inside
+  t.stage(m, at_sample, period);
+  t.release(0.01);
+  State rolled_back = at_sample;
+  rolled_back.time = 0.02;
+  rolled_back.x[3] = 0.44;  // d inside, in a pass that is then discarded
+  t.stage(m, rolled_back, period);
+  t.discard_after(0.01);
+  t.release(0.03);
+  // At the end: a moved out ahead of the tip, b removed from the run, c
+  // outside again, d never counted.
+  State end = s;
+  end.time = 0.03;
+  end.x[0] = 0.6;
+  end.remove_particle(1);
+  const ScoopMetrics sm = t.metrics(m, end);
+  EXPECT_NEAR(sm.spilled_mass, payload_mass(m, ra) + payload_mass(m, rb) + payload_mass(m, rc), 1e-15);
+  EXPECT_EQ(sm.payload, 0.0);
+  // A sample time not yet reached stages nothing.
+  MetricsTracker u;
+  u.reset(m, s);
+  State early = at_sample;
+  early.time = 0.004;
+  u.stage(m, early, period);
+  u.release(0.004);
+  end.time = 0.004;
+  EXPECT_NEAR(u.metrics(m, end).spilled_mass, payload_mass(m, ra) + payload_mass(m, rb), 1e-15);
+}
+
+TEST(Metrics, ForceTracePeakMeanAndTorque) {
+  const Model m = still_bucket_model();
+  const double scale = width_scale(m);
+  State s = with_discs(m, {});
+  s.bucket = {0, 0, 0};
+  MetricsTracker t;
+  t.reset(m, s);
+  // The tip moves +x, then straight up, then stands: the resistive force is
+  // -fx, then -fy, then (no motion) not counted; |torque| peaks at 7.
+  struct In { double x, y, fx, fy, tq; };
+  const In trace[] = {{0.01, 0, -3, 1, 2}, {0.02, 0, -5, 9, -7}, {0.02, 0.01, 4, -2, 1}, {0.02, 0.01, -50, -50, 0}};
+  for (const In& in : trace) {
+    Sample x;
+    x.pose = {in.x, in.y, 0};
+    x.fx = in.fx; x.fy = in.fy; x.torque = in.tq;
+    t.add_sample(x, scale);
+  }
+  const ScoopMetrics sm = t.metrics(m, s);
+  EXPECT_EQ(sm.samples, 4);
+  EXPECT_NEAR(sm.peak_resistive_force, 5 * scale, 1e-12);
+  EXPECT_NEAR(sm.mean_resistive_force, (3 + 5 + 2) / 3.0 * scale, 1e-12);
+  EXPECT_NEAR(sm.max_torque, 7 * scale, 1e-12);
+  bool moved = true;
+  EXPECT_NEAR(resistive_force(3, 4, {0, 0, 0}, {-0.6, -0.8, 0}, &moved), 5.0, 1e-12);
+  EXPECT_TRUE(moved);
+  EXPECT_EQ(resistive_force(3, 4, {0, 0, 0}, {0, 0, 0}, &moved), 0.0);
+  EXPECT_FALSE(moved);
+}
+
+TEST(Metrics, StepWorkAddsForceAndTorqueWork) {
+  const Model m = still_bucket_model();
+  State s = with_discs(m, {});
+  s.bucket = {0, 0, 0};
+  MetricsTracker t;
+  t.reset(m, s);
+  // 1000 steps of 1e-4 m in +x and 1e-3 rad, against fx = -10 N, tau = -2 N m.
+  for (int k = 1; k <= 1000; ++k) {
+    StepRecord r;
+    r.bucket = {1e-4 * k, 0, 1e-3 * k};
+    r.report.fx = -10;
+    r.report.fy = 3;  // normal to the motion: no work
+    r.report.torque = -2;
+    t.add_step(r);
+  }
+  EXPECT_NEAR(t.metrics(m, s).work, (10 * 0.1 + 2 * 1.0) * width_scale(m), 1e-9);
+}
+
+// A bucket moving at constant speed v pushes one disc, which air drag c
+// holds back with the constant force c v (no gravity, no walls, the disc
+// starting at v against the back wall): the work is c v d over the distance
+// d, width-scaled. Tolerance 0.1 %: the contact's spring and dashpot settle
+// in a few contact times, which shifts the work by much less.
+TEST(Metrics, WorkOfAPushAgainstConstantDragIsForceTimesDistance) {
+  Model m = still_bucket_model();
+  m.material.air_drag = 0.1;
+  m.walls.clear();
+  const double v = 0.05, d = 0.05, r = 0.005;
+  PreparedScene p;
+  p.model = m;
+  const BucketPose start{0.2, 0.1, 0.0};
+  // The back wall is at bucket x = -0.1: the disc just touches it.
+  p.state.bucket = p.state.bucket_prev = start;
+  p.state.add_particle(m, start.x - 0.1 + r, start.y + 0.04, r, v, 0.0);
+  p.plan.toe_x = 0.0;
+  p.trajectory = Trajectory({{0.0, start}});
+  Session s(p, SamplerConfig{0.01, 0.0});
+  BucketCommand cmd;
+  cmd.waypoints = {{0.0, start}, {d / v, {start.x + d, start.y, 0.0}}};
+  ASSERT_EQ(s.command(cmd, CommandLimits{}), "");
+  s.advance(d / v, 0.0, nullptr);
+  ASSERT_FALSE(s.diverged());
+  const double want = m.material.air_drag * v * d * width_scale(m);
+  const ScoopMetrics sm = s.metrics();
+  EXPECT_NEAR(sm.work, want, 1e-3 * want);
+  // Its force against the motion is the drag: c v, width-scaled.
+  EXPECT_NEAR(sm.mean_resistive_force, m.material.air_drag * v * width_scale(m), 1e-3 * want / d);
+  EXPECT_NEAR(sm.payload, payload_mass(m, r), 1e-15);
+  EXPECT_EQ(sm.spilled_mass, 0.0);
+  // reset_metrics starts them again from the current state.
+  s.reset_metrics();
+  EXPECT_EQ(s.metrics().work, 0.0);
+  EXPECT_EQ(s.metrics().samples, 0);
+}
+
+}  // namespace
+}  // namespace loader_dem

@@ -1,0 +1,157 @@
+// Batch prediction (include/loader_dem/predict.h): a batch on two threads
+// equals each candidate run alone from the same start, bit for bit; a bad
+// candidate is refused by its index while the others run; a batch over the
+// budget is refused before anything runs; the start is never touched.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "loader_dem/predict.h"
+#include "loader_dem/scene_file.h"
+
+namespace loader_dem {
+namespace {
+
+Session small_session() {
+  const Scene scene = load_scene_file(std::string(LOADER_DEM_SOURCE_DIR) + "/config/paper.yaml",
+                                      {"pile.count=60", "pile.settle_time=0.1"});
+  return Session(prepare_scene(scene), SessionConfig{2e-3, 10.0}, scene.guard);
+}
+
+// Candidate k pushes the tip 1 + k cm past the toe in 0.15 s, then lifts.
+Candidate push(const Session& s, int k) {
+  const BucketPose p = s.state().bucket;
+  Candidate c;
+  c.id = "c" + std::to_string(k);
+  const double x = s.toe_x() + 0.01 * (1 + k);
+  c.command.waypoints = {{0.0, p}, {0.15, {x, p.y, 0.0}}, {0.2, {x, p.y + 0.01 * k, 0.0}}};
+  return c;
+}
+
+// What one candidate gives when it is run alone with the Session API.
+struct Alone {
+  std::vector<Sample> samples;
+  uint64_t hash = 0;
+  ScoopMetrics metrics;
+};
+Alone run_alone(const Session& start, const Candidate& c, const PredictOptions& o) {
+  Session s = start;
+  EXPECT_EQ(s.command(c.command, o.limits), "");
+  s.reset_metrics();
+  Alone a;
+  s.advance(s.plan().end_time() + o.extra_time, 0.0, &a.samples);
+  a.hash = s.state().hash();
+  a.metrics = s.metrics();
+  return a;
+}
+
+void expect_same(const CandidateResult& r, const Alone& a) {
+  ASSERT_EQ(r.samples.size(), a.samples.size()) << r.id;
+  for (std::size_t k = 0; k < a.samples.size(); ++k) {
+    const Sample &x = r.samples[k], &y = a.samples[k];
+    EXPECT_EQ(x.time, y.time);
+    EXPECT_EQ(x.step, y.step);
+    EXPECT_EQ(x.fx, y.fx);
+    EXPECT_EQ(x.fy, y.fy);
+    EXPECT_EQ(x.torque, y.torque);
+    EXPECT_EQ(x.ffx, y.ffx);
+    EXPECT_EQ(x.pose.x, y.pose.x);
+    EXPECT_EQ(x.contacts, y.contacts);
+  }
+  EXPECT_EQ(r.final_hash, a.hash) << r.id;
+  EXPECT_EQ(r.metrics.work, a.metrics.work);
+  EXPECT_EQ(r.metrics.payload, a.metrics.payload);
+  EXPECT_EQ(r.metrics.peak_resistive_force, a.metrics.peak_resistive_force);
+  EXPECT_EQ(r.metrics.spilled_mass, a.metrics.spilled_mass);
+}
+
+TEST(Predict, BatchOnTwoThreadsEqualsEachCandidateAlone) {
+  const Session start = small_session();
+  const uint64_t h0 = start.state().hash();
+  std::vector<Candidate> cands;
+  for (int k = 0; k < 4; ++k) cands.push_back(push(start, k));
+  PredictOptions o;
+  o.threads = 2;
+  o.extra_time = 0.01;
+  const BatchResult b = predict_batch(start, cands, o);
+  ASSERT_EQ(b.error, "");
+  EXPECT_EQ(b.threads, 2);
+  ASSERT_EQ(b.candidates.size(), 4u);
+  EXPECT_EQ(start.state().hash(), h0) << "the batch touched its start";
+  double total = 0;
+  for (int k = 0; k < 4; ++k) {
+    const CandidateResult& r = b.candidates[k];
+    EXPECT_EQ(r.id, cands[k].id);
+    EXPECT_EQ(r.error, "");
+    EXPECT_TRUE(r.guard_ok);
+    EXPECT_NEAR(r.sim_seconds, 0.21, 1e-9);
+    EXPECT_GT(r.samples.size(), 90u);
+    expect_same(r, run_alone(start, cands[k], o));
+    total += r.sim_seconds;
+  }
+  // The candidates differ (each pushes deeper), so equality is not trivial.
+  EXPECT_NE(b.candidates[0].final_hash, b.candidates[3].final_hash);
+  EXPECT_GT(b.candidates[3].metrics.work, b.candidates[0].metrics.work);
+  EXPECT_NEAR(b.sim_seconds_total, total, 1e-12);
+  EXPECT_NEAR(b.candidate_seconds_per_wall_second, total / b.wall_seconds, 1e-9 * total / b.wall_seconds);
+}
+
+TEST(Predict, BadCandidateIsRefusedByIndexAndTheOthersRun) {
+  const Session start = small_session();
+  std::vector<Candidate> cands{push(start, 0), push(start, 1), push(start, 2)};
+  cands[1].command.waypoints[1].pose.x = 99.0;  // outside the workspace
+  PredictOptions o;
+  o.threads = 2;
+  const BatchResult b = predict_batch(start, cands, o);
+  ASSERT_EQ(b.error, "");
+  EXPECT_NE(b.candidates[1].error.find("candidate 1 (c1)"), std::string::npos) << b.candidates[1].error;
+  EXPECT_NE(b.candidates[1].error.find("workspace"), std::string::npos) << b.candidates[1].error;
+  EXPECT_TRUE(b.candidates[1].samples.empty());
+  EXPECT_FALSE(b.candidates[1].guard_ok);
+  for (int k : {0, 2}) {
+    EXPECT_EQ(b.candidates[k].error, "");
+    expect_same(b.candidates[k], run_alone(start, cands[k], o));
+  }
+}
+
+TEST(Predict, BatchOverTheBudgetIsRefusedUpFront) {
+  const Session start = small_session();
+  std::vector<Candidate> cands{push(start, 0), push(start, 1)};
+  PredictOptions o;
+  o.max_total_seconds = 0.3;  // two candidates of 0.2 s
+  const BatchResult b = predict_batch(start, cands, o);
+  EXPECT_NE(b.error.find("max_total_seconds"), std::string::npos) << b.error;
+  for (const auto& r : b.candidates) {
+    EXPECT_TRUE(r.samples.empty());
+    EXPECT_EQ(r.sim_seconds, 0.0);
+  }
+  EXPECT_EQ(b.sim_seconds_total, 0.0);
+  o.max_total_seconds = 0.5;
+  EXPECT_EQ(predict_batch(start, cands, o).error, "");
+}
+
+TEST(Predict, BadOptionsAreRefused) {
+  const Session start = small_session();
+  const std::vector<Candidate> cands{push(start, 0)};
+  PredictOptions o;
+  o.threads = 0;
+  EXPECT_NE(predict_batch(start, cands, o).error.find("threads"), std::string::npos);
+  o.threads = kMaxPredictThreads + 1;
+  EXPECT_NE(predict_batch(start, cands, o).error.find("threads"), std::string::npos);
+  o = PredictOptions{};
+  o.extra_time = NAN;
+  EXPECT_NE(predict_batch(start, cands, o).error.find("extra_time"), std::string::npos);
+  o = PredictOptions{};
+  o.sample_period = 1e-9;  // below dt: the candidate is refused, not the batch
+  const BatchResult b = predict_batch(start, cands, o);
+  EXPECT_EQ(b.error, "");
+  EXPECT_NE(b.candidates[0].error.find("sample_period"), std::string::npos) << b.candidates[0].error;
+  // More threads than candidates: one each.
+  o = PredictOptions{};
+  o.threads = 8;
+  EXPECT_EQ(predict_batch(start, cands, o).threads, 1);
+  EXPECT_TRUE(predict_batch(start, {}, PredictOptions{}).candidates.empty());
+}
+
+}  // namespace
+}  // namespace loader_dem
