@@ -166,6 +166,11 @@ add_executable(step_probe bench/step_probe.cpp)
 target_link_libraries(step_probe loader_dem_io)
 target_compile_definitions(step_probe PRIVATE LOADER_DEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 set_target_properties(step_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${LOADER_DEM_BIN_DIR})
+# Batch prediction throughput and each candidate's error (bench/results/batch.md).
+add_executable(batch_bench bench/batch_bench.cpp)
+target_link_libraries(batch_bench loader_dem_io)
+target_compile_definitions(batch_bench PRIVATE LOADER_DEM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+set_target_properties(batch_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${LOADER_DEM_BIN_DIR})
 # Scene-file parse time and peak memory against the length of particles.list.
 add_executable(parse_bench bench/parse_bench.cpp)
 target_link_libraries(parse_bench loader_dem_io)
