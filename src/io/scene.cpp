@@ -785,14 +785,15 @@ std::vector<CandidateMotion> load_candidates_text(const std::string& text, const
     const YAML::Node e = root[k];
     std::string id;
     if (!e.IsMap()) throw CandidatesError(entry_name(k, id) + ": expected a mapping {id, motion}");
+    // The id names the entry in every message once it is a usable name.
+    if (e["id"] && e["id"].IsScalar() && check_plain_name(e["id"].Scalar()).empty()) id = e["id"].Scalar();
     for (const auto& kv : e) {
       const std::string key = kv.first.Scalar();
       if (key != "id" && key != "motion")
         throw CandidatesError(entry_name(k, id) + ": unknown key '" + key + "' (an entry has id and motion)");
     }
-    if (!e["id"] || !e["id"].IsScalar()) throw CandidatesError(entry_name(k, id) + ": key 'id': expected a name");
-    id = e["id"].Scalar();
-    const std::string bad = check_plain_name(id);
+    if (!e["id"] || !e["id"].IsScalar()) throw CandidatesError(entry_name(k, "") + ": key 'id': expected a name");
+    const std::string bad = check_plain_name(e["id"].Scalar());
     if (!bad.empty()) throw CandidatesError(entry_name(k, "") + ": key 'id': " + bad);
     if (!ids.insert(id).second) throw CandidatesError(entry_name(k, id) + ": key 'id': given to another candidate");
     if (!e["motion"] || !e["motion"].IsMap())

@@ -493,3 +493,38 @@ TEST_F(DemRunOut, SliceThicknessOfAListIsItsMeanDiameter) {
 
 }  // namespace
 }  // namespace loader_dem
+
+namespace loader_dem {
+namespace {
+
+// summary.json carries the planner's metrics (metrics.h): two discs resting
+// in a still bucket are its payload, exactly, and a still bucket does no work.
+TEST(RunSummaryMetrics, TwoDiscsInAStillBucket) {
+  const double r = 0.006;
+  std::ostringstream os;
+  os << "particles:\n  source: list\n  list: [[0.24, 0.0625, " << r << ", 0, 0, 0], [0.265, 0.0625, " << r
+     << ", 0, 0, 0]]\nmotion:\n  plan: waypoints\n  waypoints: [[0, 0.3, 0.05, 0]]\n"
+        "time:\n  duration: 0.05\noutput:\n  particle_rate: 0\n";
+  const Scene scene = load_scene_text(os.str());
+  PreparedScene p = prepare_scene(scene);
+  char tmpl[] = "/tmp/loader_dem_metrics_XXXXXX";
+  ASSERT_NE(mkdtemp(tmpl), nullptr);
+  const fs::path dir = tmpl;
+  const RunSummary s = run_scene(scene, p, dir.string(), "inline");
+  ASSERT_FALSE(s.failed) << s.error;
+  const nlohmann::json j = nlohmann::json::parse(read_text(dir / "summary.json"));
+  const double payload = 2 * scene.model.material.density * M_PI * r * r * scene.model.bucket.width;
+  EXPECT_NEAR(j.at("payload_kg").get<double>(), payload, 1e-12);
+  EXPECT_NEAR(j.at("fill_ratio").get<double>(), 2 * M_PI * r * r / scene.model.bucket.area(), 1e-12);
+  EXPECT_EQ(j.at("work_J").get<double>(), 0.0);
+  EXPECT_EQ(j.at("spilled_kg").get<double>(), 0.0);
+  EXPECT_EQ(j.at("peak_resistive_force_N").get<double>(), 0.0);  // the tip never moves
+  EXPECT_EQ(j.at("mean_resistive_force_N").get<double>(), 0.0);
+  EXPECT_GT(j.at("max_torque_Nm").get<double>(), 0.0);  // the discs' weight about the tip
+  EXPECT_EQ(j.at("payload_kg").get<double>(), s.metrics.payload);
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+}
+
+}  // namespace
+}  // namespace loader_dem

@@ -1,0 +1,207 @@
+// Candidates files (include/loader_dem/candidates.h), plan_motion (scene.h)
+// and dem_predict, against hostile input: every bad entry is refused naming
+// its index, id and key, and dem_predict then writes nothing.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "loader_dem/candidates.h"
+#include "loader_dem/scene_file.h"
+
+namespace loader_dem {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kPaper = std::string(LOADER_DEM_SOURCE_DIR) + "/config/paper.yaml";
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string paper_text() { return read_scene_file(kPaper); }
+
+// The error text of loading `yaml` as a candidates file ("" when it loads).
+std::string refusal(const std::string& yaml) {
+  try {
+    load_candidates_text(yaml, paper_text());
+  } catch (const CandidatesError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Candidates, EntriesApplyTheirMotionBlockOnTheScene) {
+  const auto c = load_candidates_text(
+      "- id: a\n  motion: {depth: 0.05, lift_angle_deg: 70}\n"
+      "- id: b\n  motion:\n    plan: waypoints\n    waypoints: [[0, 0, 0.01, 0], [1, 0.1, 0.01, 0]]\n",
+      paper_text(), {"motion.lift_speed=0.07"});
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_EQ(c[0].id, "a");
+  EXPECT_EQ(c[0].scene.depth, 0.05);
+  EXPECT_EQ(c[0].scene.lift_angle_deg, 70.0);
+  EXPECT_EQ(c[0].scene.lift_speed, 0.07);  // the scene's (with its override), not given by the entry
+  EXPECT_EQ(c[1].scene.motion, MotionKind::kWaypoints);
+  ASSERT_EQ(c[1].scene.waypoints.size(), 2u);
+  EXPECT_EQ(c[1].scene.waypoints[1].pose.x, 0.1);
+}
+
+TEST(Candidates, BadEntriesAreRefusedByIndexIdAndKey) {
+  struct Case { const char* yaml; std::vector<std::string> want; };
+  const Case cases[] = {
+      {"{a: 1}", {"root must be a list"}},
+      {"[]", {"empty"}},
+      {"- 3", {"candidates[0]", "mapping"}},
+      {"- {id: a, motion: {}}\n- {id: b, motion: {depth: 0.1, depth: 0.2}}", {"candidates[1]", "depth", "duplicate"}},
+      {"- {id: a, motion: {}, colour: red}", {"candidates[0] (id 'a')", "unknown key 'colour'"}},
+      {"- {id: a, motion: {depht: 0.1}}", {"candidates[0] (id 'a')", "unknown key 'motion.depht'"}},
+      {"- {id: ../up, motion: {}}", {"candidates[0]", "key 'id'"}},
+      {"- {id: a, motion: {}}\n- {id: a, motion: {}}", {"candidates[1] (id 'a')", "key 'id'", "another candidate"}},
+      {"- {motion: {}}", {"candidates[0]", "key 'id'"}},
+      {"- {id: a}", {"candidates[0] (id 'a')", "key 'motion'"}},
+      {"- {id: a, motion: {depth: -1}}", {"candidates[0] (id 'a')", "motion.depth"}},
+      {"- {id: a, motion: {lift_angle_deg: .nan}}", {"candidates[0] (id 'a')", "motion.lift_angle_deg"}},
+      {"- {id: a, motion: {plan: dig}}", {"candidates[0] (id 'a')", "motion.plan"}},
+      {"- {id: a, motion: [1, 2]}", {"candidates[0] (id 'a')", "key 'motion'"}},
+      {"- {id: a, motion: {}}\n- [", {"candidates file"}},
+  };
+  for (const Case& c : cases) {
+    const std::string why = refusal(c.yaml);
+    EXPECT_FALSE(why.empty()) << c.yaml;
+    for (const std::string& w : c.want) EXPECT_NE(why.find(w), std::string::npos) << c.yaml << "\n -> " << why;
+  }
+  std::string many;
+  for (std::size_t k = 0; k <= kMaxCandidates; ++k) many += "- {id: c" + std::to_string(k) + ", motion: {}}\n";
+  EXPECT_NE(refusal(many).find("more than"), std::string::npos);
+}
+
+TEST(Candidates, PlanMotionOfTheScenesOwnMotionIsItsTrajectory) {
+  const Scene scene = load_scene_file(kPaper, {"pile.count=40", "pile.settle_time=0.05"});
+  const PreparedScene p = prepare_scene(scene);
+  const Trajectory t = plan_motion(scene, p, scene);
+  ASSERT_EQ(t.points().size(), p.trajectory.points().size());
+  for (std::size_t k = 0; k < t.points().size(); ++k) {
+    EXPECT_NEAR(t.points()[k].t, p.trajectory.points()[k].t, 1e-12);
+    EXPECT_NEAR(t.points()[k].pose.x, p.trajectory.points()[k].pose.x, 1e-12);
+    EXPECT_NEAR(t.points()[k].pose.y, p.trajectory.points()[k].pose.y, 1e-12);
+  }
+  // A deeper candidate on the same pile: the same start and toe, D further.
+  Scene deeper = scene;
+  deeper.depth = 0.09;
+  const Trajectory d = plan_motion(scene, p, deeper);
+  EXPECT_NEAR(d.points()[0].pose.x, p.trajectory.points()[0].pose.x, 1e-12);
+  EXPECT_NEAR(d.points()[2].pose.x, p.plan.toe_x + 0.09, 1e-12);
+  Scene steep = scene;
+  steep.lift_angle_deg = p.plan.alpha * 180 / M_PI - 1;
+  EXPECT_THROW(plan_motion(scene, p, steep), std::invalid_argument);
+}
+
+// ------------------------------------------------------------ dem_predict
+
+struct Result {
+  int status = -1;
+  std::string err;
+};
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+class DemPredict : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    char tmpl[] = "/tmp/loader_dem_predict_XXXXXX";
+    ASSERT_NE(mkdtemp(tmpl), nullptr);
+    dir_ = tmpl;
+  }
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+  fs::path write(const std::string& name, const std::string& text) {
+    std::ofstream(dir_ / name) << text;
+    return dir_ / name;
+  }
+  // A small pile and fast scoops: a run of seconds.
+  Result run(const fs::path& cands, const std::string& extra = "") {
+    const fs::path err = dir_ / "stderr.txt";
+    const std::string cmd = "timeout 120 " + quote(LOADER_DEM_DEM_PREDICT) + " " + quote(kPaper) +
+                            " --candidates " + quote(cands.string()) + " --out " + quote(out().string()) +
+                            " --set pile.count=60 --set pile.settle_time=0.1 --set motion.penetration_speed=0.5"
+                            " --set motion.lift_speed=0.5 " + extra + " > /dev/null 2> " + quote(err.string());
+    const int raw = std::system(cmd.c_str());
+    return Result{WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, read_text(err)};
+  }
+  fs::path out() const { return dir_ / "out"; }
+  bool wrote_anything() const {
+    std::error_code ec;
+    return fs::exists(out()) && !fs::is_empty(out(), ec);
+  }
+  fs::path dir_;
+};
+
+TEST_F(DemPredict, WritesEveryOutputWithTheIssuesColumns) {
+  const fs::path c = write("c.yaml", "- {id: shallow, motion: {depth: 0.03}}\n- {id: deep, motion: {depth: 0.06, lift_angle_deg: 70}}\n");
+  const Result r = run(c, "--threads 2");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string csv = read_text(out() / "candidates.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "id,sim_seconds,wall_seconds,peak_resistive_force_N,mean_resistive_force_N,work_J,payload_kg,"
+            "fill_ratio,spilled_kg,max_torque_Nm,guard_ok");
+  EXPECT_NE(csv.find("\nshallow,"), std::string::npos);
+  EXPECT_NE(csv.find("\ndeep,"), std::string::npos);
+  for (const char* id : {"shallow", "deep"}) {
+    const std::string f = read_text(out() / id / "forces.csv");
+    EXPECT_EQ(f.substr(0, f.find('\n')), "t,x_over_L,bucket_x,bucket_y,bucket_angle,fx,fy,torque,fx_width,fy_width");
+    EXPECT_GT(std::count(f.begin(), f.end(), '\n'), 10);
+  }
+  const nlohmann::json j = nlohmann::json::parse(read_text(out() / "summary.json"));
+  ASSERT_EQ(j.at("candidates").size(), 2u);
+  EXPECT_EQ(j.at("candidates")[1].at("id"), "deep");
+  EXPECT_EQ(j.at("threads").get<int>(), 2);
+  const double total = j.at("sim_seconds_total").get<double>(), wall = j.at("wall_seconds").get<double>();
+  EXPECT_NEAR(total, j.at("candidates")[0].at("sim_seconds").get<double>() + j.at("candidates")[1].at("sim_seconds").get<double>(), 1e-9);
+  EXPECT_NEAR(j.at("candidate_seconds_per_wall_second").get<double>(), total / wall, 1e-6 * total / wall);
+  // The deeper scoop carries more and costs more work.
+  EXPECT_GT(j.at("candidates")[1].at("work_J").get<double>(), j.at("candidates")[0].at("work_J").get<double>());
+  EXPECT_TRUE(fs::exists(out() / "candidates.png"));
+}
+
+TEST_F(DemPredict, BadInputExitsTwoNamingTheCandidateAndWritesNothing) {
+  struct Case { const char* yaml; const char* extra; std::vector<std::string> want; };
+  const Case cases[] = {
+      {"- {id: a, motion: {}}\n- {id: b, motion: {depth: 0.1, depth: 0.2}}\n", "", {"candidates[1]", "depth"}},
+      {"- {id: a, motion: {speed: 1}}\n", "", {"candidates[0] (id 'a')", "motion.speed"}},
+      // A start away from where the settled pile left the bucket: the intake's "jump".
+      {"- {id: a, motion: {}}\n- {id: far, motion: {start_gap: 0.2}}\n", "", {"candidates[1] (id 'far')", "jump"}},
+      {"- {id: a, motion: {}}\n", "--max-total-seconds 0.01", {"max_total_seconds"}},
+      {"- {id: summary.json, motion: {}}\n", "", {"summary.json"}},
+  };
+  for (const Case& c : cases) {
+    const fs::path f = write("c.yaml", c.yaml);
+    const Result r = run(f, c.extra);
+    EXPECT_EQ(r.status, 2) << c.yaml << r.err;
+    for (const std::string& w : c.want) EXPECT_NE(r.err.find(w), std::string::npos) << c.yaml << "\n -> " << r.err;
+    EXPECT_FALSE(wrote_anything()) << c.yaml;
+    std::error_code ec;
+    fs::remove_all(out(), ec);
+  }
+  EXPECT_EQ(run(dir_ / "missing.yaml").status, 2);
+  EXPECT_FALSE(wrote_anything());
+}
+
+}  // namespace
+}  // namespace loader_dem
