@@ -244,8 +244,13 @@ int main(int argc, char** argv) {
     csv << "id,sim_seconds,wall_seconds,peak_resistive_force_N,mean_resistive_force_N,work_J,payload_kg,"
            "fill_ratio,spilled_kg,max_torque_Nm,guard_ok\n";
     nlohmann::ordered_json rows = nlohmann::ordered_json::array();
-    for (const auto& r : batch.candidates) {
+    for (std::size_t k = 0; k < batch.candidates.size(); ++k) {
+      const ld::CandidateResult& r = batch.candidates[k];
       const ld::ScoopMetrics& m = r.metrics;
+      // The motion as commanded (times from the fork), so it can be sent to the live node.
+      nlohmann::ordered_json wps = nlohmann::ordered_json::array();
+      for (const ld::Waypoint& w : batch_in[k].command.waypoints)
+        wps.push_back({number(w.t), number(w.pose.x), number(w.pose.y), number(w.pose.angle)});
       all_ok = all_ok && r.guard_ok && r.error.empty();
       csv << r.id << ',' << r.sim_seconds << ',' << r.wall_seconds << ',' << m.peak_resistive_force << ','
           << m.mean_resistive_force << ',' << m.work << ',' << m.payload << ',' << m.fill_ratio << ','
@@ -268,7 +273,8 @@ int main(int argc, char** argv) {
                       {"max_torque_Nm", number(m.max_torque)},
                       {"guard_ok", r.guard_ok},
                       {"guard_message", r.guard.message},
-                      {"error", r.error}});
+                      {"error", r.error},
+                      {"waypoints_t_x_y_angle", wps}});
     }
     nlohmann::ordered_json o;
     o["scene"] = scene_path;
