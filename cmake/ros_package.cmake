@@ -6,12 +6,14 @@ add_message_files(DIRECTORY msg FILES
   BucketWaypoint.msg
   BucketTrajectory.msg
   ResistiveForce.msg
+  CandidatePrediction.msg
 )
 add_service_files(DIRECTORY srv FILES
   SaveState.srv
   LoadState.srv
   Predict.srv
   GetState.srv
+  PredictBatch.srv
 )
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 

@@ -40,6 +40,12 @@ limits:                     # a bucket_trajectory (or predict request) breaking 
   start_tolerance: 0.001    # a waypoint exactly at the switch time may differ from the current
                             #   pose by this much [m] / [rad] (else it is a jump), default 0.001
   max_predict_time: 30      # longest ~predict run [s] of sim time, default 30
+  max_batch_candidates: 64  # most candidates in one ~predict_batch request [-], default 64, within [1, 100000];
+                            #   more is refused whole, before anything is copied or run
+  max_batch_seconds: 120    # ~predict_batch: simulated seconds summed over a request's candidates (each from
+                            #   the live sim time to its last waypoint plus extra_time) [s], default 120; a request
+                            #   over it is refused whole, before anything runs, with both numbers. Each
+                            #   candidate alone is also held to max_predict_time (rejected by its index)
   max_horizon: 3600         # a command's header.stamp may lie at most this far before or after the
                             #   simulation's current time, and its last waypoint at most this far after;
                             #   beyond, it is rejected (a wrong clock or a corrupted stamp) [s], default 3600
@@ -52,6 +58,8 @@ workspace:                  # every waypoint's tip pose must lie inside, pile fr
   pitch_min: -1.6           # [rad], default -1.6
   pitch_max: 1.6            # [rad], default 1.6
 
+predict_threads: 2          # ~predict_batch worker threads, each running whole candidates [-], default 2,
+                            #   within [1, 256]; they share the CPU with the live simulation's thread
 max_lag: 0.1                # behind ROS time by more than this = "cannot keep up": diagnostics WARN
                             #   and a throttled warning [s], default 0.1
 max_clock_jump: 10          # ROS time moving forward by more than this between two readings of the

@@ -270,7 +270,11 @@ geometry_msgs::WrenchStamped wrench_in_bucket(const Sample& s, double k,
   return out;
 }
 
-void append_profile(const Sample& s, double k, loader_dem::Predict::Response* r) {
+namespace {
+
+// Predict's response and a batch candidate carry the same profile arrays.
+template <class Profile>
+void append_to(const Sample& s, double k, Profile* r) {
   r->time.push_back(s.time);
   r->x_over_l.push_back(s.x_over_l);
   r->force_x.push_back(s.fx * k);
@@ -278,6 +282,53 @@ void append_profile(const Sample& s, double k, loader_dem::Predict::Response* r)
   r->torque_y.push_back(torque_y_from_dem(s.torque) * k);
   r->filtered_force_x.push_back(s.ffx * k);
   r->filtered_force_z.push_back(s.ffy * k);
+}
+
+}  // namespace
+
+void append_profile(const Sample& s, double k, loader_dem::Predict::Response* r) { append_to(s, k, r); }
+void append_profile(const Sample& s, double k, loader_dem::CandidatePrediction* r) { append_to(s, k, r); }
+
+loader_dem::CandidatePrediction rejected_candidate(const std::string& id, const std::string& why) {
+  loader_dem::CandidatePrediction m;
+  m.id = id;
+  m.accepted = false;
+  m.error = why;
+  m.guard_ok = false;
+  return m;
+}
+
+loader_dem::CandidatePrediction candidate_msg(const CandidateResult& r, double k) {
+  loader_dem::CandidatePrediction m;
+  m.id = r.id;
+  m.accepted = true;
+  m.guard_ok = r.guard_ok;
+  if (!r.guard_ok)
+    m.error = "stopped by the guard: " + (r.guard.message.empty() ? std::string("no message") : r.guard.message);
+  for (const Sample& s : r.samples) {
+    if (s.finite()) append_to(s, k, &m);
+  }
+  const ScoopMetrics& x = r.metrics;
+  std::string bad;
+  auto metric = [&bad](double v, const char* name) {
+    if (std::isfinite(v)) return v;
+    bad += bad.empty() ? name : std::string(", ") + name;
+    return 0.0;
+  };
+  m.peak_resistive_force = metric(x.peak_resistive_force, "peak_resistive_force");
+  m.mean_resistive_force = metric(x.mean_resistive_force, "mean_resistive_force");
+  m.max_torque = metric(x.max_torque, "max_torque");
+  m.work = metric(x.work, "work");
+  m.payload = metric(x.payload, "payload");
+  m.fill_ratio = metric(x.fill_ratio, "fill_ratio");
+  m.spilled_mass = metric(x.spilled_mass, "spilled_mass");
+  m.predicted_seconds = metric(r.sim_seconds, "predicted_seconds");
+  m.wall_seconds = metric(r.wall_seconds, "wall_seconds");
+  if (!bad.empty()) {
+    m.guard_ok = false;
+    m.error += (m.error.empty() ? "" : "; ") + std::string("non-finite ") + bad + " (sent as 0)";
+  }
+  return m;
 }
 
 }  // namespace conv

@@ -23,12 +23,14 @@
 #include <ros/time.h>
 
 #include "loader_dem/BucketTrajectory.h"
+#include "loader_dem/CandidatePrediction.h"
 #include "loader_dem/Predict.h"
 #include "loader_dem/ResistiveForce.h"
 #include "loader_dem/model.h"
 #include "loader_dem/state.h"
 #include "loader_dem/trajectory.h"
 #include "loader_dem/command.h"
+#include "loader_dem/predict.h"
 #include "loader_dem/sampler.h"
 
 namespace loader_dem {
@@ -141,6 +143,16 @@ SampleMessages sample_messages(const Sample& s, const ros::Time& stamp, const Fo
 
 // Appends one sample to a predict profile (width-scaled, pile axes).
 void append_profile(const Sample& s, double width_scale, loader_dem::Predict::Response* res);
+void append_profile(const Sample& s, double width_scale, loader_dem::CandidatePrediction* res);
+
+// One candidate of ~predict_batch that ran (r.error empty): the profile of
+// its samples as ~predict gives it (width_scale = W / t), the core's
+// metrics (already width-scaled), and in error the guard's message when it
+// stopped the run. A non-finite metric is never sent: it becomes 0 and the
+// candidate is marked guard_ok false with the reason in error.
+loader_dem::CandidatePrediction candidate_msg(const CandidateResult& r, double width_scale);
+// A candidate rejected before it ran.
+loader_dem::CandidatePrediction rejected_candidate(const std::string& id, const std::string& why);
 
 }  // namespace conv
 }  // namespace loader_dem

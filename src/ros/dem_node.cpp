@@ -14,6 +14,8 @@
 
 #include "conversions.h"
 #include "loader_dem/checkpoint.h"
+#include "loader_dem/metrics.h"
+#include "loader_dem/predict.h"
 #include "loader_dem/safe_file.h"
 #include "markers.h"
 #include "names.h"
@@ -51,7 +53,8 @@ diagnostic_msgs::KeyValue kv(const std::string& k, T v) {
 }
 
 const char* const kBusy =
-    "busy: another reset, save_state, load_state or predict call is running; try again when it is done";
+    "busy: another reset, save_state, load_state, predict or predict_batch call is running; try again when it "
+    "is done";
 
 }  // namespace
 
@@ -83,6 +86,7 @@ DemNode::DemNode(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
   load_srv_ = pnh_.advertiseService(n::kLoadStateService, &DemNode::on_load, this);
   predict_srv_ = pnh_.advertiseService(n::kPredictService, &DemNode::on_predict, this);
   state_srv_ = pnh_.advertiseService(n::kGetStateService, &DemNode::on_get_state, this);
+  predict_batch_srv_ = pnh_.advertiseService(n::kPredictBatchService, &DemNode::on_predict_batch, this);
 
   if (params_.pose_source == PoseSource::kTf) {
     tf_follower_ = TfFollower(params_.pile_frame, params_.bucket_frame, params_.tf_rate,
@@ -425,6 +429,10 @@ bool DemNode::on_predict(loader_dem::Predict::Request& req, loader_dem::Predict:
   return slow_service("predict", res, [&] { predict_body(req, res); });
 }
 
+bool DemNode::on_predict_batch(loader_dem::PredictBatch::Request& req, loader_dem::PredictBatch::Response& res) {
+  return slow_service("predict_batch", res, [&] { predict_batch_body(req, res); });
+}
+
 bool DemNode::on_get_state(loader_dem::GetState::Request&, loader_dem::GetState::Response& res) {
   // No success field: a failure fails the call (the client sees it), counted.
   return guarded("get_state", [&] { get_state_body(res); }).empty();
@@ -631,6 +639,143 @@ void DemNode::predict_body(loader_dem::Predict::Request& req, loader_dem::Predic
   ROS_INFO("loader_dem: %s", res.message.c_str());
 }
 
+void DemNode::predict_batch_body(loader_dem::PredictBatch::Request& req, loader_dem::PredictBatch::Response& res) {
+  res.success = false;
+  const std::size_t k = req.trajectories.size();
+  // What can be refused from the request's shape alone, before the session
+  // or any waypoint is copied.
+  if (k == 0) {
+    res.message = "refused: no trajectories";
+    return;
+  }
+  if (k > std::size_t(params_.max_batch_candidates)) {
+    res.message = "refused: " + std::to_string(k) + " candidates, more than limits/max_batch_candidates (" +
+                  std::to_string(params_.max_batch_candidates) + ")";
+    return;
+  }
+  if (!req.ids.empty() && req.ids.size() != k) {
+    res.message = "refused: " + std::to_string(req.ids.size()) + " ids for " + std::to_string(k) +
+                  " trajectories (give one per trajectory, or none)";
+    return;
+  }
+  if (!std::isfinite(req.extra_time) || req.extra_time < 0 || !std::isfinite(req.sample_rate) ||
+      req.sample_rate < 0) {
+    res.message = "refused: extra_time and sample_rate must be finite and >= 0";
+    return;
+  }
+  std::vector<std::string> ids(k);
+  for (std::size_t i = 0; i < k; ++i) {
+    ids[i] = req.ids.empty() ? std::to_string(i) : conv::printable(req.ids[i], 100);
+    for (std::size_t j = 0; j < i; ++j) {
+      if (ids[j] == ids[i]) {
+        res.message = "refused: ids " + std::to_string(j) + " and " + std::to_string(i) + " are both '" + ids[i] + "'";
+        return;
+      }
+    }
+  }
+  Session start;
+  conv::Epoch epoch;
+  {
+    const auto lock = callback_lock();
+    if (!epoch_set_) {
+      res.message = "the simulation clock has not started";
+      return;
+    }
+    start = session_;  // the fork every candidate starts from; the live session is never stepped here
+    epoch = epoch_;
+  }
+  if (start.diverged()) {
+    res.message = "the live simulation was stopped by the guard; call ~reset or ~load_state";
+    return;
+  }
+  PredictOptions options;
+  try {
+    options.sample_period =
+        sample_period(req.sample_rate > 0 ? req.sample_rate : params_.force_rate, start.model().dt, "sample_rate");
+  } catch (const std::exception& e) {
+    res.message = std::string("refused: ") + e.what();
+    return;
+  }
+  options.extra_time = req.extra_time;
+  options.threads = params_.predict_threads;
+  options.limits = params_.limits;
+  options.max_total_seconds = params_.max_batch_seconds;
+
+  // Each candidate through the bucket_trajectory intake; the rejected ones
+  // keep their index and reason, the others run.
+  std::vector<Candidate> run;
+  std::vector<std::size_t> index_of;  // run[j] is request index index_of[j]
+  std::vector<std::string> rejected(k);
+  double total = 0;
+  for (std::size_t i = 0; i < k; ++i) {
+    Candidate c;
+    c.id = ids[i];
+    double plan_end = 0;
+    std::string why =
+        check_candidate(req.trajectories[i], epoch, params_.pile_frame, params_.limits, start, &c.command, &plan_end);
+    const double seconds = plan_end + req.extra_time - start.time();
+    if (why.empty() && !(seconds <= params_.max_predict_time))
+      why = "prediction of " + conv::num(seconds) + " s is longer than limits/max_predict_time (" +
+            conv::num(params_.max_predict_time) + " s)";
+    if (!why.empty()) {
+      rejected[i] = "candidate " + std::to_string(i) + " ('" + ids[i] + "') rejected: " + why;
+      continue;
+    }
+    total += std::max(0.0, seconds);
+    run.push_back(std::move(c));
+    index_of.push_back(i);
+  }
+  if (total > params_.max_batch_seconds) {
+    res.message = "refused: the candidates would simulate " + conv::num(total) +
+                  " s together, more than limits/max_batch_seconds (" + conv::num(params_.max_batch_seconds) +
+                  " s); send fewer or shorter ones";
+    return;
+  }
+  res.start_time = start.time();
+  res.start_hash = start.state().hash();
+  BatchResult batch;
+  if (!run.empty()) batch = predict_batch(start, run, options);
+  if (!batch.error.empty()) {
+    res.message = "refused: " + batch.error;
+    return;
+  }
+  res.candidates.resize(k);
+  for (std::size_t i = 0; i < k; ++i) {
+    if (!rejected[i].empty()) res.candidates[i] = conv::rejected_candidate(ids[i], rejected[i]);
+  }
+  const double scale = start.width_scale();
+  std::size_t ran = 0;
+  for (std::size_t j = 0; j < batch.candidates.size() && j < index_of.size(); ++j) {
+    const CandidateResult& r = batch.candidates[j];
+    const std::size_t i = index_of[j];
+    if (!r.error.empty()) {
+      // The core refused it (its own validation, nothing ran): rejected by index.
+      res.candidates[i] = conv::rejected_candidate(ids[i], "candidate " + std::to_string(i) + " ('" + ids[i] +
+                                                               "') rejected: " + r.error);
+      continue;
+    }
+    res.candidates[i] = conv::candidate_msg(r, scale);
+    ++ran;
+  }
+  auto finite_or_zero = [](double v) { return std::isfinite(v) ? v : 0.0; };
+  res.predicted_seconds = finite_or_zero(batch.sim_seconds_total);
+  res.wall_seconds = finite_or_zero(batch.wall_seconds);
+  res.candidate_seconds_per_wall_second = finite_or_zero(batch.candidate_seconds_per_wall_second);
+  res.threads = uint32_t(std::max(0, batch.threads));
+  res.success = true;
+  std::ostringstream o;
+  o << "predicted " << ran << " of " << k << " candidates (" << res.predicted_seconds << " s) in "
+    << res.wall_seconds << " s wall on " << res.threads << " threads (" << res.candidate_seconds_per_wall_second
+    << " candidate seconds per wall second)";
+  if (ran < k) o << "; " << (k - ran) << " rejected";
+  res.message = o.str();
+  {
+    const auto lock = callback_lock();
+    last_batch_throughput_ = res.candidate_seconds_per_wall_second;
+  }
+  ROS_INFO("loader_dem: predict_batch: %s", res.message.c_str());
+}
+
 void DemNode::get_state_body(loader_dem::GetState::Response& res) {
   const auto lock = callback_lock();
   const State& st = session_.state();
@@ -649,6 +794,14 @@ void DemNode::get_state_body(loader_dem::GetState::Response& res) {
   res.diverged = session_.diverged();
   res.time_jumps_backward = time_jumps_backward_;
   res.time_jumps_forward = time_jumps_forward_;
+  const ScoopMetrics m = session_.metrics();
+  // The service never carries NaN; the metrics of a finite run are finite.
+  auto finite_or_zero = [](double v) { return std::isfinite(v) ? v : 0.0; };
+  res.work = finite_or_zero(m.work);
+  res.payload = finite_or_zero(m.payload);
+  res.fill_ratio = finite_or_zero(m.fill_ratio);
+  res.spilled_mass = finite_or_zero(m.spilled_mass);
+  res.peak_resistive_force = finite_or_zero(m.peak_resistive_force);
 }
 
 void DemNode::markers_body() {
@@ -712,6 +865,7 @@ void DemNode::diagnostics_body() {
     st.values.push_back(kv("time_jumps_forward", time_jumps_forward_));
     st.values.push_back(kv("last_time_jump_s", last_time_jump_));
     st.values.push_back(kv("predict_lookahead_ratio", last_lookahead_));
+    st.values.push_back(kv("predict_batch_candidate_seconds_per_wall_second", last_batch_throughput_));
     st.values.push_back(kv("tf_future_stamps", tf_future_.load()));
     st.values.push_back(kv("tf_last_future_ahead_s", tf_future_ahead_.load()));
     st.values.push_back(kv("plan_end_time_s", session_.plan().end_time()));

@@ -5,7 +5,8 @@
 // or /clock) and publishes each force sample. Subscriber, service and timer
 // callbacks run on an AsyncSpinner. One mutex guards the live session; the
 // simulation thread releases it after every batch (param step_budget), and
-// predict and save_state only copy the session under it, then work unlocked.
+// predict, predict_batch and save_state only copy the session under it,
+// then work unlocked.
 //
 // Time. Sim time 0 corresponds to the ROS time `epoch_` (taken when the pile
 // was built, loaded or reset), kept in signed nanoseconds (conv::Epoch) so a
@@ -20,7 +21,7 @@
 // Hostile input. Every callback runs inside a catch-all that answers or
 // rejects with the reason and counts it (callback_errors), so no exception
 // reaches roscpp. The slow services (reset, save_state, load_state,
-// predict) take `busy_` with a try-lock and answer "busy" while another
+// predict, predict_batch) take `busy_` with a try-lock and answer "busy" while another
 // one runs, so they hold at most one spinner thread between them.
 #pragma once
 
@@ -43,6 +44,7 @@
 #include "loader_dem/GetState.h"
 #include "loader_dem/LoadState.h"
 #include "loader_dem/Predict.h"
+#include "loader_dem/PredictBatch.h"
 #include "loader_dem/SaveState.h"
 #include "conversions.h"
 #include "params.h"
@@ -95,6 +97,7 @@ class DemNode {
   bool on_save(loader_dem::SaveState::Request&, loader_dem::SaveState::Response&);
   bool on_load(loader_dem::LoadState::Request&, loader_dem::LoadState::Response&);
   bool on_predict(loader_dem::Predict::Request&, loader_dem::Predict::Response&);
+  bool on_predict_batch(loader_dem::PredictBatch::Request&, loader_dem::PredictBatch::Response&);
   bool on_get_state(loader_dem::GetState::Request&, loader_dem::GetState::Response&);
   void on_markers(const ros::WallTimerEvent&);
   void on_diagnostics(const ros::WallTimerEvent&);
@@ -104,6 +107,7 @@ class DemNode {
   void save_body(loader_dem::SaveState::Request&, loader_dem::SaveState::Response&);
   void load_body(loader_dem::LoadState::Request&, loader_dem::LoadState::Response&);
   void predict_body(loader_dem::Predict::Request&, loader_dem::Predict::Response&);
+  void predict_batch_body(loader_dem::PredictBatch::Request&, loader_dem::PredictBatch::Response&);
   void get_state_body(loader_dem::GetState::Response&);
   void markers_body();
   void diagnostics_body();
@@ -113,7 +117,8 @@ class DemNode {
 
   ros::Publisher force_pub_, wrench_pub_, marker_pub_, diag_pub_, scene_plan_pub_;
   ros::Subscriber trajectory_sub_;
-  ros::ServiceServer reset_srv_, save_srv_, load_srv_, predict_srv_, state_srv_;
+  ros::ServiceServer reset_srv_, save_srv_, load_srv_, predict_srv_, state_srv_,
+      predict_batch_srv_;
   ros::WallTimer marker_timer_, diag_timer_;
   tf2_ros::Buffer tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
@@ -138,6 +143,7 @@ class DemNode {
   int64_t recoveries_seen_ = 0;  // guard recoveries already reported
   std::string last_rejection_;
   double last_lookahead_ = 0;   // predict: sim seconds per wall second [-]
+  double last_batch_throughput_ = 0;  // predict_batch: candidate seconds per wall second [-]
   double filtered_fx_ = 0, filtered_fz_ = 0;  // last sample, width-scaled [N]
   TfFollower tf_follower_;  // pose_source tf
 

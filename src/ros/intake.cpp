@@ -38,4 +38,16 @@ std::string take_command(const loader_dem::BucketTrajectory& msg, const ros::Tim
   return take(msg, epoch, pile_frame, limits, session);
 }
 
+std::string check_candidate(const loader_dem::BucketTrajectory& msg, const conv::Epoch& epoch,
+                            const std::string& pile_frame, const CommandLimits& limits, const Session& session,
+                            BucketCommand* cmd, double* plan_end) {
+  std::string why = check_size(msg.waypoints.size(), limits);
+  if (!why.empty()) return why;
+  if (!conv::command_from_msg(msg, epoch, pile_frame, cmd, &why)) return why;
+  Trajectory merged;
+  why = merge_command(session.plan(), session.time(), *cmd, limits, &merged);
+  if (why.empty()) *plan_end = merged.end_time();
+  return why;
+}
+
 }  // namespace loader_dem

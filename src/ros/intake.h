@@ -35,4 +35,13 @@ std::string take_command(const loader_dem::BucketTrajectory& msg, const conv::Ep
 std::string take_command(const loader_dem::BucketTrajectory& msg, const ros::Time& epoch,
                          const std::string& pile_frame, const CommandLimits& limits, Session* session);
 
+// The same intake for a candidate that runs on a copy (~predict_batch):
+// the length first (before any waypoint is converted), then the conversion
+// and the merge into `session`'s plan, checked without changing it. Empty
+// when acceptable, and *cmd is the command and *plan_end the sim time [s]
+// its merged plan ends; else the reason.
+std::string check_candidate(const loader_dem::BucketTrajectory& msg, const conv::Epoch& epoch,
+                            const std::string& pile_frame, const CommandLimits& limits, const Session& session,
+                            BucketCommand* cmd, double* plan_end);
+
 }  // namespace loader_dem

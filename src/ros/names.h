@@ -20,6 +20,7 @@ constexpr const char* kSaveStateService = "save_state";   // SaveState
 constexpr const char* kLoadStateService = "load_state";   // LoadState
 constexpr const char* kPredictService = "predict";        // Predict
 constexpr const char* kGetStateService = "get_state";     // GetState
+constexpr const char* kPredictBatchService = "predict_batch";  // PredictBatch
 
 // Default frames
 constexpr const char* kDefaultPileFrame = "pile";
@@ -42,6 +43,9 @@ constexpr const char* kParamMaxSpeed = "limits/max_speed";             // [m/s]
 constexpr const char* kParamMaxAngularRate = "limits/max_angular_rate";  // [rad/s]
 constexpr const char* kParamMaxWaypoints = "limits/max_waypoints";     // [-]
 constexpr const char* kParamMaxPredict = "limits/max_predict_time";    // [s]
+constexpr const char* kParamMaxBatchSeconds = "limits/max_batch_seconds";      // [s] sim time, whole batch
+constexpr const char* kParamMaxBatchCandidates = "limits/max_batch_candidates";  // [-]
+constexpr const char* kParamPredictThreads = "predict_threads";  // [-] ~predict_batch workers
 constexpr const char* kParamStartTolerance = "limits/start_tolerance";  // [m]
 constexpr const char* kParamMaxHorizon = "limits/max_horizon";        // [s]
 constexpr const char* kParamWorkspaceXMin = "workspace/x_min";   // [m]

@@ -181,7 +181,8 @@ std::vector<std::string> unknown_params(const ros::NodeHandle& nh) {
       n::kParamWorkspaceXMin, n::kParamWorkspaceXMax, n::kParamWorkspaceZMin, n::kParamWorkspaceZMax,
       n::kParamWorkspacePitchMin, n::kParamWorkspacePitchMax, n::kParamMaxLag, n::kParamMaxClockJump,
       n::kParamStepBudget, n::kParamWarnPeriod, n::kParamMarkerSpeedMax, n::kParamMarkerForceScale,
-      n::kParamStateDir, n::kParamMaxStateBytes};
+      n::kParamStateDir, n::kParamMaxStateBytes, n::kParamMaxBatchSeconds, n::kParamMaxBatchCandidates,
+      n::kParamPredictThreads};
   std::vector<std::string> all, out;
   if (!ros::param::getParamNames(all)) return out;
   const std::string prefix = nh.getNamespace() + "/";
@@ -241,6 +242,13 @@ NodeParams read_params(const ros::NodeHandle& nh, ParamScope scope) {
   if (!(pitch_min < pitch_max))
     throw ParamError(n::kParamWorkspacePitchMax, "must exceed workspace/pitch_min");
   p.max_predict_time = positive(nh, n::kParamMaxPredict, p.max_predict_time);
+  p.max_batch_seconds = positive(nh, n::kParamMaxBatchSeconds, p.max_batch_seconds);
+  p.max_batch_candidates = integer(nh, n::kParamMaxBatchCandidates, p.max_batch_candidates);
+  if (p.max_batch_candidates < 1 || p.max_batch_candidates > 100000)
+    throw ParamError(n::kParamMaxBatchCandidates, "must lie in [1, 100000]");
+  p.predict_threads = integer(nh, n::kParamPredictThreads, p.predict_threads);
+  if (p.predict_threads < 1 || p.predict_threads > 256)
+    throw ParamError(n::kParamPredictThreads, "must lie in [1, 256]");
   p.max_lag = positive(nh, n::kParamMaxLag, p.max_lag);
   p.max_clock_jump = positive(nh, n::kParamMaxClockJump, p.max_clock_jump);
   p.step_budget = bounded(nh, n::kParamStepBudget, p.step_budget, 1e-4, 1.0);

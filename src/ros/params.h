@@ -30,6 +30,9 @@ struct NodeParams {
   double filter_cutoff = 10.0;     // low-pass cutoff for the filtered force [Hz]
   CommandLimits limits;            // in DEM terms (converted from the ROS workspace)
   double max_predict_time = 30.0;  // longest prediction [s] sim time
+  double max_batch_seconds = 120.0;  // ~predict_batch: simulated seconds over all candidates [s]
+  int max_batch_candidates = 64;     // ~predict_batch: most candidates in one request [-]
+  int predict_threads = 2;           // ~predict_batch: worker threads [-]
   double max_lag = 0.1;            // lag past which the node reports it cannot keep up [s]
   double max_clock_jump = 10.0;    // ROS time moving forward by more than this at once is a jump [s]
   double step_budget = 0.01;       // wall time per stepping batch before services get a turn [s]
