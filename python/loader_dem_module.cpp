@@ -1,0 +1,364 @@
+// The Python module `loader_dem` (pybind11): scenes, sessions, runs and
+// batch prediction over the installable library, numpy arrays out.
+// Coordinates and units are the core's: the DEM plane (x forward, y up),
+// counter-clockwise angles, SI. Every error the core reports becomes a
+// Python exception carrying its message (pybind11 maps std::invalid_argument
+// to ValueError, other std::exception to RuntimeError); nothing here ends
+// the interpreter. The stepping runs with the GIL released.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include "loader_dem/metrics.h"
+#include "loader_dem/predict.h"
+#include "loader_dem/run_output.h"
+#include "loader_dem/safe_file.h"
+#include "loader_dem/scene.h"
+#include "loader_dem/scene_file.h"
+#include "loader_dem/session.h"
+
+namespace py = pybind11;
+namespace fs = std::filesystem;
+
+namespace loader_dem {
+namespace {
+
+// The columns of dem_run's forces.csv (run_output.cpp writes the header).
+const char* const kForceColumns[] = {"t",  "x_over_L", "bucket_x", "bucket_y", "bucket_angle",
+                                     "fx", "fy",       "torque",   "fx_width", "fy_width"};
+
+struct PyScene {
+  Scene scene;
+  std::string path;
+  std::vector<std::string> overrides;
+};
+
+PyScene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
+  return PyScene{load_scene_file(path, overrides), path, overrides};
+}
+
+py::array_t<double> array(const std::vector<double>& v) {
+  py::array_t<double> a(py::ssize_t(v.size()));
+  std::copy(v.begin(), v.end(), a.mutable_data());
+  return a;
+}
+
+// Samples as numpy columns: forces.csv's names (slice forces and the
+// width-scaled fx, fy) plus the width-scaled torque and filtered force.
+py::dict sample_columns(const std::vector<Sample>& samples, double k) {
+  std::vector<double> t, xl, bx, by, ba, fx, fy, tq, fxw, fyw, tqw, ffxw, ffyw;
+  for (const Sample& s : samples) {
+    t.push_back(s.time);
+    xl.push_back(s.x_over_l);
+    bx.push_back(s.pose.x);
+    by.push_back(s.pose.y);
+    ba.push_back(s.pose.angle);
+    fx.push_back(s.fx);
+    fy.push_back(s.fy);
+    tq.push_back(s.torque);
+    fxw.push_back(s.fx * k);
+    fyw.push_back(s.fy * k);
+    tqw.push_back(s.torque * k);
+    ffxw.push_back(s.ffx * k);
+    ffyw.push_back(s.ffy * k);
+  }
+  py::dict d;
+  d["t"] = array(t);
+  d["x_over_L"] = array(xl);
+  d["bucket_x"] = array(bx);
+  d["bucket_y"] = array(by);
+  d["bucket_angle"] = array(ba);
+  d["fx"] = array(fx);
+  d["fy"] = array(fy);
+  d["torque"] = array(tq);
+  d["fx_width"] = array(fxw);
+  d["fy_width"] = array(fyw);
+  d["torque_width"] = array(tqw);
+  d["filtered_fx_width"] = array(ffxw);
+  d["filtered_fy_width"] = array(ffyw);
+  return d;
+}
+
+py::dict metrics_dict(const ScoopMetrics& m) {
+  py::dict d;
+  d["peak_resistive_force"] = m.peak_resistive_force;
+  d["mean_resistive_force"] = m.mean_resistive_force;
+  d["max_torque"] = m.max_torque;
+  d["work"] = m.work;
+  d["payload"] = m.payload;
+  d["fill_ratio"] = m.fill_ratio;
+  d["spilled_mass"] = m.spilled_mass;
+  d["samples"] = m.samples;
+  return d;
+}
+
+// A motion from Python: an (N, 4) array-like of t [s] (from the fork), x,
+// y [m], angle [rad]. `what` names it in errors.
+BucketCommand command_from(const py::handle& obj, const std::string& what) {
+  py::array_t<double, py::array::c_style | py::array::forcecast> a;
+  try {
+    a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+  } catch (const py::error_already_set&) {
+    a = {};
+  }
+  if (!a || a.ndim() != 2 || a.shape(1) != 4)
+    throw std::invalid_argument(what + ": waypoints must be an (N, 4) array of t, x, y, angle");
+  BucketCommand cmd;
+  cmd.start_now = true;
+  const double* p = a.data();
+  for (py::ssize_t i = 0; i < a.shape(0); ++i)
+    cmd.waypoints.push_back({p[4 * i], BucketPose{p[4 * i + 1], p[4 * i + 2], p[4 * i + 3]}});
+  return cmd;
+}
+
+// A candidate: an (N, 4) array, or a dict {"waypoints": array, "id": str}.
+Candidate candidate_from(const py::handle& obj, std::size_t index) {
+  Candidate c;
+  c.id = std::to_string(index);
+  const std::string what = "candidate " + std::to_string(index);
+  if (py::isinstance<py::dict>(obj)) {
+    const py::dict d = py::reinterpret_borrow<py::dict>(obj);
+    for (const auto& item : d) {
+      const std::string key = py::str(item.first);
+      if (key != "id" && key != "waypoints")
+        throw std::invalid_argument(what + ": unknown key '" + key + "' (known: id, waypoints)");
+    }
+    if (!d.contains("waypoints")) throw std::invalid_argument(what + ": no 'waypoints'");
+    if (d.contains("id")) c.id = py::str(d["id"]);
+    c.command = command_from(d["waypoints"], what + " ('" + c.id + "')");
+  } else {
+    c.command = command_from(obj, what);
+  }
+  return c;
+}
+
+// The scene's settled pile as a Session sampling at `sample_rate` [Hz]
+// (0 = the scene's force_rate), with the low-pass cutoff [Hz].
+Session prepare(const PyScene& s, double sample_rate, double filter_cutoff) {
+  const double rate = sample_rate > 0 ? sample_rate : s.scene.force_rate;
+  if (!std::isfinite(rate) || !(rate > 0)) throw std::invalid_argument("sample_rate must be a positive rate");
+  if (!std::isfinite(filter_cutoff)) throw std::invalid_argument("filter_cutoff must be finite");
+  PreparedScene p;
+  {
+    py::gil_scoped_release release;
+    p = prepare_scene(s.scene);
+  }
+  SessionConfig cfg;
+  cfg.sample_period = 1.0 / rate;
+  cfg.filter_cutoff = filter_cutoff;
+  return Session(p, cfg, s.scene.guard);
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  std::ostringstream o;
+  o << in.rdbuf();
+  return o.str();
+}
+
+// forces.csv -> one array per column (dem_run's numbers as printed).
+py::dict read_forces(const std::string& path) {
+  std::istringstream in(read_file(path));
+  std::string line;
+  std::getline(in, line);  // the header
+  constexpr std::size_t kCols = sizeof kForceColumns / sizeof kForceColumns[0];
+  std::vector<std::vector<double>> cols(kCols);
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    const char* p = line.c_str();
+    for (std::size_t c = 0; c < kCols; ++c) {
+      char* end = nullptr;
+      errno = 0;
+      cols[c].push_back(std::strtod(p, &end));
+      if (end == p) throw std::runtime_error("forces.csv: unreadable row '" + line + "'");
+      p = *end == ',' ? end + 1 : end;
+    }
+  }
+  py::dict d;
+  for (std::size_t c = 0; c < kCols; ++c) d[kForceColumns[c]] = array(cols[c]);
+  return d;
+}
+
+// A private folder for a run's files when the caller gives none.
+struct TempDir {
+  std::string path;
+  TempDir() {
+    std::string tmpl = (fs::temp_directory_path() / "loader_dem_run.XXXXXX").string();
+    if (!::mkdtemp(tmpl.data())) throw std::runtime_error("cannot create a temporary folder");
+    path = tmpl;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
+
+// dem_run's run: run_scene (the same code), its forces.csv as arrays and
+// its summary.json as a dict.
+py::dict run(const PyScene& s, const std::string& out) {
+  std::unique_ptr<TempDir> temp;
+  std::string dir = out;
+  if (dir.empty()) {
+    temp = std::make_unique<TempDir>();
+    dir = temp->path;
+  }
+  prepare_output_dir(dir);
+  RunInfo info;
+  info.scene_path = s.path;
+  info.scene_hash = fnv1a64_text(read_scene_file(s.path));
+  info.command = {"loader_dem.run", s.path};
+  info.overrides = s.overrides;
+  RunSummary sum;
+  {
+    py::gil_scoped_release release;
+    PreparedScene p = prepare_scene(s.scene);
+    sum = run_scene(s.scene, p, dir, info);
+  }
+  py::dict d = read_forces((fs::path(dir) / "forces.csv").string());
+  d["summary"] = py::module_::import("json").attr("loads")(read_file((fs::path(dir) / "summary.json").string()));
+  d["failed"] = sum.failed;
+  d["error"] = sum.error;
+  return d;
+}
+
+py::dict predict_batch_py(const Session& start, const py::sequence& candidates, int threads, double extra_time,
+                          double sample_rate) {
+  std::vector<Candidate> list;
+  for (std::size_t i = 0; i < std::size_t(py::len(candidates)); ++i)
+    list.push_back(candidate_from(candidates[i], i));
+  PredictOptions o;
+  o.threads = threads;
+  o.extra_time = extra_time;
+  if (sample_rate != 0) {
+    if (!std::isfinite(sample_rate) || sample_rate < 0)
+      throw std::invalid_argument("sample_rate must be finite and >= 0 (0 = the session's)");
+    o.sample_period = 1.0 / sample_rate;
+  }
+  BatchResult b;
+  {
+    py::gil_scoped_release release;
+    b = predict_batch(start, list, o);
+  }
+  if (!b.error.empty()) throw std::invalid_argument(b.error);
+  const double k = start.width_scale();
+  py::list out;
+  for (const CandidateResult& r : b.candidates) {
+    py::dict c = sample_columns(r.samples, k);
+    c["id"] = r.id;
+    c["error"] = r.error;
+    c["guard_ok"] = r.guard_ok;
+    c["guard_message"] = r.guard.message;
+    c["metrics"] = metrics_dict(r.metrics);
+    c["start_time"] = r.start_time;
+    c["sim_seconds"] = r.sim_seconds;
+    c["wall_seconds"] = r.wall_seconds;
+    c["final_hash"] = r.final_hash;
+    out.append(c);
+  }
+  py::dict d;
+  d["candidates"] = out;
+  d["threads"] = b.threads;
+  d["sim_seconds_total"] = b.sim_seconds_total;
+  d["wall_seconds"] = b.wall_seconds;
+  d["candidate_seconds_per_wall_second"] = b.candidate_seconds_per_wall_second;
+  return d;
+}
+
+py::array_t<double> plan_array(const Trajectory& plan) {
+  const auto& pts = plan.points();
+  py::array_t<double> a({py::ssize_t(pts.size()), py::ssize_t(4)});
+  double* p = a.mutable_data();
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    p[4 * i] = pts[i].t;
+    p[4 * i + 1] = pts[i].pose.x;
+    p[4 * i + 2] = pts[i].pose.y;
+    p[4 * i + 3] = pts[i].pose.angle;
+  }
+  return a;
+}
+
+}  // namespace
+}  // namespace loader_dem
+
+PYBIND11_MODULE(loader_dem, m) {
+  using namespace loader_dem;
+  m.doc() =
+      "loader_dem: a 2D DEM of a rock pile and the forces on a wheel-loader bucket. DEM plane: x forward, "
+      "y up, counter-clockwise angles, SI units. See README.md.";
+
+  py::class_<PyScene>(m, "Scene", "A scene file loaded and validated (config/paper.yaml is the schema).")
+      .def_readonly("path", &PyScene::path)
+      .def_readonly("overrides", &PyScene::overrides)
+      .def_property_readonly("dt", [](const PyScene& s) { return s.scene.model.dt; }, "DEM step [s]")
+      .def_property_readonly("force_rate", [](const PyScene& s) { return s.scene.force_rate; },
+                             "force samples per simulated second [Hz]")
+      .def("prepare", &prepare, py::arg("sample_rate") = 0.0, py::arg("filter_cutoff") = 10.0,
+           "Builds and settles the pile: a Session at its start, sampling at sample_rate [Hz] (0 = the scene's "
+           "force_rate) with the low-pass cutoff [Hz].");
+
+  py::class_<Session>(m, "Session",
+                      "One simulation: the pile, the bucket plan and the force sampler (session.h). Copies are "
+                      "independent.")
+      .def("copy", [](const Session& s) { return Session(s); })
+      .def_property_readonly("time", &Session::time, "sim time [s]")
+      .def_property_readonly("steps", &Session::steps, "DEM steps taken [-]")
+      .def_property_readonly("particles", [](const Session& s) { return s.state().size(); })
+      .def_property_readonly("state_hash", [](const Session& s) { return s.state().hash(); },
+                             "State::hash(): equal hashes mean equal states")
+      .def_property_readonly("width_scale", &Session::width_scale, "W / t [-]")
+      .def_property_readonly("diverged", &Session::diverged)
+      .def_property_readonly("plan_end_time", [](const Session& s) { return s.plan().end_time(); },
+                             "sim time the plan's last waypoint is reached [s]")
+      .def_property_readonly("plan", [](const Session& s) { return plan_array(s.plan()); },
+                             "the plan as an (N, 4) array of absolute sim time, x, y, angle")
+      .def(
+          "command",
+          [](Session& s, const py::handle& waypoints) {
+            const std::string why = s.command(command_from(waypoints, "command"), CommandLimits{});
+            if (!why.empty()) throw std::invalid_argument(why);
+          },
+          py::arg("waypoints"),
+          "Replaces the plan from now with (N, 4) waypoints (t from now, x, y, angle), checked against the "
+          "default CommandLimits; ValueError with the reason when refused.")
+      .def(
+          "advance",
+          [](Session& s, double t) {
+            if (!std::isfinite(t)) throw std::invalid_argument("advance: the target time must be finite");
+            std::vector<Sample> samples;
+            {
+              py::gil_scoped_release release;
+              s.advance(t, 0.0, &samples);
+            }
+            return sample_columns(samples, s.width_scale());
+          },
+          py::arg("t"), "Steps to sim time t [s]; returns the samples taken as numpy columns.")
+      .def("metrics", [](const Session& s) { return metrics_dict(s.metrics()); },
+           "The run's scoop metrics so far (width-scaled, docs/planning.md).");
+
+  m.def("load_scene", &load_scene, py::arg("path"), py::arg("overrides") = std::vector<std::string>{},
+        "Loads a scene YAML with 'key=value' overrides; ValueError/RuntimeError with the key on bad input.");
+  m.def("run", &run, py::arg("scene"), py::arg("out") = std::string(),
+        "Runs the scene as dem_run does (the same code): a dict of forces.csv's columns as arrays (the numbers "
+        "as forces.csv prints them), 'summary' (summary.json) and 'failed'/'error'. out: keep the files in "
+        "this folder (default: a temporary one, removed).");
+  m.def("predict_batch", &predict_batch_py, py::arg("start"), py::arg("candidates"), py::arg("threads") = 2,
+        py::arg("extra_time") = 0.0, py::arg("sample_rate") = 0.0,
+        "Runs each candidate (an (N, 4) array of t from the fork, x, y, angle, or a dict {'id', 'waypoints'}) on "
+        "its own copy of `start`. Returns {'candidates': [per candidate: sample columns, 'metrics', 'error' "
+        "(non-empty: refused, nothing ran), 'guard_ok', ...], 'threads', 'sim_seconds_total', 'wall_seconds', "
+        "'candidate_seconds_per_wall_second'}. A batch over its budget raises ValueError.");
+}

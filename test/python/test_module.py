@@ -1,0 +1,141 @@
+#!/usr/bin/env python3
+"""The Python module loader_dem against dem_run and against single
+predictions. ctest runs it with PYTHONPATH set to the built module
+(CMakeLists.txt, python.module); LOADER_DEM_DEM_RUN names dem_run and
+LOADER_DEM_SOURCE_DIR the source tree."""
+import csv
+import json
+import math
+import os
+import shutil
+import subprocess
+import tempfile
+import unittest
+
+import numpy as np
+
+import loader_dem
+
+SOURCE = os.environ.get('LOADER_DEM_SOURCE_DIR', os.path.join(os.path.dirname(__file__), '..', '..'))
+DEM_RUN = os.environ.get('LOADER_DEM_DEM_RUN', 'dem_run')
+SCENE = os.path.join(SOURCE, 'config', 'paper.yaml')
+# A 60-disc pile, settled briefly; a short run of the scene's scoop.
+SMALL = ['pile.count=60', 'pile.settle_time=0.2']
+SHORT = SMALL + ['time.duration=0.05', 'output.force_rate=200', 'output.particle_rate=0']
+
+
+class RunTest(unittest.TestCase):
+    def test_run_equals_dem_run(self):
+        out = tempfile.mkdtemp(prefix='loader_dem_py_')
+        try:
+            cmd = [DEM_RUN, SCENE, '--out', out]
+            for o in SHORT:
+                cmd += ['--set', o]
+            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+            with open(os.path.join(out, 'forces.csv')) as f:
+                rows = list(csv.DictReader(f))
+            with open(os.path.join(out, 'summary.json')) as f:
+                want = json.load(f)
+        finally:
+            shutil.rmtree(out)
+        got = loader_dem.run(loader_dem.load_scene(SCENE, SHORT))
+        self.assertFalse(got['failed'], got['error'])
+        self.assertGreater(len(rows), 5)
+        for col in ('t', 'x_over_L', 'bucket_x', 'bucket_y', 'bucket_angle', 'fx', 'fy', 'torque',
+                    'fx_width', 'fy_width'):
+            self.assertEqual(len(got[col]), len(rows), col)
+            # The same numbers as dem_run prints them: exactly equal.
+            self.assertEqual(list(got[col]), [float(r[col]) for r in rows], col)
+        self.assertTrue(np.all(np.isfinite(got['fx'])))
+        s = got['summary']
+        for key in ('steps', 'sim_time_s', 'particle_count', 'particle_count_start', 'peak_fx_width_N',
+                    'peak_resistive_force_width_N', 'mean_fx_penetration_width_N', 'toe_x_m', 'scene_hash'):
+            self.assertEqual(s[key], want[key], key)
+
+    def test_bad_scene_input_raises_with_the_core_message(self):
+        with self.assertRaises(Exception) as e:
+            loader_dem.load_scene(SCENE, ['pile.count=-3'])
+        self.assertIn('pile.count', str(e.exception))
+        with self.assertRaises(Exception) as e:
+            loader_dem.load_scene(SCENE, ['no_such.key=1'])
+        self.assertIn('no_such', str(e.exception))
+        with self.assertRaises(Exception):
+            loader_dem.load_scene('/nonexistent/scene.yaml')
+
+
+class PredictBatchTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.start = loader_dem.load_scene(SCENE, SMALL).prepare(sample_rate=200)
+        t0, x0, y0, a0 = cls.start.plan[0]
+        cls.x0, cls.y0, cls.a0 = x0, y0, a0
+        # Three scoops of different depths and lifts, times from the fork.
+        cls.motions = [np.array([[0.10, x0 + d, y0, a0], [0.15, x0 + d, y0 + h, a0]])
+                       for d, h in ((0.02, 0.01), (0.04, 0.0), (0.03, 0.02))]
+
+    def single(self, motion, extra):
+        s = self.start.copy()
+        s.command(motion)
+        cols = s.advance(s.plan_end_time + extra)
+        return s, cols
+
+    def test_batch_equals_single_predictions(self):
+        extra = 0.02
+        res = loader_dem.predict_batch(self.start, self.motions, threads=2, extra_time=extra)
+        self.assertEqual(len(res['candidates']), 3)
+        self.assertGreaterEqual(res['threads'], 1)
+        self.assertGreater(res['candidate_seconds_per_wall_second'], 0)
+        for k, (motion, c) in enumerate(zip(self.motions, res['candidates'])):
+            self.assertEqual(c['id'], str(k))
+            self.assertEqual(c['error'], '')
+            self.assertTrue(c['guard_ok'], c['guard_message'])
+            s, cols = self.single(motion, extra)
+            self.assertGreater(len(cols['t']), 20)
+            for name, arr in cols.items():
+                self.assertTrue(np.array_equal(c[name], arr), (k, name))  # bit for bit
+            self.assertEqual(c['final_hash'], s.state_hash, k)
+            self.assertAlmostEqual(c['sim_seconds'], s.time - self.start.time, delta=1e-9)
+            for key, v in c['metrics'].items():
+                self.assertTrue(math.isfinite(v), key)
+        # The fork is only read.
+        self.assertEqual(self.start.time, 0.0)
+
+    def test_a_bad_candidate_gets_its_error_and_the_others_run(self):
+        outside = np.array([[0.1, 100.0, self.y0, self.a0]])  # far outside the workspace
+        cands = [self.motions[0], {'id': 'far', 'waypoints': outside}, {'id': 'ok', 'waypoints': self.motions[1]}]
+        res = loader_dem.predict_batch(self.start, cands, threads=2)
+        a, bad, b = res['candidates']
+        self.assertEqual(bad['id'], 'far')
+        self.assertNotEqual(bad['error'], '')
+        self.assertEqual(len(bad['t']), 0)
+        self.assertEqual(a['error'], '')
+        self.assertEqual(b['error'], '')
+        self.assertEqual(b['id'], 'ok')
+        self.assertGreater(len(a['t']), 0)
+        self.assertGreater(len(b['t']), 0)
+
+    def test_malformed_candidates_raise(self):
+        with self.assertRaises(ValueError) as e:
+            loader_dem.predict_batch(self.start, [np.zeros((3, 3))])
+        self.assertIn('candidate 0', str(e.exception))
+        with self.assertRaises(ValueError):
+            loader_dem.predict_batch(self.start, [{'waypoints': self.motions[0], 'speed': 1}])
+        with self.assertRaises(ValueError):
+            loader_dem.predict_batch(self.start, ['not an array'])
+        with self.assertRaises(ValueError):
+            loader_dem.predict_batch(self.start, self.motions, sample_rate=float('nan'))
+
+    def test_a_batch_over_its_budget_is_refused(self):
+        with self.assertRaises(ValueError) as e:
+            loader_dem.predict_batch(self.start, self.motions, extra_time=1000.0)
+        self.assertTrue(str(e.exception))
+
+    def test_session_command_refusal_raises(self):
+        s = self.start.copy()
+        with self.assertRaises(ValueError):
+            s.command(np.array([[0.1, 100.0, 0.0, 0.0]]))
+        self.assertEqual(s.state_hash, self.start.state_hash)
+
+
+if __name__ == '__main__':
+    unittest.main()
