@@ -172,12 +172,15 @@ endif()
 # into <build>/python in both builds. It is not put on the catkin workspace's
 # Python path: there `loader_dem` is the generated message package
 # (loader_dem.msg, loader_dem.srv), and the module would hide it.
-if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
-  set(Python_EXECUTABLE /usr/bin/python3)  # Debian's, not a pyenv or conda one earlier on PATH
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)  # Debian's, not a pyenv or conda one earlier on PATH
 endif()
+# FindPython3 with the module part (catkin may have found Python3 without it),
+# which pybind11's new tools then use.
+find_package(Python3 COMPONENTS Interpreter Development.Module)
 set(PYBIND11_FINDPYTHON ON)
 find_package(pybind11 2.10 CONFIG)
-if(pybind11_FOUND)
+if(pybind11_FOUND AND Python3_FOUND)
   # Used from the build folder (PYTHONPATH), see above: not installed.
   #catkin_lint: ignore_once uninstalled_target
   pybind11_add_module(loader_dem_python MODULE python/loader_dem_module.cpp)
@@ -189,7 +192,7 @@ if(pybind11_FOUND)
     add_test(NAME python.module
       COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${LOADER_DEM_PYTHON_DIR}
         LOADER_DEM_DEM_RUN=$<TARGET_FILE:dem_run> LOADER_DEM_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}
-        ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test/python/test_module.py)
+        ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test/python/test_module.py)
   endif()
 else()
   message(WARNING "pybind11 (pybind11-dev) not found: no Python module")

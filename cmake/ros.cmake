@@ -43,7 +43,7 @@ if(CATKIN_ENABLE_TESTING)
   endforeach()
   # Each .test includes launch/dem.launch (config/node.yaml) and overrides only
   # a 60-disc pile (and use_sim_time where the test drives /clock).
-  foreach(t node markers services reject flood tf_follow hostile bag_predict)
+  foreach(t node markers services reject flood tf_follow hostile bag_predict predict_batch)
     add_rostest(test/ros/${t}.test DEPENDENCIES dem_node bag_predict scoop_commander)
   endforeach()
   # rviz needs an X display: the screenshot test runs under xvfb-run.

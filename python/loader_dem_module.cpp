@@ -145,9 +145,23 @@ Candidate candidate_from(const py::handle& obj, std::size_t index) {
   return c;
 }
 
+py::array_t<double> plan_array(const Trajectory& plan) {
+  const auto& pts = plan.points();
+  py::array_t<double> a({py::ssize_t(pts.size()), py::ssize_t(4)});
+  double* p = a.mutable_data();
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    p[4 * i] = pts[i].t;
+    p[4 * i + 1] = pts[i].pose.x;
+    p[4 * i + 2] = pts[i].pose.y;
+    p[4 * i + 3] = pts[i].pose.angle;
+  }
+  return a;
+}
+
 // The scene's settled pile as a Session sampling at `sample_rate` [Hz]
-// (0 = the scene's force_rate), with the low-pass cutoff [Hz].
-Session prepare(const PyScene& s, double sample_rate, double filter_cutoff) {
+// (0 = the scene's force_rate), with the low-pass cutoff [Hz]; its
+// `scene_plan` attribute is the scene's own motion.
+py::object prepare(const PyScene& s, double sample_rate, double filter_cutoff) {
   const double rate = sample_rate > 0 ? sample_rate : s.scene.force_rate;
   if (!std::isfinite(rate) || !(rate > 0)) throw std::invalid_argument("sample_rate must be a positive rate");
   if (!std::isfinite(filter_cutoff)) throw std::invalid_argument("filter_cutoff must be finite");
@@ -159,7 +173,9 @@ Session prepare(const PyScene& s, double sample_rate, double filter_cutoff) {
   SessionConfig cfg;
   cfg.sample_period = 1.0 / rate;
   cfg.filter_cutoff = filter_cutoff;
-  return Session(p, cfg, s.scene.guard);
+  py::object session = py::cast(Session(p, cfg, s.scene.guard));
+  session.attr("scene_plan") = plan_array(p.trajectory);
+  return session;
 }
 
 std::string read_file(const std::string& path) {
@@ -278,19 +294,6 @@ py::dict predict_batch_py(const Session& start, const py::sequence& candidates, 
   return d;
 }
 
-py::array_t<double> plan_array(const Trajectory& plan) {
-  const auto& pts = plan.points();
-  py::array_t<double> a({py::ssize_t(pts.size()), py::ssize_t(4)});
-  double* p = a.mutable_data();
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    p[4 * i] = pts[i].t;
-    p[4 * i + 1] = pts[i].pose.x;
-    p[4 * i + 2] = pts[i].pose.y;
-    p[4 * i + 3] = pts[i].pose.angle;
-  }
-  return a;
-}
-
 }  // namespace
 }  // namespace loader_dem
 
@@ -308,9 +311,10 @@ PYBIND11_MODULE(loader_dem, m) {
                              "force samples per simulated second [Hz]")
       .def("prepare", &prepare, py::arg("sample_rate") = 0.0, py::arg("filter_cutoff") = 10.0,
            "Builds and settles the pile: a Session at its start, sampling at sample_rate [Hz] (0 = the scene's "
-           "force_rate) with the low-pass cutoff [Hz].");
+           "force_rate) with the low-pass cutoff [Hz]. Its scene_plan is the scene's own motion, an (N, 4) "
+           "array of sim time, x, y, angle.");
 
-  py::class_<Session>(m, "Session",
+  py::class_<Session>(m, "Session", py::dynamic_attr(),
                       "One simulation: the pile, the bucket plan and the force sampler (session.h). Copies are "
                       "independent.")
       .def("copy", [](const Session& s) { return Session(s); })

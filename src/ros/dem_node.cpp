@@ -749,9 +749,13 @@ void DemNode::predict_batch_body(loader_dem::PredictBatch::Request& req, loader_
     const CandidateResult& r = batch.candidates[j];
     const std::size_t i = index_of[j];
     if (!r.error.empty()) {
-      // The core refused it (its own validation, nothing ran): rejected by index.
-      res.candidates[i] = conv::rejected_candidate(ids[i], "candidate " + std::to_string(i) + " ('" + ids[i] +
-                                                               "') rejected: " + r.error);
+      // The core refused it (its own validation, nothing ran) or it failed:
+      // rejected by its index in the request, not in the subset that ran.
+      std::string why = r.error;
+      const std::string core_prefix = "candidate " + std::to_string(j) + " (" + r.id + "): ";
+      if (why.compare(0, core_prefix.size(), core_prefix) == 0) why.erase(0, core_prefix.size());
+      res.candidates[i] =
+          conv::rejected_candidate(ids[i], "candidate " + std::to_string(i) + " ('" + ids[i] + "') rejected: " + why);
       continue;
     }
     res.candidates[i] = conv::candidate_msg(r, scale);

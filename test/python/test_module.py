@@ -95,6 +95,7 @@ class PredictBatchTest(unittest.TestCase):
                 self.assertTrue(np.array_equal(c[name], arr), (k, name))  # bit for bit
             self.assertEqual(c['final_hash'], s.state_hash, k)
             self.assertAlmostEqual(c['sim_seconds'], s.time - self.start.time, delta=1e-9)
+            self.assertEqual(c['metrics'], s.metrics(), k)
             for key, v in c['metrics'].items():
                 self.assertTrue(math.isfinite(v), key)
         # The fork is only read.

@@ -416,6 +416,79 @@ TEST(Conversions, ProfileAppends) {
   EXPECT_DOUBLE_EQ(r.filtered_force_x[0], -4.5);
 }
 
+TEST(Conversions, BatchCandidateProfileEqualsPredictsAndMetricsPassThrough) {
+  CandidateResult r;
+  r.id = "deep";
+  r.guard_ok = true;
+  Sample s = make_sample();
+  r.samples = {s, s};
+  r.samples[1].time = 1.26;
+  r.metrics.peak_resistive_force = 12.0;
+  r.metrics.mean_resistive_force = 6.0;
+  r.metrics.max_torque = 0.5;
+  r.metrics.work = 3.0;
+  r.metrics.payload = 2.0;
+  r.metrics.fill_ratio = 0.25;
+  r.metrics.spilled_mass = 0.125;
+  r.sim_seconds = 0.35;
+  r.wall_seconds = 0.1;
+  const loader_dem::CandidatePrediction c = conv::candidate_msg(r, 3.0);
+  loader_dem::Predict::Response p;
+  for (const Sample& x : r.samples) conv::append_profile(x, 3.0, &p);
+  EXPECT_EQ(c.id, "deep");
+  EXPECT_TRUE(c.accepted);
+  EXPECT_TRUE(c.guard_ok);
+  EXPECT_EQ(c.error, "");
+  EXPECT_EQ(c.time, p.time);
+  EXPECT_EQ(c.x_over_l, p.x_over_l);
+  EXPECT_EQ(c.force_x, p.force_x);
+  EXPECT_EQ(c.force_z, p.force_z);
+  EXPECT_EQ(c.torque_y, p.torque_y);
+  EXPECT_EQ(c.filtered_force_x, p.filtered_force_x);
+  EXPECT_EQ(c.filtered_force_z, p.filtered_force_z);
+  // The metrics are the core's, already width-scaled: not scaled again.
+  EXPECT_EQ(c.peak_resistive_force, 12.0);
+  EXPECT_EQ(c.mean_resistive_force, 6.0);
+  EXPECT_EQ(c.max_torque, 0.5);
+  EXPECT_EQ(c.work, 3.0);
+  EXPECT_EQ(c.payload, 2.0);
+  EXPECT_EQ(c.fill_ratio, 0.25);
+  EXPECT_EQ(c.spilled_mass, 0.125);
+  EXPECT_EQ(c.predicted_seconds, 0.35);
+  EXPECT_EQ(c.wall_seconds, 0.1);
+}
+
+TEST(Conversions, BatchCandidateNeverCarriesNaN) {
+  CandidateResult r;
+  r.guard_ok = true;
+  r.samples = {make_sample(), make_sample()};
+  r.samples[1].fx = NAN;
+  r.metrics.work = NAN;
+  r.metrics.payload = INFINITY;
+  const loader_dem::CandidatePrediction c = conv::candidate_msg(r, 2.0);
+  EXPECT_EQ(c.time.size(), 1u);  // the non-finite sample is left out
+  EXPECT_EQ(c.work, 0.0);
+  EXPECT_EQ(c.payload, 0.0);
+  EXPECT_FALSE(c.guard_ok);
+  EXPECT_NE(c.error.find("work"), std::string::npos);
+  EXPECT_NE(c.error.find("payload"), std::string::npos);
+
+  CandidateResult stopped;
+  stopped.guard_ok = false;
+  stopped.guard.message = "repeated blow-ups";
+  const loader_dem::CandidatePrediction g = conv::candidate_msg(stopped, 2.0);
+  EXPECT_TRUE(g.accepted);
+  EXPECT_FALSE(g.guard_ok);
+  EXPECT_NE(g.error.find("repeated blow-ups"), std::string::npos);
+
+  const loader_dem::CandidatePrediction bad = conv::rejected_candidate("7", "candidate 7 ('7') rejected: x");
+  EXPECT_FALSE(bad.accepted);
+  EXPECT_FALSE(bad.guard_ok);
+  EXPECT_EQ(bad.id, "7");
+  EXPECT_TRUE(bad.time.empty());
+  EXPECT_EQ(bad.error, "candidate 7 ('7') rejected: x");
+}
+
 TEST(Markers, ParticlesSizedColouredAndBucketOutlined) {
   Model model;
   model.bucket.outline.points = {Vec2(0, 0), Vec2(-0.1, 0), Vec2(-0.1, 0.08), Vec2(-0.075, 0.095)};
