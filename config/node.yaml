@@ -60,6 +60,10 @@ workspace:                  # every waypoint's tip pose must lie inside, pile fr
 
 predict_threads: 2          # ~predict_batch worker threads, each running whole candidates [-], default 2,
                             #   within [1, 256]; they share the CPU with the live simulation's thread
+predict_nice: 10            # ~predict and ~predict_batch step on threads of their own whose Linux niceness is
+                            #   this much above the node's, so under a full CPU the live simulation's thread
+                            #   runs first and the predictions take what is left [-], default 10, within [0, 19];
+                            #   0 = the node's priority
 max_lag: 0.1                # behind ROS time by more than this = "cannot keep up": diagnostics WARN
                             #   and a throttled warning [s], default 0.1
 max_clock_jump: 10          # ROS time moving forward by more than this between two readings of the

@@ -4,6 +4,13 @@
 #include <cmath>
 #include <sstream>
 
+#include <cerrno>
+#include <exception>
+
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <ros/master.h>
 #include <ros/this_node.h>
 
@@ -50,6 +57,32 @@ diagnostic_msgs::KeyValue kv(const std::string& k, T v) {
   std::ostringstream o;
   o << v;
   return kv(k, o.str());
+}
+
+// Runs f() on a thread of its own, `nice` steps of Linux niceness below
+// the caller (threads f starts inherit it), and waits for it; f's
+// exception is rethrown here. A thread of its own, because an unprivileged
+// thread cannot lower its niceness again, and the spinner thread must not
+// stay below the live simulation. If the niceness cannot be changed, f
+// runs at the node's priority.
+template <class F>
+void run_niced(int nice, F&& f) {
+  std::exception_ptr error;
+  std::thread t([&] {
+    if (nice > 0) {
+      const auto tid = id_t(::syscall(SYS_gettid));
+      errno = 0;
+      const int now = ::getpriority(PRIO_PROCESS, tid);
+      if (errno == 0) ::setpriority(PRIO_PROCESS, tid, std::min(19, now + nice));
+    }
+    try {
+      f();
+    } catch (...) {
+      error = std::current_exception();
+    }
+  });
+  t.join();
+  if (error) std::rethrow_exception(error);
 }
 
 const char* const kBusy =
@@ -618,7 +651,7 @@ void DemNode::predict_body(loader_dem::Predict::Request& req, loader_dem::Predic
   res.start_hash = copy.state().hash();
   std::vector<Sample> samples;
   const ros::WallTime w0 = ros::WallTime::now();
-  copy.advance(end, 0.0, &samples);
+  run_niced(params_.predict_nice, [&] { copy.advance(end, 0.0, &samples); });
   res.wall_seconds = (ros::WallTime::now() - w0).toSec();
   if (copy.diverged()) {
     res.message = "the prediction was stopped by the guard: " + copy.guard_status().message;
@@ -734,7 +767,7 @@ void DemNode::predict_batch_body(loader_dem::PredictBatch::Request& req, loader_
   res.start_time = start.time();
   res.start_hash = start.state().hash();
   BatchResult batch;
-  if (!run.empty()) batch = predict_batch(start, run, options);
+  if (!run.empty()) run_niced(params_.predict_nice, [&] { batch = predict_batch(start, run, options); });
   if (!batch.error.empty()) {
     res.message = "refused: " + batch.error;
     return;

@@ -46,6 +46,7 @@ constexpr const char* kParamMaxPredict = "limits/max_predict_time";    // [s]
 constexpr const char* kParamMaxBatchSeconds = "limits/max_batch_seconds";      // [s] sim time, whole batch
 constexpr const char* kParamMaxBatchCandidates = "limits/max_batch_candidates";  // [-]
 constexpr const char* kParamPredictThreads = "predict_threads";  // [-] ~predict_batch workers
+constexpr const char* kParamPredictNice = "predict_nice";        // [-] niceness added to prediction threads
 constexpr const char* kParamStartTolerance = "limits/start_tolerance";  // [m]
 constexpr const char* kParamMaxHorizon = "limits/max_horizon";        // [s]
 constexpr const char* kParamWorkspaceXMin = "workspace/x_min";   // [m]

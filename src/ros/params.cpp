@@ -182,7 +182,7 @@ std::vector<std::string> unknown_params(const ros::NodeHandle& nh) {
       n::kParamWorkspacePitchMin, n::kParamWorkspacePitchMax, n::kParamMaxLag, n::kParamMaxClockJump,
       n::kParamStepBudget, n::kParamWarnPeriod, n::kParamMarkerSpeedMax, n::kParamMarkerForceScale,
       n::kParamStateDir, n::kParamMaxStateBytes, n::kParamMaxBatchSeconds, n::kParamMaxBatchCandidates,
-      n::kParamPredictThreads};
+      n::kParamPredictThreads, n::kParamPredictNice};
   std::vector<std::string> all, out;
   if (!ros::param::getParamNames(all)) return out;
   const std::string prefix = nh.getNamespace() + "/";
@@ -249,6 +249,8 @@ NodeParams read_params(const ros::NodeHandle& nh, ParamScope scope) {
   p.predict_threads = integer(nh, n::kParamPredictThreads, p.predict_threads);
   if (p.predict_threads < 1 || p.predict_threads > 256)
     throw ParamError(n::kParamPredictThreads, "must lie in [1, 256]");
+  p.predict_nice = integer(nh, n::kParamPredictNice, p.predict_nice);
+  if (p.predict_nice < 0 || p.predict_nice > 19) throw ParamError(n::kParamPredictNice, "must lie in [0, 19]");
   p.max_lag = positive(nh, n::kParamMaxLag, p.max_lag);
   p.max_clock_jump = positive(nh, n::kParamMaxClockJump, p.max_clock_jump);
   p.step_budget = bounded(nh, n::kParamStepBudget, p.step_budget, 1e-4, 1.0);

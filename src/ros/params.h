@@ -33,6 +33,7 @@ struct NodeParams {
   double max_batch_seconds = 120.0;  // ~predict_batch: simulated seconds over all candidates [s]
   int max_batch_candidates = 64;     // ~predict_batch: most candidates in one request [-]
   int predict_threads = 2;           // ~predict_batch: worker threads [-]
+  int predict_nice = 10;             // niceness added to the threads ~predict and ~predict_batch step on [-]
   double max_lag = 0.1;            // lag past which the node reports it cannot keep up [s]
   double max_clock_jump = 10.0;    // ROS time moving forward by more than this at once is a jump [s]
   double step_budget = 0.01;       // wall time per stepping batch before services get a turn [s]

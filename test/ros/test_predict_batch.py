@@ -3,10 +3,14 @@
 clock freezes the live simulation, so "untouched" is checked by comparing
 state hashes), and the live scoop metrics in ~get_state."""
 import math
+import os
 import threading
 import time
 import unittest
+import xmlrpc.client
 
+import rosgraph
+import rosnode
 import rospy
 import rostest
 from std_srvs.srv import Trigger
@@ -21,6 +25,29 @@ METRICS = ('peak_resistive_force', 'mean_resistive_force', 'max_torque', 'work',
 MAX_CANDIDATES = 64    # limits/max_batch_candidates in config/node.yaml
 MAX_SECONDS = 120.0    # limits/max_batch_seconds
 MAX_PREDICT = 30.0     # limits/max_predict_time
+
+
+PREDICT_NICE = 10      # predict_nice
+
+
+def node_pid():
+    uri = rosnode.get_api_uri(rosgraph.Master(rospy.get_name()), NODE, skip_cache=True)
+    code, msg, pid = xmlrpc.client.ServerProxy(uri).getPid(rospy.get_name())
+    assert code == 1, msg
+    return pid
+
+
+def thread_nices(pid):
+    """The Linux niceness of each thread of process pid."""
+    out = []
+    for tid in os.listdir('/proc/%d/task' % pid):
+        try:
+            with open('/proc/%d/task/%s/stat' % (pid, tid)) as f:
+                fields = f.read().rsplit(')', 1)[1].split()
+        except OSError:
+            continue  # the thread ended meanwhile
+        out.append(int(fields[16]))  # field 19 of stat(5), counted from field 3
+    return out
 
 
 class PredictBatchTest(unittest.TestCase):
@@ -151,6 +178,10 @@ class PredictBatchTest(unittest.TestCase):
         busy = self.predict(trajectory=trajs[0], extra_time=0.0, sample_rate=0.0)
         self.assertFalse(busy.success)
         self.assertIn('busy', busy.message)
+        # The workers run below the node's priority (predict_nice, default 10).
+        nices = thread_nices(node_pid())
+        self.assertIn(min(nices) + PREDICT_NICE, nices)
+        self.assertGreaterEqual(nices.count(min(nices) + PREDICT_NICE), 2)  # the batch's thread and a worker
         s0 = get_state()
         self.clock.run(0.05)
         s1 = get_state()
