@@ -1,11 +1,13 @@
-// batch_bench [--quick] [--out DIR] [--rounds N]
+// batch_bench [--quick] [--out DIR] [--rounds N] [--ks K,K,...] [--no-reference]
 // Batch prediction throughput (predict_batch, include/loader_dem/predict.h)
 // and each candidate's error against its own dt = 1e-6 s reference. The
 // paper pile is settled once; 16 distinct candidates of the paper's scoop
 // (4 depths x 4 lift angles, 2-3 s each) fork it. Rows: K = 1, 2, 4, 8, 16,
 // 32 candidates (the first K; K = 32 is the 16 twice) on 1 and 2 threads,
 // interleaved in rounds (K <= 4; K >= 8 once), the fastest round kept. Writes DIR/batch.md and
-// DIR/batch.csv. bench/README.md defines the error.
+// DIR/batch.csv. bench/README.md defines the error. --ks runs only those
+// rows; --no-reference skips the references and the seed spread (no error
+// columns), for a throughput-only run.
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -88,7 +90,8 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool quick = false;
+  bool quick = false, with_reference = true;
+  std::vector<int> ks = {1, 2, 4, 8, 16, 32};
   int rounds = 3;
   std::string out_dir = LOADER_DEM_SOURCE_DIR "/bench/results";
   std::string cmdline = "batch_bench";
@@ -98,8 +101,14 @@ int main(int argc, char** argv) {
     if (a == "--quick") quick = true;
     else if (a == "--out" && k + 1 < argc) cmdline += std::string(" ") + (out_dir = argv[++k]);
     else if (a == "--rounds" && k + 1 < argc) cmdline += std::string(" ") + argv[k + 1], rounds = std::atoi(argv[++k]);
-    else {
-      std::cerr << "usage: batch_bench [--quick] [--out DIR] [--rounds N]\n";
+    else if (a == "--no-reference") with_reference = false;
+    else if (a == "--ks" && k + 1 < argc) {
+      cmdline += std::string(" ") + argv[k + 1];
+      ks.clear();
+      std::stringstream in(argv[++k]);
+      for (std::string item; std::getline(in, item, ',');) ks.push_back(std::atoi(item.c_str()));
+    } else {
+      std::cerr << "usage: batch_bench [--quick] [--out DIR] [--rounds N] [--ks K,K,...] [--no-reference]\n";
       return 2;
     }
   }
@@ -143,7 +152,8 @@ int main(int argc, char** argv) {
   ropt.max_total_seconds = 1e4;
   std::cerr << "batch_bench: " << n16 << " references at dt = 1e-6 s\n";
   const auto t_ref = std::chrono::steady_clock::now();
-  const ld::BatchResult refs = ld::predict_batch(ref_start, cands, ropt);
+  const ld::BatchResult refs =
+      with_reference ? ld::predict_batch(ref_start, cands, ropt) : ld::BatchResult{};
   const double ref_wall = seconds_since(t_ref);
   if (!refs.error.empty()) {
     std::cerr << "batch_bench: references: " << refs.error << "\n";
@@ -153,7 +163,7 @@ int main(int argc, char** argv) {
   // The seed-to-seed spread: the paper scoop (the scene's own motion) on 5
   // piles (pile.seed 1-5) at the default settings, binned the same way.
   std::vector<Bins> seeds;
-  const int n_seeds = quick ? 3 : 5;
+  const int n_seeds = !with_reference ? 0 : quick ? 3 : 5;
   std::cerr << "batch_bench: seed spread from " << n_seeds << " piles\n";
   for (int s = 1; s <= n_seeds; ++s) {
     std::vector<std::string> sets = base;
@@ -166,10 +176,10 @@ int main(int argc, char** argv) {
     run.advance(p.trajectory.end_time(), 0.0, &samples);
     seeds.push_back(bin(samples, p.plan.floor_y, L, scale));
   }
-  const double spread_fx = rms_spread(seeds, 0), spread_fy = rms_spread(seeds, 1);
+  const double spread_fx = seeds.empty() ? NAN : rms_spread(seeds, 0);
+  const double spread_fy = seeds.empty() ? NAN : rms_spread(seeds, 1);
 
   // The batch rows, interleaved: each round runs every (K, threads) once.
-  const std::vector<int> ks = {1, 2, 4, 8, 16, 32};
   std::map<std::pair<int, int>, ld::BatchResult> best;
   // Rows of K >= 8 run once: each takes minutes on this loaded machine, and
   // one at a time they vary less than the short rows.
@@ -194,9 +204,11 @@ int main(int argc, char** argv) {
 
   // Each candidate's error against its reference (the same for every row:
   // a candidate's result does not depend on K or the threads).
-  std::vector<std::array<double, 2>> err(n16);
-  const ld::BatchResult& b16 = best.at({int(n16), 1});  // every candidate once
-  for (std::size_t j = 0; j < n16; ++j) {
+  std::vector<std::array<double, 2>> err(n16, {NAN, NAN});
+  // Every candidate once: the largest row run (K = 16 in the full run).
+  const int kmax = *std::max_element(ks.begin(), ks.end());
+  const ld::BatchResult& b16 = best.at({kmax, 1});
+  for (std::size_t j = 0; j < n16 && with_reference; ++j) {
     const Bins a = bin(b16.candidates[j].samples, prep.plan.floor_y, L, scale);
     const Bins r = bin(refs.candidates[j].samples, prep.plan.floor_y, L, scale);
     err[j] = {rms_diff(a, r, 0) / spread_fx, rms_diff(a, r, 1) / spread_fy};
@@ -206,8 +218,8 @@ int main(int argc, char** argv) {
   const std::string commit = loader_dem::bench::shell("git -C " LOADER_DEM_SOURCE_DIR " rev-parse --short HEAD");
   const std::string date = loader_dem::bench::shell("date -u +%Y-%m-%dT%H:%MZ");
   std::ofstream csv(out_dir + "/batch.csv");
-  csv << "K,threads,sim_seconds_total,wall_seconds,candidate_seconds_per_wall_second,mean_error_fx,mean_error_fy,"
-         "max_error_fx,max_error_fy,guard_ok\n";
+  csv << "K,threads,sim_seconds_total,wall_seconds,candidate_seconds_per_wall_second,cpu_seconds,"
+         "candidate_seconds_per_cpu_second,mean_error_fx,mean_error_fy,max_error_fx,max_error_fy,guard_ok\n";
   std::ostringstream md;
   md << "# Batch prediction (predict_batch)\n\n"
      << "- command: `" << cmdline << "` (build/core/bin, Release)\n"
@@ -232,8 +244,11 @@ int main(int argc, char** argv) {
      << " N, S_fy = " << spread_fy
      << " N. One chaotic run against one reference differs by about sqrt(2) S when both are as repeatable "
         "as the physics, so an error near 1.4 or below is inside the spread.\n\n"
-     << "| K | threads | simulated [s] | wall [s] | candidate-seconds per wall second | mean error fx | mean error fy "
-        "| max error fx | max error fy | all guard ok |\n|---|---|---|---|---|---|---|---|---|---|\n";
+     << "CPU [s] is the candidates' worker-thread CPU time; candidate-seconds per CPU second is what one "
+        "core gives with nothing else running, the throughput to expect per core on an idle machine.\n\n"
+     << "| K | threads | simulated [s] | wall [s] | candidate-seconds per wall second | CPU [s] | candidate-seconds "
+        "per CPU second | mean error fx | mean error fy | max error fx | max error fy | all guard ok |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (int k : ks)
     for (int th : {1, 2}) {
       const ld::BatchResult& r = best.at({k, th});
@@ -246,12 +261,14 @@ int main(int argc, char** argv) {
         ok = ok && r.candidates[j].guard_ok;
       }
       char line[512];
-      std::snprintf(line, sizeof line, "| %d | %d | %.3g | %.3g | %.3g | %.3g | %.3g | %.3g | %.3g | %s |\n", k, th,
-                    r.sim_seconds_total, r.wall_seconds, r.candidate_seconds_per_wall_second, mfx, mfy, xfx, xfy,
-                    ok ? "yes" : "NO");
+      const double per_cpu = r.cpu_seconds > 0 ? r.sim_seconds_total / r.cpu_seconds : NAN;
+      std::snprintf(line, sizeof line, "| %d | %d | %.3g | %.3g | %.3g | %.3g | %.3g | %.3g | %.3g | %.3g | %.3g | %s |\n",
+                    k, th, r.sim_seconds_total, r.wall_seconds, r.candidate_seconds_per_wall_second, r.cpu_seconds,
+                    per_cpu, mfx, mfy, xfx, xfy, ok ? "yes" : "NO");
       md << line;
       csv << k << ',' << th << ',' << r.sim_seconds_total << ',' << r.wall_seconds << ','
-          << r.candidate_seconds_per_wall_second << ',' << mfx << ',' << mfy << ',' << xfx << ',' << xfy << ','
+          << r.candidate_seconds_per_wall_second << ',' << r.cpu_seconds << ','
+          << (r.cpu_seconds > 0 ? r.sim_seconds_total / r.cpu_seconds : NAN) << ',' << mfx << ',' << mfy << ',' << xfx << ',' << xfy << ','
           << (ok ? 1 : 0) << '\n';
     }
   md << "\n## Per candidate (dt 1e-5 s against its own dt 1e-6 s reference)\n\n"

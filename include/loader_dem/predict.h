@@ -48,6 +48,7 @@ struct CandidateResult {
   double start_time = 0;        // sim time of the fork [s]
   double sim_seconds = 0;       // simulated [s]
   double wall_seconds = 0;      // wall time of this candidate [s]
+  double cpu_seconds = 0;       // CPU time of its worker thread while it ran [s]
   uint64_t final_hash = 0;      // State::hash at its end
 };
 
@@ -58,6 +59,9 @@ struct BatchResult {
   double sim_seconds_total = 0; // simulated, summed over candidates [s]
   double wall_seconds = 0;      // wall time of the batch [s]
   double candidate_seconds_per_wall_second = 0;  // sim_seconds_total / wall_seconds [-]
+  // The candidates' CPU time, summed [s]: on a machine shared with other
+  // work, sim_seconds_total / cpu_seconds is what one core gives alone.
+  double cpu_seconds = 0;
 };
 
 // Runs every candidate from `start` (which is only read). Never throws for

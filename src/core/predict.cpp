@@ -9,6 +9,8 @@
 #include <sstream>
 #include <thread>
 
+#include <time.h>
+
 namespace loader_dem {
 
 namespace {
@@ -16,6 +18,13 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// CPU time of the calling thread [s].
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 
 // Checks a candidate and merges it into a copy of `start`; empty when it
 // may run, else why not (then *out is not to be used).
@@ -39,7 +48,9 @@ void run(Session& s, const PredictOptions& o, CandidateResult& r) {
   const double end = s.plan().end_time() + o.extra_time;
   r.start_time = s.time();
   const auto t0 = Clock::now();
+  const double c0 = thread_cpu_seconds();
   s.advance(end, 0.0, &r.samples);
+  r.cpu_seconds = thread_cpu_seconds() - c0;
   r.wall_seconds = seconds_since(t0);
   r.sim_seconds = s.time() - r.start_time;
   r.guard = s.guard_status();
@@ -126,7 +137,10 @@ BatchResult predict_batch(const Session& start, const std::vector<Candidate>& ca
     for (auto& t : pool) t.join();
   }
   out.wall_seconds = seconds_since(t0);
-  for (const auto& r : out.candidates) out.sim_seconds_total += r.sim_seconds;
+  for (const auto& r : out.candidates) {
+    out.sim_seconds_total += r.sim_seconds;
+    out.cpu_seconds += r.cpu_seconds;
+  }
   out.candidate_seconds_per_wall_second = out.wall_seconds > 0 ? out.sim_seconds_total / out.wall_seconds : 0.0;
   return out;
 }

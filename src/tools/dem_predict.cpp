@@ -292,6 +292,7 @@ int main(int argc, char** argv) {
     o["sim_seconds_total"] = number(batch.sim_seconds_total);
     o["wall_seconds"] = number(batch.wall_seconds);
     o["candidate_seconds_per_wall_second"] = number(batch.candidate_seconds_per_wall_second);
+    o["cpu_seconds"] = number(batch.cpu_seconds);
     open((fs::path(out_dir) / "summary.json").string())
         << o.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
     for (auto& f : files) f->commit();

@@ -78,7 +78,7 @@ TEST(Predict, BatchOnTwoThreadsEqualsEachCandidateAlone) {
   EXPECT_EQ(b.threads, 2);
   ASSERT_EQ(b.candidates.size(), 4u);
   EXPECT_EQ(start.state().hash(), h0) << "the batch touched its start";
-  double total = 0;
+  double total = 0, cpu = 0;
   for (int k = 0; k < 4; ++k) {
     const CandidateResult& r = b.candidates[k];
     EXPECT_EQ(r.id, cands[k].id);
@@ -88,7 +88,10 @@ TEST(Predict, BatchOnTwoThreadsEqualsEachCandidateAlone) {
     EXPECT_GT(r.samples.size(), 90u);
     expect_same(r, run_alone(start, cands[k], o));
     total += r.sim_seconds;
+    EXPECT_GT(r.cpu_seconds, 0.0);
+    cpu += r.cpu_seconds;
   }
+  EXPECT_NEAR(b.cpu_seconds, cpu, 1e-12);
   // The candidates differ (each pushes deeper), so equality is not trivial.
   EXPECT_NE(b.candidates[0].final_hash, b.candidates[3].final_hash);
   EXPECT_GT(b.candidates[3].metrics.work, b.candidates[0].metrics.work);
