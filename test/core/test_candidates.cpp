@@ -14,6 +14,7 @@
 #include <string>
 
 #include "loader_dem/candidates.h"
+#include "loader_dem/checkpoint.h"
 #include "loader_dem/scene_file.h"
 
 namespace loader_dem {
@@ -178,6 +179,31 @@ TEST_F(DemPredict, WritesEveryOutputWithTheIssuesColumns) {
   // The deeper scoop carries more and costs more work.
   EXPECT_GT(j.at("candidates")[1].at("work_J").get<double>(), j.at("candidates")[0].at("work_J").get<double>());
   EXPECT_TRUE(fs::exists(out() / "candidates.png"));
+}
+
+// --from a checkpoint of the settled pile: the same candidates from the
+// same state give the same rows (all but the wall time).
+TEST_F(DemPredict, FromACheckpointOfTheSettledPileGivesTheSameResults) {
+  const Scene scene = load_scene_file(kPaper, {"pile.count=60", "pile.settle_time=0.1", "motion.penetration_speed=0.5",
+                                               "motion.lift_speed=0.5"});
+  const PreparedScene p = prepare_scene(scene);
+  save_checkpoint((dir_ / "settled.ckpt").string(), p.model, p.state);
+  const fs::path c = write("c.yaml", "- {id: a, motion: {depth: 0.04}}\n");
+  ASSERT_EQ(run(c).status, 0);
+  const std::string plain = read_text(out() / "a" / "forces.csv");
+  const nlohmann::json j0 = nlohmann::json::parse(read_text(out() / "summary.json"));
+  const Result r = run(c, "--from " + quote((dir_ / "settled.ckpt").string()));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(read_text(out() / "a" / "forces.csv"), plain);
+  const nlohmann::json j1 = nlohmann::json::parse(read_text(out() / "summary.json"));
+  EXPECT_EQ(j1.at("start_hash"), j0.at("start_hash"));
+  EXPECT_EQ(j1.at("candidates")[0].at("work_J"), j0.at("candidates")[0].at("work_J"));
+  // A file that is no checkpoint is bad input, and nothing is written.
+  std::error_code ec;
+  fs::remove_all(out(), ec);
+  const fs::path junk = write("junk.ckpt", "not a checkpoint");
+  EXPECT_EQ(run(c, "--from " + quote(junk.string())).status, 2);
+  EXPECT_FALSE(fs::exists(out() / "candidates.csv"));
 }
 
 TEST_F(DemPredict, BadInputExitsTwoNamingTheCandidateAndWritesNothing) {
