@@ -150,7 +150,7 @@ int main(int argc, char** argv) {
   ld::PredictOptions ropt;
   ropt.threads = 2;
   ropt.max_total_seconds = 1e4;
-  std::cerr << "batch_bench: " << n16 << " references at dt = 1e-6 s\n";
+  if (with_reference) std::cerr << "batch_bench: " << n16 << " references at dt = 1e-6 s\n";
   const auto t_ref = std::chrono::steady_clock::now();
   const ld::BatchResult refs =
       with_reference ? ld::predict_batch(ref_start, cands, ropt) : ld::BatchResult{};
@@ -164,7 +164,7 @@ int main(int argc, char** argv) {
   // piles (pile.seed 1-5) at the default settings, binned the same way.
   std::vector<Bins> seeds;
   const int n_seeds = !with_reference ? 0 : quick ? 3 : 5;
-  std::cerr << "batch_bench: seed spread from " << n_seeds << " piles\n";
+  if (with_reference) std::cerr << "batch_bench: seed spread from " << n_seeds << " piles\n";
   for (int s = 1; s <= n_seeds; ++s) {
     std::vector<std::string> sets = base;
     sets.push_back("pile.seed=" + std::to_string(s));
@@ -235,16 +235,17 @@ int main(int argc, char** argv) {
   for (double d : depths) md << d << " ";
   md << "} m x lift angle in {";
   for (double a : angles) md << a << " ";
-  md << "} deg; K = 32 runs the 16 twice.\n\n"
-     << "Error of a candidate = RMS over its force bins (X/L 0.1 wide in penetration, lift height 0.1 L "
+  md << "} deg; K = 32 runs the 16 twice.\n\n";
+  if (!with_reference) md << "--no-reference: no references, no error columns (nan).\n\n";
+  else md << "Error of a candidate = RMS over its force bins (X/L 0.1 wide in penetration, lift height 0.1 L "
         "wide) of (its binned width-scaled force - the same candidate's at dt 1e-6 s, sleep off, from the "
         "same settled state), over the seed-to-seed spread S: the RMS over bins of the standard deviation "
         "of the paper scoop's binned force across "
      << n_seeds << " piles (pile.seed 1-" << n_seeds << ") at the default settings, S_fx = " << spread_fx
      << " N, S_fy = " << spread_fy
      << " N. One chaotic run against one reference differs by about sqrt(2) S when both are as repeatable "
-        "as the physics, so an error near 1.4 or below is inside the spread.\n\n"
-     << "CPU [s] is the candidates' worker-thread CPU time; candidate-seconds per CPU second is what one "
+        "as the physics, so an error near 1.4 or below is inside the spread.\n\n";
+  md << "CPU [s] is the candidates' worker-thread CPU time; candidate-seconds per CPU second is what one "
         "core gives with nothing else running, the throughput to expect per core on an idle machine.\n\n"
      << "| K | threads | simulated [s] | wall [s] | candidate-seconds per wall second | CPU [s] | candidate-seconds "
         "per CPU second | mean error fx | mean error fy | max error fx | max error fy | all guard ok |\n"
