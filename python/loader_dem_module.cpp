@@ -246,6 +246,7 @@ py::dict run(const PyScene& s, const std::string& out) {
   }
   py::dict d = read_forces((fs::path(dir) / "forces.csv").string());
   d["summary"] = py::module_::import("json").attr("loads")(read_file((fs::path(dir) / "summary.json").string()));
+  d["metrics"] = metrics_dict(sum.metrics);
   d["failed"] = sum.failed;
   d["error"] = sum.error;
   return d;
@@ -357,7 +358,8 @@ PYBIND11_MODULE(loader_dem, m) {
         "Loads a scene YAML with 'key=value' overrides; ValueError/RuntimeError with the key on bad input.");
   m.def("run", &run, py::arg("scene"), py::arg("out") = std::string(),
         "Runs the scene as dem_run does (the same code): a dict of forces.csv's columns as arrays (the numbers "
-        "as forces.csv prints them), 'summary' (summary.json) and 'failed'/'error'. out: keep the files in "
+        "as forces.csv prints them), 'summary' (summary.json), 'metrics' (the run's scoop metrics) and "
+        "'failed'/'error'. out: keep the files in "
         "this folder (default: a temporary one, removed).");
   m.def("predict_batch", &predict_batch_py, py::arg("start"), py::arg("candidates"), py::arg("threads") = 2,
         py::arg("extra_time") = 0.0, py::arg("sample_rate") = 0.0,

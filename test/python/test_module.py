@@ -49,8 +49,18 @@ class RunTest(unittest.TestCase):
         self.assertTrue(np.all(np.isfinite(got['fx'])))
         s = got['summary']
         for key in ('steps', 'sim_time_s', 'particle_count', 'particle_count_start', 'peak_fx_width_N',
-                    'peak_resistive_force_width_N', 'mean_fx_penetration_width_N', 'toe_x_m', 'scene_hash'):
+                    'peak_resistive_force_width_N', 'mean_fx_penetration_width_N', 'toe_x_m', 'scene_hash',
+                    'peak_resistive_force_N', 'mean_resistive_force_N', 'work_J', 'payload_kg', 'fill_ratio',
+                    'spilled_kg', 'max_torque_Nm'):
             self.assertEqual(s[key], want[key], key)
+        # The metrics at full precision are the summary's (JSON keeps a double's 17 digits).
+        m = got['metrics']
+        for key, name in (('work', 'work_J'), ('payload', 'payload_kg'), ('fill_ratio', 'fill_ratio'),
+                          ('spilled_mass', 'spilled_kg'), ('max_torque', 'max_torque_Nm'),
+                          ('peak_resistive_force', 'peak_resistive_force_N'),
+                          ('mean_resistive_force', 'mean_resistive_force_N')):
+            self.assertEqual(m[key], want[name], key)
+        self.assertGreater(m['work'], 0.0)
 
     def test_bad_scene_input_raises_with_the_core_message(self):
         with self.assertRaises(Exception) as e:
