@@ -29,4 +29,7 @@
   <test_depend>gtest</test_depend>
   <test_depend>rosgraph_msgs</test_depend>
   <test_depend>python3-pil</test_depend>
+  <build_depend>pybind11-dev</build_depend>
+  <build_depend>python3-dev</build_depend>
+  <test_depend>python3-numpy</test_depend>
 </package>

@@ -8,6 +8,7 @@ add_library(loader_dem_ros STATIC
   src/ros/markers.cpp
   src/ros/tf_follow.cpp
   src/ros/dem_node.cpp
+  src/ros/dem_node_predict.cpp
 )
 # The ROS headers, for the wrapper, its programs and its tests alike (the
 # generated message headers come with generate_messages()).

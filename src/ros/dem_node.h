@@ -1,5 +1,6 @@
 // The ROS node: bucket commands in; forces, wrench, markers, tf and
-// diagnostics out; reset, save/load and predict as services.
+// diagnostics out; reset, save/load and predict as services (the two
+// prediction services in dem_node_predict.cpp).
 //
 // Threads. A simulation thread advances the DEM in step with ROS time (wall
 // or /clock) and publishes each force sample. Subscriber, service and timer

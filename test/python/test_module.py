@@ -19,9 +19,10 @@ import loader_dem
 SOURCE = os.environ.get('LOADER_DEM_SOURCE_DIR', os.path.join(os.path.dirname(__file__), '..', '..'))
 DEM_RUN = os.environ.get('LOADER_DEM_DEM_RUN', 'dem_run')
 SCENE = os.path.join(SOURCE, 'config', 'paper.yaml')
-# A 60-disc pile, settled briefly; a short run of the scene's scoop.
+# A 60-disc pile, settled briefly; a short run of the scene's scoop (the tip
+# touches the pile after about 0.65 s).
 SMALL = ['pile.count=60', 'pile.settle_time=0.2']
-SHORT = SMALL + ['time.duration=0.05', 'output.force_rate=200', 'output.particle_rate=0']
+SHORT = SMALL + ['time.duration=1.0', 'output.force_rate=200', 'output.particle_rate=0']
 
 
 class RunTest(unittest.TestCase):
