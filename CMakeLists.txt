@@ -184,31 +184,34 @@ endif()
 # `import loader_dem` (pybind11 from Debian) over the same libraries, built
 # into <build>/python in both builds. It is not put on the catkin workspace's
 # Python path: there `loader_dem` is the generated message package
-# (loader_dem.msg, loader_dem.srv), and the module would hide it.
-if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
-  set(Python3_EXECUTABLE /usr/bin/python3)  # Debian's, not a pyenv or conda one earlier on PATH
-endif()
-# FindPython3 with the module part (catkin may have found Python3 without it),
-# which pybind11's new tools then use.
-find_package(Python3 COMPONENTS Interpreter Development.Module)
-set(PYBIND11_FINDPYTHON ON)
-find_package(pybind11 2.10 CONFIG)
-if(pybind11_FOUND AND Python3_FOUND)
-  # Used from the build folder (PYTHONPATH), see above: not installed.
-  #catkin_lint: ignore_once uninstalled_target
-  pybind11_add_module(loader_dem_python MODULE python/loader_dem_module.cpp)
-  target_link_libraries(loader_dem_python PRIVATE loader_dem_io)
-  set(LOADER_DEM_PYTHON_DIR ${CMAKE_CURRENT_BINARY_DIR}/python)
-  set_target_properties(loader_dem_python PROPERTIES OUTPUT_NAME loader_dem
-    LIBRARY_OUTPUT_DIRECTORY ${LOADER_DEM_PYTHON_DIR})
-  if(BUILD_TESTING)
-    add_test(NAME python.module
-      COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${LOADER_DEM_PYTHON_DIR}
-        LOADER_DEM_DEM_RUN=$<TARGET_FILE:dem_run> LOADER_DEM_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}
-        ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test/python/test_module.py)
+# (loader_dem.msg, loader_dem.srv), and the module would hide it. Not in the
+# sanitizer build (fuzz/run), whose code a plain interpreter cannot load.
+if(NOT LOADER_DEM_FUZZ)
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)  # Debian's, not a pyenv or conda one earlier on PATH
   endif()
-else()
-  message(WARNING "pybind11 (pybind11-dev) not found: no Python module")
+  # FindPython3 with the module part (catkin may have found Python3 without
+  # it), which pybind11's new tools then use.
+  find_package(Python3 COMPONENTS Interpreter Development.Module)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 2.10 CONFIG)
+  if(pybind11_FOUND AND Python3_FOUND)
+    # Used from the build folder (PYTHONPATH), see above: not installed.
+    #catkin_lint: ignore_once uninstalled_target
+    pybind11_add_module(loader_dem_python MODULE python/loader_dem_module.cpp)
+    target_link_libraries(loader_dem_python PRIVATE loader_dem_io)
+    set(LOADER_DEM_PYTHON_DIR ${CMAKE_CURRENT_BINARY_DIR}/python)
+    set_target_properties(loader_dem_python PROPERTIES OUTPUT_NAME loader_dem
+      LIBRARY_OUTPUT_DIRECTORY ${LOADER_DEM_PYTHON_DIR})
+    if(BUILD_TESTING)
+      add_test(NAME python.module
+        COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${LOADER_DEM_PYTHON_DIR}
+          LOADER_DEM_DEM_RUN=$<TARGET_FILE:dem_run> LOADER_DEM_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}
+          ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test/python/test_module.py)
+    endif()
+  else()
+    message(WARNING "pybind11 (pybind11-dev) or the Python 3 headers not found: no Python module")
+  endif()
 endif()
 
 # ------------------------------------------------------ stability stress suite
