@@ -180,8 +180,10 @@ class PredictBatchTest(unittest.TestCase):
         self.assertIn('busy', busy.message)
         # The workers run below the node's priority (predict_nice, default 10).
         nices = thread_nices(node_pid())
-        self.assertIn(min(nices) + PREDICT_NICE, nices)
-        self.assertGreaterEqual(nices.count(min(nices) + PREDICT_NICE), 2)  # the batch's thread and a worker
+        base = min(nices)  # the node's own threads
+        want = min(19, base + PREDICT_NICE)  # Linux niceness stops at 19
+        if want > base:
+            self.assertGreaterEqual(nices.count(want), 2, nices)  # the batch's thread and a worker
         s0 = get_state()
         self.clock.run(0.05)
         s1 = get_state()
