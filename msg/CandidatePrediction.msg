@@ -24,3 +24,4 @@ float64 spilled_mass          # mass of the discs that were inside and left [kg]
 bool guard_ok                 # the numerical guard released every step (no stop)
 float64 predicted_seconds     # simulated seconds this candidate ran [s]
 float64 wall_seconds          # wall-clock time it took on its worker thread [s]
+float64 cpu_seconds           # CPU time of its worker thread while it ran [s]

@@ -283,6 +283,7 @@ py::dict predict_batch_py(const Session& start, const py::sequence& candidates, 
     c["start_time"] = r.start_time;
     c["sim_seconds"] = r.sim_seconds;
     c["wall_seconds"] = r.wall_seconds;
+    c["cpu_seconds"] = r.cpu_seconds;
     c["final_hash"] = r.final_hash;
     out.append(c);
   }
@@ -292,6 +293,7 @@ py::dict predict_batch_py(const Session& start, const py::sequence& candidates, 
   d["sim_seconds_total"] = b.sim_seconds_total;
   d["wall_seconds"] = b.wall_seconds;
   d["candidate_seconds_per_wall_second"] = b.candidate_seconds_per_wall_second;
+  d["cpu_seconds"] = b.cpu_seconds;
   return d;
 }
 

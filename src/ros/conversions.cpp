@@ -324,6 +324,7 @@ loader_dem::CandidatePrediction candidate_msg(const CandidateResult& r, double k
   m.spilled_mass = metric(x.spilled_mass, "spilled_mass");
   m.predicted_seconds = metric(r.sim_seconds, "predicted_seconds");
   m.wall_seconds = metric(r.wall_seconds, "wall_seconds");
+  m.cpu_seconds = metric(r.cpu_seconds, "cpu_seconds");
   if (!bad.empty()) {
     m.guard_ok = false;
     m.error += (m.error.empty() ? "" : "; ") + std::string("non-finite ") + bad + " (sent as 0)";

@@ -250,6 +250,7 @@ void DemNode::predict_batch_body(loader_dem::PredictBatch::Request& req, loader_
   res.predicted_seconds = finite_or_zero(batch.sim_seconds_total);
   res.wall_seconds = finite_or_zero(batch.wall_seconds);
   res.candidate_seconds_per_wall_second = finite_or_zero(batch.candidate_seconds_per_wall_second);
+  res.cpu_seconds = finite_or_zero(batch.cpu_seconds);
   res.threads = uint32_t(std::max(0, batch.threads));
   res.success = true;
   std::ostringstream o;

@@ -432,6 +432,7 @@ TEST(Conversions, BatchCandidateProfileEqualsPredictsAndMetricsPassThrough) {
   r.metrics.spilled_mass = 0.125;
   r.sim_seconds = 0.35;
   r.wall_seconds = 0.1;
+  r.cpu_seconds = 0.09;
   const loader_dem::CandidatePrediction c = conv::candidate_msg(r, 3.0);
   loader_dem::Predict::Response p;
   for (const Sample& x : r.samples) conv::append_profile(x, 3.0, &p);
@@ -456,6 +457,7 @@ TEST(Conversions, BatchCandidateProfileEqualsPredictsAndMetricsPassThrough) {
   EXPECT_EQ(c.spilled_mass, 0.125);
   EXPECT_EQ(c.predicted_seconds, 0.35);
   EXPECT_EQ(c.wall_seconds, 0.1);
+  EXPECT_EQ(c.cpu_seconds, 0.09);
 }
 
 TEST(Conversions, BatchCandidateNeverCarriesNaN) {
