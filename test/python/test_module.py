@@ -96,6 +96,7 @@ class PredictBatchTest(unittest.TestCase):
         self.assertEqual(len(res['candidates']), 3)
         self.assertGreaterEqual(res['threads'], 1)
         self.assertGreater(res['candidate_seconds_per_wall_second'], 0)
+        self.assertGreater(res['cpu_seconds'], 0)
         for k, (motion, c) in enumerate(zip(self.motions, res['candidates'])):
             self.assertEqual(c['id'], str(k))
             self.assertEqual(c['error'], '')

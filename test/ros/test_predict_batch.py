@@ -98,6 +98,7 @@ class PredictBatchTest(unittest.TestCase):
         self.assertGreaterEqual(res.threads, 1)
         self.assertGreater(res.wall_seconds, 0.0)
         self.assertGreater(res.candidate_seconds_per_wall_second, 0.0)
+        self.assertGreater(res.cpu_seconds, 0.0)
         total = 0.0
         for k, traj in ((0, good[0]), (2, good[1])):
             c = res.candidates[k]
