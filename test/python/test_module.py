@@ -26,7 +26,8 @@ SHORT = SMALL + ['time.duration=1.0', 'output.force_rate=200', 'output.particle_
 
 
 class RunTest(unittest.TestCase):
-    def test_run_equals_dem_run(self):
+    @classmethod
+    def setUpClass(cls):
         out = tempfile.mkdtemp(prefix='loader_dem_py_')
         try:
             cmd = [DEM_RUN, SCENE, '--out', out]
@@ -34,11 +35,14 @@ class RunTest(unittest.TestCase):
                 cmd += ['--set', o]
             subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
             with open(os.path.join(out, 'forces.csv')) as f:
-                rows = list(csv.DictReader(f))
+                cls.rows = list(csv.DictReader(f))
             with open(os.path.join(out, 'summary.json')) as f:
-                want = json.load(f)
+                cls.summary = json.load(f)
         finally:
             shutil.rmtree(out)
+
+    def test_run_equals_dem_run(self):
+        rows, want = self.rows, self.summary
         got = loader_dem.run(loader_dem.load_scene(SCENE, SHORT))
         self.assertFalse(got['failed'], got['error'])
         self.assertGreater(len(rows), 5)
@@ -62,6 +66,19 @@ class RunTest(unittest.TestCase):
                           ('mean_resistive_force', 'mean_resistive_force_N')):
             self.assertEqual(m[key], want[name], key)
         self.assertGreater(m['work'], 0.0)
+
+    def test_a_session_stepped_from_python_gives_dem_runs_forces(self):
+        # Another path than run(): a Session following the scene's own plan,
+        # sampled at the scene's force_rate without the filter, printed as
+        # forces.csv prints (9 significant digits), is dem_run's forces.csv.
+        scene = loader_dem.load_scene(SCENE, SHORT)
+        s = scene.prepare(filter_cutoff=0.0)
+        s.command(s.scene_plan)
+        cols = s.advance(1.0)  # time.duration in SHORT
+        self.assertEqual(len(cols['t']), len(self.rows))
+        for col in ('t', 'x_over_L', 'bucket_x', 'bucket_y', 'bucket_angle', 'fx', 'fy', 'torque',
+                    'fx_width', 'fy_width'):
+            self.assertEqual([float('%.9g' % v) for v in cols[col]], [float(r[col]) for r in self.rows], col)
 
     def test_bad_scene_input_raises_with_the_core_message(self):
         with self.assertRaises(Exception) as e:
