@@ -19,13 +19,15 @@ import loader_dem
 SOURCE = os.environ.get('LOADER_DEM_SOURCE_DIR', os.path.join(os.path.dirname(__file__), '..', '..'))
 DEM_RUN = os.environ.get('LOADER_DEM_DEM_RUN', 'dem_run')
 SCENE = os.path.join(SOURCE, 'config', 'paper.yaml')
-# A 60-disc pile, settled briefly; a short run of the scene's scoop.
+# A 60-disc pile, settled briefly; a short run of the scene's scoop (the tip
+# touches the pile after about 0.65 s).
 SMALL = ['pile.count=60', 'pile.settle_time=0.2']
-SHORT = SMALL + ['time.duration=0.05', 'output.force_rate=200', 'output.particle_rate=0']
+SHORT = SMALL + ['time.duration=1.0', 'output.force_rate=200', 'output.particle_rate=0']
 
 
 class RunTest(unittest.TestCase):
-    def test_run_equals_dem_run(self):
+    @classmethod
+    def setUpClass(cls):
         out = tempfile.mkdtemp(prefix='loader_dem_py_')
         try:
             cmd = [DEM_RUN, SCENE, '--out', out]
@@ -33,11 +35,14 @@ class RunTest(unittest.TestCase):
                 cmd += ['--set', o]
             subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
             with open(os.path.join(out, 'forces.csv')) as f:
-                rows = list(csv.DictReader(f))
+                cls.rows = list(csv.DictReader(f))
             with open(os.path.join(out, 'summary.json')) as f:
-                want = json.load(f)
+                cls.summary = json.load(f)
         finally:
             shutil.rmtree(out)
+
+    def test_run_equals_dem_run(self):
+        rows, want = self.rows, self.summary
         got = loader_dem.run(loader_dem.load_scene(SCENE, SHORT))
         self.assertFalse(got['failed'], got['error'])
         self.assertGreater(len(rows), 5)
@@ -49,8 +54,31 @@ class RunTest(unittest.TestCase):
         self.assertTrue(np.all(np.isfinite(got['fx'])))
         s = got['summary']
         for key in ('steps', 'sim_time_s', 'particle_count', 'particle_count_start', 'peak_fx_width_N',
-                    'peak_resistive_force_width_N', 'mean_fx_penetration_width_N', 'toe_x_m', 'scene_hash'):
+                    'peak_resistive_force_width_N', 'mean_fx_penetration_width_N', 'toe_x_m', 'scene_hash',
+                    'peak_resistive_force_N', 'mean_resistive_force_N', 'work_J', 'payload_kg', 'fill_ratio',
+                    'spilled_kg', 'max_torque_Nm'):
             self.assertEqual(s[key], want[key], key)
+        # The metrics at full precision are the summary's (JSON keeps a double's 17 digits).
+        m = got['metrics']
+        for key, name in (('work', 'work_J'), ('payload', 'payload_kg'), ('fill_ratio', 'fill_ratio'),
+                          ('spilled_mass', 'spilled_kg'), ('max_torque', 'max_torque_Nm'),
+                          ('peak_resistive_force', 'peak_resistive_force_N'),
+                          ('mean_resistive_force', 'mean_resistive_force_N')):
+            self.assertEqual(m[key], want[name], key)
+        self.assertGreater(m['work'], 0.0)
+
+    def test_a_session_stepped_from_python_gives_dem_runs_forces(self):
+        # Another path than run(): a Session following the scene's own plan,
+        # sampled at the scene's force_rate without the filter, printed as
+        # forces.csv prints (9 significant digits), is dem_run's forces.csv.
+        scene = loader_dem.load_scene(SCENE, SHORT)
+        s = scene.prepare(filter_cutoff=0.0)
+        s.command(s.scene_plan)
+        cols = s.advance(1.0)  # time.duration in SHORT
+        self.assertEqual(len(cols['t']), len(self.rows))
+        for col in ('t', 'x_over_L', 'bucket_x', 'bucket_y', 'bucket_angle', 'fx', 'fy', 'torque',
+                    'fx_width', 'fy_width'):
+            self.assertEqual([float('%.9g' % v) for v in cols[col]], [float(r[col]) for r in self.rows], col)
 
     def test_bad_scene_input_raises_with_the_core_message(self):
         with self.assertRaises(Exception) as e:
@@ -85,6 +113,7 @@ class PredictBatchTest(unittest.TestCase):
         self.assertEqual(len(res['candidates']), 3)
         self.assertGreaterEqual(res['threads'], 1)
         self.assertGreater(res['candidate_seconds_per_wall_second'], 0)
+        self.assertGreater(res['cpu_seconds'], 0)
         for k, (motion, c) in enumerate(zip(self.motions, res['candidates'])):
             self.assertEqual(c['id'], str(k))
             self.assertEqual(c['error'], '')
