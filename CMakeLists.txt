@@ -72,6 +72,8 @@ add_library(loader_dem_core STATIC
   src/core/session.cpp
   src/core/metrics.cpp
   src/core/predict.cpp
+  src/core/regions.cpp
+  src/core/earthmoving.cpp
 )
 target_include_directories(loader_dem_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # src/core holds the engine's internal headers (Scratch, the stages, the
@@ -110,6 +112,7 @@ add_library(loader_dem_io STATIC
   src/io/scene.cpp
   src/io/scene_schema.cpp
   src/io/run_output.cpp
+  src/io/science_output.cpp
 )
 target_link_libraries(loader_dem_io PUBLIC loader_dem_core yaml-cpp nlohmann_json::nlohmann_json)
 set_target_properties(loader_dem_io PROPERTIES POSITION_INDEPENDENT_CODE ON)
@@ -137,7 +140,7 @@ if(BUILD_TESTING)
   find_package(GTest REQUIRED)
   set(CORE_TESTS safe_file checkpoint contact_law forces integrate neighbours contacts sleep trajectory scoop pile scene state run_output
     sampler session hash command step geometry parallel bucket timestep staged relax energy
-    metrics predict candidates)
+    metrics predict candidates regions earthmoving)
   foreach(t ${CORE_TESTS})
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test/core/test_${t}.cpp)
       add_executable(test_${t} test/core/test_${t}.cpp)

@@ -69,6 +69,21 @@ output:
   force_rate: 1000          # forces.csv rows per simulated second [Hz], default 1000; each row is the
                             #   mean over its interval
   particle_rate: 20         # particles.csv snapshots per simulated second [Hz], default 20; 0 = none
+regions:                    # the pile's regions over each phase (include/loader_dem/regions.h, docs/science.md)
+  still_d: 0.5              # a disc that moved less than this over the phase is still, region 3 [disc diameters],
+                            #   default 0.5
+  follow_d: 1.0             # a disc whose displacement is within this of the bucket tip's is carried with the
+                            #   bucket, region 1 [disc diameters], default 1
+  follow_angle_deg: 15      # so is one whose displacement points within this of the tip's direction (pushed
+                            #   along), region 1 [deg], default 15; otherwise region 2 if it moved up (penetration)
+                            #   or down (lift), else "other" (0)
+  plane_residual_d: 1.0     # the failure plane fitted through the tip is "not a line" when its rms residual
+                            #   exceeds this [mean disc diameters], default 1
+earthmoving:                # the Fundamental Earthmoving Equation the run is compared with (docs/science.md)
+  phi_deg: 30               # bulk friction angle of the disc assembly [deg], default 30: the angle of repose
+                            #   of a collapsed column of the paper's discs (docs/science.md), not atan(mu)
+  blade_angle_deg: 90       # blade angle alpha from the horizontal [deg], default 90: the bucket's back wall
+  bin_width: 0.1            # X/L bin width of the DEM/FEE force ratio [-], default 0.1
 domain:                     # discs leaving this box are removed and counted [m]
   x_min: -0.5               # default -0.5
   x_max: 1.5                # default 1.5

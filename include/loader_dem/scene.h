@@ -7,9 +7,11 @@
 #include <string>
 #include <vector>
 
+#include "loader_dem/earthmoving.h"
 #include "loader_dem/guard.h"
 #include "loader_dem/model.h"
 #include "loader_dem/pile.h"
+#include "loader_dem/regions.h"
 #include "loader_dem/relax.h"
 #include "loader_dem/scoop.h"
 #include "loader_dem/state.h"
@@ -43,6 +45,8 @@ struct Scene {
   double max_removed_fraction = 0.5;
   double force_rate = 1000.0;   // force samples per simulated second [Hz]
   double particle_rate = 20.0;  // particle snapshots per simulated second [Hz]
+  RegionParams regions;            // the regions and failure-plane thresholds (regions.h)
+  EarthmovingParams earthmoving;   // the FEE comparison's inputs (earthmoving.h)
 };
 
 struct PreparedScene {

@@ -23,6 +23,7 @@
 #include "loader_dem/safe_file.h"
 #include "loader_dem/sampler.h"
 #include "loader_dem/step.h"
+#include "science_output.h"
 
 namespace loader_dem {
 
@@ -126,7 +127,8 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
 RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& dir,
                      const RunInfo& info) {
   if (!dir.empty()) fs::create_directories(dir);
-  StagedFile forces(dir, "forces.csv"), parts(dir, "particles.csv"), summary(dir, "summary.json");
+  StagedFile forces(dir, "forces.csv"), parts(dir, "particles.csv"), summary(dir, "summary.json"),
+      regions(dir, "regions.csv");
   const Model& model = p.model;
   State& st = p.state;
   const double dt = model.dt;
@@ -157,6 +159,8 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
   // The scoop metrics (metrics.h) from the same samples as forces.csv.
   MetricsTracker metrics;
   metrics.reset(model, st);
+  // The regions, the failure plane and the FEE comparison (docs/science.md).
+  ScienceRecorder science(scene, p, st);
   const double part_dt = scene.particle_rate > 0 ? 1.0 / scene.particle_rate : 0.0;
   // Snapshots are taken from the state as it is stepped, but written only
   // once the guard releases their step (guard.h): one from a pass it rolls
@@ -171,6 +175,7 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
   double next_part_staged = part_dt;  // of the steps stepped so far [s]
   auto stage = [&](const State& s, const StepRecord&) {
     metrics.stage(model, s, sampler.config().sample_period);
+    science.stage(s);
     if (!(part_dt > 0 && parts.active() && s.time >= next_part_staged - 0.5 * dt)) return;
     std::ostringstream o;
     o.precision(9);
@@ -180,6 +185,7 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
   };
   auto discard = [&](double t) {
     metrics.discard_after(t);
+    science.discard_after(t);
     staged.discard_after(t);
     next_part_staged = next_part;
   };
@@ -204,6 +210,7 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
     if (due || s.time >= steps * dt - 0.5 * dt) {  // and the run's last step
       const Sample m = sampler.take(s);
       if (m.finite()) metrics.add_sample(m, scale);
+      if (s.time <= t_pen + 0.5 * dt) science.add_sample(penetration(p, s.bucket) / L, -m.fx * scale);
       if (forces.active())
         forces.out() << s.time << ',' << penetration(p, s.bucket) / L << ',' << s.bucket.x << ','
                      << s.bucket.y << ',' << s.bucket.angle << ',' << m.fx << ',' << m.fy << ',' << m.torque
@@ -242,6 +249,8 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
   sum.mean_contacts = taken ? contact_sum / taken : 0;
   sum.metrics = metrics.metrics(model, st);
   sum.x_over_l_end = (p.plan.toe_x + p.plan.depth - p.plan.toe_x) / L;
+  science.finish(st);
+  if (regions.active()) science.write_regions(regions.out());
 
   if (summary.active()) {
     nlohmann::ordered_json o;
@@ -303,12 +312,15 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
     o["fill_ratio"] = number(sm.fill_ratio);
     o["spilled_kg"] = number(sm.spilled_mass);
     o["max_torque_Nm"] = number(sm.max_torque);
+    // The regions, the failure plane and the FEE (docs/science.md).
+    science.summary(o);
     // Invalid UTF-8 (a path is bytes) is replaced, not thrown on.
     summary.out() << o.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
   }
   forces.commit();
   parts.commit();
   summary.commit();
+  regions.commit();
   return sum;
 }
 

@@ -613,6 +613,13 @@ Scene build_scene(const Reader& r) {
 
   s.force_rate = r.number("output.force_rate");
   s.particle_rate = r.number("output.particle_rate");
+  s.regions.still_d = r.number("regions.still_d");
+  s.regions.follow_d = r.number("regions.follow_d");
+  s.regions.follow_angle_deg = r.number("regions.follow_angle_deg");
+  s.regions.plane_residual_d = r.number("regions.plane_residual_d");
+  s.earthmoving.phi_deg = r.number("earthmoving.phi_deg");
+  s.earthmoving.blade_angle_deg = r.number("earthmoving.blade_angle_deg");
+  s.earthmoving.bin_width = r.number("earthmoving.bin_width");
   Domain& d = s.model.domain;
   d.x_min = r.number("domain.x_min");
   d.x_max = r.number("domain.x_max");

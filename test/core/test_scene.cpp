@@ -518,6 +518,13 @@ TEST(Scene, EmptySceneIsTheDefaultConstructedOne) {
   EXPECT_EQ(g.max_bucket_speed, h.max_bucket_speed);
   EXPECT_EQ(g.max_bucket_rate, h.max_bucket_rate);
   EXPECT_EQ(s.max_removed_fraction, d.max_removed_fraction);
+  EXPECT_EQ(s.regions.still_d, d.regions.still_d);
+  EXPECT_EQ(s.regions.follow_d, d.regions.follow_d);
+  EXPECT_EQ(s.regions.follow_angle_deg, d.regions.follow_angle_deg);
+  EXPECT_EQ(s.regions.plane_residual_d, d.regions.plane_residual_d);
+  EXPECT_EQ(s.earthmoving.phi_deg, d.earthmoving.phi_deg);
+  EXPECT_EQ(s.earthmoving.blade_angle_deg, d.earthmoving.blade_angle_deg);
+  EXPECT_EQ(s.earthmoving.bin_width, d.earthmoving.bin_width);
   EXPECT_EQ(s.force_rate, d.force_rate);
   EXPECT_EQ(s.particle_rate, d.particle_rate);
 }

@@ -1,0 +1,59 @@
+// The scoop's science in a dem_run output (docs/science.md): the regions
+// of each phase (regions.csv, summary.json), the failure plane at several
+// X/L, and the Fundamental Earthmoving Equation's force and failure angle
+// against the run's. run_scene feeds it the states the guard stages and the
+// force samples it releases; internal to src/io.
+#pragma once
+
+#include <optional>
+#include <ostream>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "loader_dem/regions.h"
+#include "loader_dem/scene.h"
+
+namespace loader_dem {
+
+class ScienceRecorder {
+ public:
+  // `start` is the state the run starts from (t = 0).
+  ScienceRecorder(const Scene& scene, const PreparedScene& prepared, const State& start);
+  // From on_stage: takes each due snapshot at the first staged step at or
+  // after its time. From on_discard: drops those taken after t [s].
+  void stage(const State& s);
+  void discard_after(double t);
+  // A released force sample during the penetration: X/L [-] and the
+  // resistive force -fx scaled to the bucket width [N].
+  void add_sample(double x_over_l, double resistive_width);
+  // After the run: classifies from the snapshots and the end state.
+  void finish(const State& end);
+  // regions.csv: id,phase,region,x,y,radius,dx,dy,displacement [-, -, -, m...].
+  void write_regions(std::ostream& o) const;
+  // The summary.json fields: regions, failure_plane, earthmoving.
+  void summary(nlohmann::ordered_json& o) const;
+
+ private:
+  struct Due {
+    double time = 0;       // [s]
+    double x_over_l = 0;   // planned X/L then [-]
+    std::optional<DiscSnapshot> snap;
+  };
+  const Scene& scene_;
+  const PreparedScene& prepared_;
+  bool scoop_ = false;
+  double dt_ = 0, L_ = 0;
+  DiscSnapshot start_;
+  std::vector<Due> due_;  // X/L targets, then the end of the penetration (last)
+  std::vector<double> bin_sum_;  // resistive force per X/L bin [N]
+  std::vector<int> bin_n_;
+  // Results of finish().
+  bool finished_ = false;
+  std::vector<DiscRegion> pen_, lift_;
+  bool have_pen_ = false, have_lift_ = false;
+  std::vector<std::pair<double, FailurePlane>> planes_;  // (X/L, plane)
+  nlohmann::ordered_json fee_;
+};
+
+}  // namespace loader_dem
