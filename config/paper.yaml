@@ -80,8 +80,8 @@ regions:                    # the pile's regions over each phase (include/loader
   plane_residual_d: 1.0     # the failure plane fitted through the tip is "not a line" when its rms residual
                             #   exceeds this [mean disc diameters], default 1
 earthmoving:                # the Fundamental Earthmoving Equation the run is compared with (docs/science.md)
-  phi_deg: 30               # bulk friction angle of the disc assembly [deg], default 30: the angle of repose
-                            #   of a collapsed column of the paper's discs (docs/science.md), not atan(mu)
+  phi_deg: 24               # bulk friction angle of the disc assembly [deg], default 24: the angle of repose
+                            #   of a collapsed 60 deg pile of the paper's discs (docs/science.md), not atan(mu)
   blade_angle_deg: 90       # blade angle alpha from the horizontal [deg], default 90: the bucket's back wall
   bin_width: 0.1            # X/L bin width of the DEM/FEE force ratio [-], default 0.1
 domain:                     # discs leaving this box are removed and counted [m]

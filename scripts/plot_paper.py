@@ -16,6 +16,7 @@ Writes into RUN_DIR:
   fig7_lift_snapshots.png          discs and bucket at 4 times, lift
   fig8_lift_trajectories.png       particle paths during the lift
   fig9_lift_force_vs_height.png    resistive forces (bucket width) against lift height
+  fig4r_penetration_regions.png, fig8r_lift_regions.png   the regions (scripts/plot_science.py)
 
 Resistive force = minus the force of the particles ON the bucket (forces.csv
 fx_width, fy_width), so horizontal is positive when the pile resists the +x
@@ -203,6 +204,15 @@ def fig_force_vs_xl(ctx, forces, pen, path):
     fig, ax = plt.subplots(figsize=(7, 4.5))
     if len(f):
         force_panel(ax, f["x_over_L"], -f["fx_width"], -f["fy_width"], window, "X / L [-]")
+        # The earthmoving equation's horizontal force, c (X/L)^2 (docs/science.md).
+        fee = ctx.get("earthmoving") or {}
+        xl = np.linspace(0, float(np.max(f["x_over_L"])), 100)
+        for key, label, ls in (("horizontal_coefficient_N", "FEE, bucket friction", "--"),
+                               ("smooth_horizontal_coefficient_N", "FEE, smooth blade", ":")):
+            if fee.get(key) is not None:
+                ax.plot(xl, fee[key] * xl ** 2, ls, color="k", lw=1.2,
+                        label=f"{label} ($\\phi$ = {fee['phi_deg']:g} deg)")
+        ax.legend(loc="upper left", fontsize=8)
     ax.set_title(f"Resistive forces during penetration (W = {ctx['width']:g} m; thin: "
                  f"{1000 * ctx['sample_dt']:g} ms means, thick: {1000 * window * ctx['sample_dt']:g} ms moving average)",
                  fontsize=9)
@@ -363,6 +373,7 @@ def main(argv):
         smooth_samples=max(1, int(round(0.05 / sample_dt))),  # 50 ms
         x0=Initial(frame0),
         disp_cap=5.0,
+        earthmoving=summary.get("earthmoving"),
     )
     ctx["pen_end_pose"] = bucket_pose_at(forces, t_pen)
     pen = forces["t"] <= t_pen + 1e-9
@@ -386,6 +397,11 @@ def main(argv):
     else:
         print(f"plot_paper: the run ends at {t_end:g} s, before the lift starts at {t_pen:g} s; "
               "no lift figures", file=sys.stderr)
+    # The regions and the failure plane (scripts/plot_science.py).
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import plot_science  # noqa: E402
+    for k, p in enumerate(plot_science.draw(run, summary, forces, shape)):
+        out[f"regions{k}"] = p
     for p in out.values():
         print(p)
     return 0

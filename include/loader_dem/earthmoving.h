@@ -22,7 +22,7 @@ namespace loader_dem {
 
 // The scene's inputs to the run's comparison with the FEE (docs/science.md).
 struct EarthmovingParams {
-  double phi_deg = 30.0;          // bulk friction angle of the disc assembly [deg] (docs/science.md)
+  double phi_deg = 24.0;          // bulk friction angle of the disc assembly [deg] (docs/science.md)
   double blade_angle_deg = 90.0;  // alpha: the bucket's back wall from the horizontal [deg]
   double bin_width = 0.1;         // X/L bins of the force comparison [-]
 };

@@ -63,7 +63,7 @@ const std::vector<SchemaKey>& scene_schema() {
     {"regions.follow_d", K::kNumber, "1.0", 0, 1e3, "", "diameters", "a displacement within this of the bucket tip's is with the bucket (region 1)"},
     {"regions.follow_angle_deg", K::kNumber, "15", 0, 90, "", "deg", "so is one pointing within this of the tip's direction (region 1)"},
     {"regions.plane_residual_d", K::kNumber, "1.0", 0, 1e3, "", "diameters", "failure plane: an rms residual above this is not a line"},
-    {"earthmoving.phi_deg", K::kNumber, "30", 0.1, 89, "", "deg", "bulk friction angle of the disc assembly for the FEE (docs/science.md)"},
+    {"earthmoving.phi_deg", K::kNumber, "24", 0.1, 89, "", "deg", "bulk friction angle of the disc assembly for the FEE (docs/science.md)"},
     {"earthmoving.blade_angle_deg", K::kNumber, "90", 1, 179, "", "deg", "FEE blade angle alpha from the horizontal: the bucket's back wall"},
     {"earthmoving.bin_width", K::kNumber, "0.1", 1e-3, 10, "", "-", "X/L bin width of the DEM/FEE force comparison"},
     {"domain.x_min", K::kNumber, "-0.5", -1e6, 1e6, "", "m", "discs leaving this box are removed"},

@@ -237,7 +237,7 @@ int main(int argc, char** argv) {
               << " s  real-time factor " << s.real_time_factor << "\n"
               << "peak resistive force " << s.peak_resistive_width << " N  mean fx (penetration) "
               << s.mean_fx_width << " N  (force on the bucket, scaled to its width)\n"
-              << "wrote " << out_dir << "/{forces.csv,particles.csv,summary.json}\n";
+              << "wrote " << out_dir << "/{forces.csv,particles.csv,summary.json,regions.csv}\n";
     if (s.guard.recoveries) std::cerr << "dem_run: guard recovered " << s.guard.recoveries << " time(s)\n";
     if (s.failed) {
       std::cerr << "dem_run: " << s.error << "\n";
