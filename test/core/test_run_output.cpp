@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <iterator>
 #include <thread>
 #include <vector>
 
@@ -281,9 +282,10 @@ TEST_F(DemRunOut, SignalsLeaveNoDebris) {
     }
     // Wait until the run writes (its temporaries exist), then interrupt it.
     const auto t0 = Clock::now();
-    while (temporaries(out).size() < 3 && Clock::now() - t0 < std::chrono::seconds(30))
+    const std::size_t outputs = std::size(kRunOutputs);
+    while (temporaries(out).size() < outputs && Clock::now() - t0 < std::chrono::seconds(30))
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    ASSERT_EQ(temporaries(out).size(), 3u) << "signal " << sig;
+    ASSERT_EQ(temporaries(out).size(), outputs) << "signal " << sig;
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
     kill(pid, sig);
     int status = 0;
@@ -361,6 +363,59 @@ TEST_F(DemRunOut, WriterTurnsNonFiniteIntoNull) {
   EXPECT_TRUE(j.at("toe_x_m").is_null());
   EXPECT_EQ(j.at("scene").get<std::string>(), info.scene_path);
   EXPECT_TRUE(j.at("particle_count").is_number_integer());
+}
+
+// A scoop writes regions.csv (every disc once per phase) and the regions,
+// the failure plane at each X/L reached and the FEE comparison into
+// summary.json; the regions' counts add up to the discs classified.
+TEST_F(DemRunOut, ScoopWritesTheRegionsAndTheEarthmovingComparison) {
+  Scene scene = load_scene_text(
+      "pile: {count: 80, settle_time: 0.3}\nmotion: {penetration_speed: 0.5, lift_speed: 0.5}\n");
+  PreparedScene p = prepare_scene(scene);
+  const fs::path out = dir_ / "out";
+  fs::create_directory(out);
+  const RunSummary sum = run_scene(scene, p, out.string(), "scoop.yaml");
+  ASSERT_FALSE(sum.failed) << sum.error;
+  std::ifstream f(out / "regions.csv");
+  std::string line;
+  std::getline(f, line);
+  EXPECT_EQ(line, "id,phase,region,x,y,radius,dx,dy,displacement");
+  int pen = 0, lift = 0;
+  while (std::getline(f, line)) {
+    pen += line.find(",penetration,") != std::string::npos;
+    lift += line.find(",lift,") != std::string::npos;
+  }
+  EXPECT_EQ(pen, sum.particles);
+  EXPECT_EQ(lift, sum.particles);
+  const nlohmann::json j = nlohmann::json::parse(read_text(out / "summary.json"));
+  for (const char* phase : {"penetration", "lift"}) {
+    const auto& c = j.at("regions").at(phase).at("count");
+    EXPECT_EQ(c.at("1").get<int>() + c.at("2").get<int>() + c.at("3").get<int>() + c.at("other").get<int>(),
+              sum.particles) << phase;
+  }
+  // X/L 0.25, 0.5, 0.75, 1.0 where reached, and the end of the penetration.
+  const double dl = j.at("D_over_L").get<double>();
+  const auto& planes = j.at("failure_plane");
+  ASSERT_EQ(int(planes.size()), 1 + int(dl >= 0.25) + int(dl >= 0.5) + int(dl >= 0.75) + int(dl >= 1.0));
+  EXPECT_NEAR(planes.back().at("x_over_L").get<double>(), dl, 1e-12);
+  const auto& fee = j.at("earthmoving");
+  EXPECT_TRUE(fee.at("smooth_valid").get<bool>());
+  EXPECT_EQ(int(fee.at("bins").size()), int(std::ceil(dl / 0.1 - 1e-9)));
+  EXPECT_GT(fee.at("gamma_N_per_m3").get<double>(), 0.0);
+}
+
+// A run without a scoop has no regions: regions.csv is its header only.
+TEST_F(DemRunOut, NoScoopNoRegions) {
+  const fs::path scene = write("tiny.yaml", tiny_scene());
+  const fs::path out = dir_ / "out";
+  Scene s = load_scene_text(tiny_scene());
+  PreparedScene p = prepare_scene(s);
+  fs::create_directory(out);
+  run_scene(s, p, out.string(), scene.string());
+  EXPECT_EQ(read_text(out / "regions.csv"), "id,phase,region,x,y,radius,dx,dy,displacement\n");
+  const nlohmann::json j = nlohmann::json::parse(read_text(out / "summary.json"));
+  EXPECT_TRUE(j.at("regions").is_null());
+  EXPECT_TRUE(j.at("earthmoving").is_null());
 }
 
 // ------------------------------------------------------- meaningless runs
