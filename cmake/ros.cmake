@@ -27,7 +27,8 @@ install(TARGETS bag_predict dem_node scoop_commander
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY config launch rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 # The plotting scripts a user runs on dem_run's and the node's outputs.
-catkin_install_python(PROGRAMS scripts/plot_bag.py scripts/plot_paper.py scripts/plot_candidates.py
+catkin_install_python(PROGRAMS scripts/plot_bag.py scripts/plot_paper.py scripts/plot_science.py
+  scripts/ensemble_band.py scripts/plot_candidates.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # Two tiers (as robot_localization): a gtest with no master for the

@@ -13,11 +13,12 @@ forces.csv row (1 ms interval means, bucket width):
   (thin lines).
 Writes DIR/band.json (per bin: the edges, rows, mean, p10, p90, band width
 p90 - p10, and the seeds' bin means) and DIR/band.png. dem_run is taken from
-$LOADER_DEM_BIN, else build/core/bin, else build/ws/devel/lib/loader_dem.
+$LOADER_DEM_BIN, else build/core/bin, else build/ws/devel/lib/loader_dem, else PATH.
 """
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
 
@@ -38,6 +39,9 @@ def dem_run():
         p = os.path.join(d, "dem_run")
         if d and os.access(p, os.X_OK):
             return p
+    found = shutil.which("dem_run")
+    if found:
+        return found
     raise SystemExit("ensemble_band: no dem_run found (build first, or set LOADER_DEM_BIN)")
 
 

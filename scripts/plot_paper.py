@@ -399,9 +399,13 @@ def main(argv):
               "no lift figures", file=sys.stderr)
     # The regions and the failure plane (scripts/plot_science.py).
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-    import plot_science  # noqa: E402
-    for k, p in enumerate(plot_science.draw(run, summary, forces, shape)):
-        out[f"regions{k}"] = p
+    try:
+        import plot_science  # noqa: E402
+    except ImportError as e:
+        print(f"plot_paper: no region figures ({e})", file=sys.stderr)
+    else:
+        for k, p in enumerate(plot_science.draw(run, summary, forces, shape)):
+            out[f"regions{k}"] = p
     for p in out.values():
         print(p)
     return 0
