@@ -60,9 +60,13 @@ ScienceRecorder::ScienceRecorder(const Scene& scene, const PreparedScene& p, con
     due_.push_back({(plan.toe_x + xl * L_ - plan.start_x) / plan.penetration_speed, xl, {}});
   }
   due_.push_back({penetration_end_time(plan), plan.depth / L_, {}});
-  const int bins = int(std::ceil(plan.depth / L_ / scene.earthmoving.bin_width - 1e-9));
-  bin_sum_.assign(std::max(bins, 0), 0.0);
-  bin_n_.assign(std::max(bins, 0), 0);
+  // At most kMaxBins bins: a fine width over a long penetration is widened.
+  const double xl_end = plan.depth / L_;
+  bin_width_ = std::max(scene.earthmoving.bin_width, xl_end / kMaxBins);
+  const double bins = std::ceil(xl_end / bin_width_ - 1e-9);
+  const int n = std::isfinite(bins) && bins > 0 ? int(std::min(bins, double(kMaxBins))) : 0;
+  bin_sum_.assign(n, 0.0);
+  bin_n_.assign(n, 0);
 }
 
 void ScienceRecorder::stage(const State& s) {
@@ -77,7 +81,7 @@ void ScienceRecorder::discard_after(double t) {
 
 void ScienceRecorder::add_sample(double x_over_l, double resistive_width) {
   if (bin_sum_.empty() || !std::isfinite(resistive_width) || !(x_over_l > 0)) return;
-  const int k = std::min(int(x_over_l / scene_.earthmoving.bin_width), int(bin_sum_.size()) - 1);
+  const int k = int(std::min(x_over_l / bin_width_, double(bin_sum_.size() - 1)));
   bin_sum_[k] += resistive_width;
   ++bin_n_[k];
 }
@@ -152,7 +156,7 @@ void ScienceRecorder::finish(const State& end) {
   o["rankine_beta_deg"] = number(45.0 - 0.5 * ep.phi_deg);
   nlohmann::ordered_json bins = nlohmann::ordered_json::array();
   for (std::size_t k = 0; k < bin_sum_.size(); ++k) {
-    const double lo = k * ep.bin_width, hi = std::min((k + 1) * ep.bin_width, prepared_.plan.depth / L_);
+    const double lo = k * bin_width_, hi = std::min((k + 1) * bin_width_, prepared_.plan.depth / L_);
     const double mid = 0.5 * (lo + hi);
     nlohmann::ordered_json b;
     b["x_over_L_from"] = number(lo);
@@ -169,6 +173,7 @@ void ScienceRecorder::finish(const State& end) {
     b["ratio_dem_fee_smooth"] = number(c_smooth * shape > 0 ? dem / (c_smooth * shape) : NAN);
     bins.push_back(b);
   }
+  o["bin_width"] = number(bin_width_);
   o["bins"] = bins;
   fee_ = o;
 }

@@ -46,6 +46,8 @@ class ScienceRecorder {
   double dt_ = 0, L_ = 0;
   DiscSnapshot start_;
   std::vector<Due> due_;  // X/L targets, then the end of the penetration (last)
+  static constexpr int kMaxBins = 1000;
+  double bin_width_ = 0.1;       // X/L bin width used [-]
   std::vector<double> bin_sum_;  // resistive force per X/L bin [N]
   std::vector<int> bin_n_;
   // Results of finish().
