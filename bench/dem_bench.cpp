@@ -2,10 +2,16 @@
 // and the scaling table. A program that measures; nothing here asserts.
 //
 //   dem_bench [--quick | --smoke] [--scene FILE] [--seeds N] [--out DIR]
-//             [--only TEXT] [--sizes N,N,... | --sizes none]
+//             [--only TEXT,TEXT,...] [--rounds N] [--sizes N,N,... | --sizes none]
 //
-// --only keeps the settings whose name contains TEXT (errors need the
-// reference among them); --sizes replaces the scaling table's pile sizes.
+// --only keeps the reference and the settings whose name contains one of the
+// TEXTs; --rounds times every setting but the reference N times, interleaved
+// (round after round over all settings), and keeps each seed's fastest;
+// --sizes replaces the scaling table's pile sizes.
+//
+// Settings marked guarded step through GuardedStepper with their scene's
+// guard parameters (as dem_run does) and count its recoveries; the others
+// call step() alone.
 //
 // Error of a setting (see bench/README.md): the mean horizontal and vertical
 // force on the bucket in bins (X/L, 0.1 wide, during penetration; lift
@@ -16,6 +22,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -25,6 +32,7 @@
 #include <vector>
 
 #include "bench_util.h"
+#include "loader_dem/guard.h"
 #include "loader_dem/scene_file.h"
 #include "stages.h"
 
@@ -36,7 +44,17 @@ struct Setting {
   std::string name;                 // short label
   std::string knob;                 // which knob it varies
   std::vector<std::string> sets;    // scene overrides (model knobs only)
+  std::string scene;                // scene file for the model knobs; empty = the bench's scene
+  bool guarded = false;             // step through GuardedStepper
 };
+
+// CPU time of this thread [s]: less disturbed than wall time by other jobs
+// on a shared machine.
+double cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 
 struct Bins {
   // bin -> (sum fx, sum fy, samples)
@@ -49,6 +67,8 @@ struct Bins {
 
 struct RunResult {
   double wall = 0;        // stepping wall time [s]
+  double cpu = 0;         // stepping CPU time of the thread [s]
+  int64_t recoveries = -1;  // guard rollbacks; -1 = not guarded
   int64_t steps = 0;
   double sim = 0;         // [s]
   double mean_awake = 0;
@@ -73,6 +93,7 @@ RunResult run_one(const Model& model, const State& start, const PreparedScene& p
   const int64_t steps = int64_t(std::llround(prep.duration / dt));
   double awake = 0;
   const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = cpu_seconds();
   for (int64_t k = 0; k < steps; ++k) {
     const StepReport r = step(model, st, sc, prep.trajectory.pose_at(st.time + dt));
     awake += r.awake;
@@ -90,10 +111,47 @@ RunResult run_one(const Model& model, const State& start, const PreparedScene& p
     }
   }
   out.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  out.cpu = cpu_seconds() - c0;
   out.steps = st.step;
   out.sim = st.time;
   out.mean_awake = st.step ? awake / st.step : 0;
   out.stages = sc.stage_seconds;
+  return out;
+}
+
+// The same run through GuardedStepper with `guard` (what dem_run does).
+RunResult run_guarded(const Model& model, const GuardParams& guard, const State& start, const PreparedScene& prep) {
+  RunResult out;
+  State st = start;
+  st.anchor_x.clear();
+  st.anchor_y.clear();
+  GuardedStepper g(model, guard);
+  const double L = model.bucket.bottom_length();
+  const double scale = width_scale(model);
+  const double t_pen = penetration_end_time(prep.plan);
+  double awake = 0;
+  int64_t released = 0;
+  auto on_step = [&](const StepRecord& rec) {
+    ++released;
+    awake += rec.report.awake;
+    out.max_overlap = std::max(out.max_overlap, rec.report.max_overlap_ratio);
+    const double fx = rec.report.fx * scale, fy = rec.report.fy * scale;
+    if (rec.time <= t_pen) {
+      out.bins.add(out.bins.pen, int(std::floor(penetration(prep, rec.bucket) / L / 0.1)), fx, fy);
+    } else {
+      const double h = rec.bucket.y - prep.plan.floor_y;
+      out.bins.add(out.bins.lift, int(std::floor(h / L / 0.1)), fx, fy);
+    }
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = cpu_seconds();
+  out.stable = g.advance(st, prep.duration, [&](double t) { return prep.trajectory.pose_at(t); }, on_step);
+  out.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  out.cpu = cpu_seconds() - c0;
+  out.steps = released;
+  out.sim = st.time;
+  out.mean_awake = released ? awake / released : 0;
+  out.recoveries = g.status().recoveries;
   return out;
 }
 
@@ -159,7 +217,7 @@ int main(int argc, char** argv) {
   std::string scene_path = LOADER_DEM_SOURCE_DIR "/config/paper.yaml";
   std::string out_dir = LOADER_DEM_SOURCE_DIR "/bench/results";
   std::string mode = "full";
-  int seeds = 5;
+  int seeds = 5, rounds = 1;
   std::string only, sizes_arg;
   std::string cmdline = "dem_bench";
   for (int k = 1; k < argc; ++k) {
@@ -168,7 +226,8 @@ int main(int argc, char** argv) {
     cmdline += " " + a;
     if (a == "--quick" || a == "--smoke") {
       mode = a.substr(2);
-    } else if ((a == "--scene" || a == "--out" || a == "--seeds" || a == "--only" || a == "--sizes") &&
+    } else if ((a == "--scene" || a == "--out" || a == "--seeds" || a == "--only" || a == "--sizes" ||
+                a == "--rounds") &&
                has_value) {
       const std::string v = argv[++k];
       cmdline += " " + v;
@@ -177,9 +236,10 @@ int main(int argc, char** argv) {
       if (a == "--scene") scene_path = v;
       if (a == "--out") out_dir = v;
       if (a == "--seeds") seeds = std::max(2, std::atoi(v.c_str()));
+      if (a == "--rounds") rounds = std::max(1, std::atoi(v.c_str()));
     } else {
-      std::cerr << "usage: dem_bench [--quick|--smoke] [--scene FILE] [--seeds N] [--out DIR] [--only TEXT] "
-                   "[--sizes N,N,...|none]\n";
+      std::cerr << "usage: dem_bench [--quick|--smoke] [--scene FILE] [--seeds N] [--out DIR] "
+                   "[--only TEXT,TEXT,...] [--rounds N] [--sizes N,N,...|none]\n";
       return 2;
     }
   }
@@ -193,6 +253,7 @@ int main(int argc, char** argv) {
   if (quick) base = {"pile.count=120", "bucket.shape=[[0,0],[-0.06,0],[-0.06,0.05]]"};
 
   const std::string ref_dt = smoke ? "5e-6" : quick ? "2.5e-6" : "1e-6";
+  const std::string fast_scene = LOADER_DEM_SOURCE_DIR "/config/fast.yaml";
   std::vector<Setting> settings = {
       {"reference dt=" + ref_dt, "reference", {"time.dt=" + ref_dt, "time.allow_unsafe_dt=true", "sleep.enabled=false"}},
       {"dt=5e-6", "dt", {"time.dt=5e-6", "sleep.enabled=false"}},
@@ -215,13 +276,31 @@ int main(int argc, char** argv) {
       {"dt=2e-5 sleep", "combined", {"time.dt=2e-5", "time.allow_unsafe_dt=true", "sleep.enabled=true"}},
       {"dt=2e-5 sleep v<5mm/s", "combined", {"time.dt=2e-5", "time.allow_unsafe_dt=true", "sleep.enabled=true", "sleep.speed=5e-3"}},
       {"dt=3e-5 sleep", "combined", {"time.dt=3e-5", "time.allow_unsafe_dt=true", "sleep.enabled=true"}},
+      // numerics.profile fast (config/fast.yaml): its own dt, guard and sleep
+      // threshold, through the guard as dem_run runs it.
+      {"fast profile", "fast profile", {}, fast_scene, true},
+      {"fast profile sleep off", "fast profile", {"sleep.enabled=false"}, fast_scene, true},
+      {"fast profile sleep v<2mm/s", "fast profile", {"sleep.speed=2e-3"}, fast_scene, true},
+      {"fast profile sleep v<10mm/s", "fast profile", {"sleep.speed=1e-2"}, fast_scene, true},
+      {"dt=1e-5 sleep (default) guarded", "fast profile", {"time.dt=1e-5", "sleep.enabled=true"}, "", true},
   };
   if (smoke) settings.resize(3);
-  if (!only.empty())
+  if (!only.empty()) {
+    std::vector<std::string> wanted;
+    std::stringstream list(only);
+    for (std::string item; std::getline(list, item, ',');)
+      if (!item.empty()) wanted.push_back(item);
     settings.erase(std::remove_if(settings.begin(), settings.end(),
-                                  [&](const Setting& x) { return x.name.find(only) == std::string::npos; }),
+                                  [&](const Setting& x) {
+                                    if (x.knob == "reference") return false;
+                                    for (const auto& w : wanted)
+                                      if (x.name.find(w) != std::string::npos) return false;
+                                    return true;
+                                  }),
                    settings.end());
+  }
 
+  const std::string load_start = shell("cut -d' ' -f1-3 /proc/loadavg");
   // One settled pile per seed, shared by every setting.
   std::vector<PreparedScene> piles;
   for (int s = 1; s <= seeds; ++s) {
@@ -237,46 +316,76 @@ int main(int argc, char** argv) {
   struct Row {
     Setting set;
     double us_per_step = 0, rtf = 0, err_fx = 0, err_fy = 0, awake = 0, wall = 0, max_overlap = 0;
-    double dt = 0;
+    double cpu_us_per_step = 0, cpu_rtf = 0;
+    double dt = 0, sleep_speed = 0;
     bool stable = true;
+    int64_t recoveries = -1;  // -1: not guarded
     std::array<double, kStageCount> stages{};
+    // Per seed, the fastest round's wall and CPU time [s].
+    std::vector<double> wall_s, cpu_s;
+    double sim = 0;
+    int64_t steps = 0;
   };
   std::vector<Row> rows;
+  for (const Setting& set : settings) rows.push_back(Row{set});
   Ensemble ref;
-  for (const Setting& set : settings) {
-    Row row{set};
-    Ensemble e;
-    double wall = 0, sim = 0, awake = 0;
-    int64_t steps = 0;
-    for (const PreparedScene& p : piles) {
-      std::vector<std::string> o = base;
-      o.insert(o.end(), set.sets.begin(), set.sets.end());
-      Scene sc = load_scene_file(scene_path, o);
-      Model m = p.model;  // walls as built for this pile
-      m.dt = sc.model.dt;
-      m.neighbour = sc.model.neighbour;
-      m.sleep = sc.model.sleep;
-      row.dt = m.dt;
-      const RunResult r = run_one(m, p.state, p, false);
-      wall += r.wall; sim += r.sim; steps += r.steps; awake += r.mean_awake;
-      row.stable = row.stable && r.stable;
-      row.max_overlap = std::max(row.max_overlap, r.max_overlap);
-      e.runs.push_back(bin_means(r.bins));
-      // The stage profile of the default comes from one more, untimed run
-      // (its clock reads would otherwise be in the timing).
-      if (set.knob == "sleep" && set.sets.size() == 2 && &p == &piles.front())
-        row.stages = run_one(m, p.state, p, true).stages;
+  // Round 0 runs every setting (and gives the errors, which do not depend
+  // on the round); later rounds only time, all settings in turn, so a
+  // change of load hits every setting alike.
+  for (int round = 0; round < rounds; ++round) {
+    for (Row& row : rows) {
+      const Setting& set = row.set;
+      if (round > 0 && set.knob == "reference") continue;  // long: timed once
+      Ensemble e;
+      for (std::size_t k = 0; k < piles.size(); ++k) {
+        const PreparedScene& p = piles[k];
+        std::vector<std::string> o = base;
+        o.insert(o.end(), set.sets.begin(), set.sets.end());
+        Scene sc = load_scene_file(set.scene.empty() ? scene_path : set.scene, o);
+        Model m = p.model;  // walls as built for this pile
+        m.dt = sc.model.dt;
+        m.profile = sc.model.profile;
+        m.neighbour = sc.model.neighbour;
+        m.sleep = sc.model.sleep;
+        row.dt = m.dt;
+        row.sleep_speed = m.sleep.enabled ? m.sleep.speed : 0.0;
+        const RunResult r = set.guarded ? run_guarded(m, sc.guard, p.state, p) : run_one(m, p.state, p, false);
+        if (round == 0) {
+          row.wall_s.push_back(r.wall);
+          row.cpu_s.push_back(r.cpu);
+          row.sim += r.sim;
+          row.steps += r.steps;
+          row.awake += r.mean_awake / piles.size();
+          row.stable = row.stable && r.stable;
+          row.max_overlap = std::max(row.max_overlap, r.max_overlap);
+          if (r.recoveries >= 0) row.recoveries = std::max<int64_t>(0, row.recoveries) + r.recoveries;
+          e.runs.push_back(bin_means(r.bins));
+          // The stage profile of the default comes from one more, untimed run
+          // (its clock reads would otherwise be in the timing).
+          if (set.knob == "sleep" && set.sets.size() == 2 && k == 0)
+            row.stages = run_one(m, p.state, p, true).stages;
+        } else {
+          row.wall_s[k] = std::min(row.wall_s[k], r.wall);
+          row.cpu_s[k] = std::min(row.cpu_s[k], r.cpu);
+        }
+      }
+      if (round == 0) {
+        if (set.knob == "reference") ref = e;
+        row.err_fx = row.stable ? error_vs(e, ref, 0) : NAN;
+        row.err_fy = row.stable ? error_vs(e, ref, 1) : NAN;
+      }
+      double wall = 0, cpu = 0;
+      for (double w : row.wall_s) wall += w;
+      for (double c : row.cpu_s) cpu += c;
+      row.wall = wall / piles.size();
+      row.us_per_step = 1e6 * wall / std::max<int64_t>(1, row.steps);
+      row.cpu_us_per_step = 1e6 * cpu / std::max<int64_t>(1, row.steps);
+      row.rtf = row.sim / wall;
+      row.cpu_rtf = row.sim / cpu;
+      std::cerr << "round " << round + 1 << "/" << rounds << " " << set.name << ": " << row.us_per_step
+                << " us/step (CPU " << row.cpu_us_per_step << "), RTF " << row.rtf << ", error fx " << row.err_fx
+                << " fy " << row.err_fy << (row.stable ? "" : " UNSTABLE") << "\n";
     }
-    if (set.knob == "reference") ref = e;
-    row.wall = wall / piles.size();
-    row.us_per_step = 1e6 * wall / std::max<int64_t>(1, steps);
-    row.rtf = sim / wall;
-    row.awake = awake / piles.size();
-    row.err_fx = row.stable ? error_vs(e, ref, 0) : NAN;
-    row.err_fy = row.stable ? error_vs(e, ref, 1) : NAN;
-    std::cerr << set.name << ": " << row.us_per_step << " us/step, RTF " << row.rtf << ", error fx "
-              << row.err_fx << " fy " << row.err_fy << (row.stable ? "" : " UNSTABLE") << "\n";
-    rows.push_back(row);
   }
 
   // Scaling: time per step on settled hex piles, for 1 and 2 threads from
@@ -330,11 +439,13 @@ int main(int argc, char** argv) {
   const std::string date = shell("date -u +%Y-%m-%dT%H:%MZ");
   {
     std::ofstream csv(out_dir + "/results.csv");
-    csv << "setting,knob,dt,stable,us_per_step,real_time_factor,error_fx,error_fy,mean_awake,max_overlap_ratio\n";
+    csv << "setting,knob,dt,stable,us_per_step,real_time_factor,error_fx,error_fy,mean_awake,max_overlap_ratio,"
+           "cpu_us_per_step,cpu_real_time_factor,sleep_speed,guard_recoveries\n";
     for (const Row& r : rows)
       csv << '"' << r.set.name << "\"," << r.set.knob << ',' << r.dt << ',' << (r.stable ? 1 : 0) << ','
           << r.us_per_step << ',' << r.rtf << ',' << r.err_fx << ',' << r.err_fy << ',' << r.awake << ','
-          << r.max_overlap << '\n';
+          << r.max_overlap << ',' << r.cpu_us_per_step << ',' << r.cpu_rtf << ',' << r.sleep_speed << ','
+          << r.recoveries << '\n';
   }
   {
     std::ofstream csv(out_dir + "/scaling.csv");
@@ -347,30 +458,36 @@ int main(int argc, char** argv) {
   md.precision(3);
   md << "# loader_dem benchmark (" << mode << ")\n\n"
      << "- command: `" << cmdline << "`\n- commit: " << commit << "\n- date: " << date << "\n- cpu:" << cpu
-     << "\n- load average at the end: " << load << "\n- seeds: " << seeds
+     << "\n- load average at the start: " << load_start << "; at the end: " << load << "\n- seeds: " << seeds
+     << "; timing rounds: " << rounds << " (each seed's fastest round; the reference once)"
      << "; scene: " << scene_path.substr(scene_path.rfind('/') + 1);
   for (const auto& b : base) md << " `" << b << "`";
   md << "\n\nError = RMS over force bins of (ensemble mean - reference mean) / RMS of the reference's "
         "seed-to-seed standard deviation. With " << seeds << " seeds, an exact setting still shows about "
      << std::sqrt(2.0 / seeds) << " from sampling alone.\n\n"
-     << "A setting is on the front when no other stable setting has both a higher real-time factor and a smaller "
-        "max(error fx, error fy).\n\n"
-     << "| setting | knob | us/step | real-time factor | error fx | error fy | mean awake | max overlap/r | stable | "
-        "on the front |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|\n";
+     << "A setting is on the front when no other stable setting has both a higher real-time factor (from CPU "
+        "time) and a smaller max(error fx, error fy). us/step and the real-time factors are wall and CPU time of "
+        "the stepping loop, one thread. Guard recoveries: rollbacks of GuardedStepper for the guarded settings "
+        "(- = step() alone).\n\n"
+     << "| setting | knob | dt [s] | sleep below [m/s] | us/step | CPU us/step | real-time factor | CPU real-time "
+        "factor | error fx | error fy | mean awake | max overlap/r | guard recoveries | stable | on the front |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   auto worst_error = [](const Row& r) { return std::max(r.err_fx, r.err_fy); };
   auto on_front = [&](const Row& r) {
     if (!r.stable || !std::isfinite(worst_error(r))) return false;
     for (const Row& o : rows)
-      if (&o != &r && o.stable && std::isfinite(worst_error(o)) && o.rtf > r.rtf &&
+      if (&o != &r && o.stable && std::isfinite(worst_error(o)) && o.cpu_rtf > r.cpu_rtf &&
           worst_error(o) < worst_error(r))
         return false;
     return true;
   };
   for (const Row& r : rows)
-    md << "| " << r.set.name << " | " << r.set.knob << " | " << r.us_per_step << " | " << r.rtf << " | "
-       << r.err_fx << " | " << r.err_fy << " | " << r.awake << " | " << r.max_overlap << " | "
-       << (r.stable ? "yes" : "NO") << " | " << (on_front(r) ? "yes" : "") << " |\n";
+    md << "| " << r.set.name << " | " << r.set.knob << " | " << r.dt << " | "
+       << (r.sleep_speed > 0 ? std::to_string(r.sleep_speed).substr(0, 7) : std::string("off")) << " | "
+       << r.us_per_step << " | " << r.cpu_us_per_step << " | " << r.rtf << " | " << r.cpu_rtf << " | " << r.err_fx
+       << " | " << r.err_fy << " | " << r.awake << " | " << r.max_overlap << " | "
+       << (r.recoveries < 0 ? std::string("-") : std::to_string(r.recoveries)) << " | " << (r.stable ? "yes" : "NO")
+       << " | " << (on_front(r) ? "yes" : "") << " |\n";
   for (const Row& r : rows) {
     double tot = 0;
     for (double v : r.stages) tot += v;

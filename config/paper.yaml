@@ -31,6 +31,14 @@ time:
   allow_unsafe_dt: false    # accept dt above the guard's safe limit (the smaller of 0.5 x the critical
                             #   step and the rotational limit: 1.25e-5 s here; include/loader_dem/guard.h,
                             #   docs/stability.md) [bool], default false; the override is logged
+numerics:
+  profile: paper            # paper | fast, default paper: the values in this file. fast (config/fast.yaml):
+                            #   dt = 0.8 x the critical step (2e-5 s here) and the guard's limit there, the
+                            #   guard's energy check every 100 steps, sleep.speed above the rotational jitter
+                            #   at that dt (5.2e-3 m/s for this pile); error within the seed spread at 2.4x the
+                            #   speed (bench/results/results.md; docs/stability.md, "The fast profile").
+                            #   Keys a scene sets win: time.dt and sleep.speed set here keep their values, so
+                            #   use a scene that leaves them out (config/fast.yaml) for the profile's own
 particles:
   source: pile              # pile | list, default pile
   list: []                  # for source list: [[x, y, r, vx, vy, omega], ...] in m, m/s, rad/s

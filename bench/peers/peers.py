@@ -7,6 +7,13 @@
       variables file both peer decks include, a loader_dem scene that starts
       from the very same discs, and DIR/inputs.json for the runner.
 
+  peers.py scoop --inputs DIR --plan PLAN/summary.json --particles SNAP/particles.csv --out DIR2
+      The full paper scoop on the same discs: from loader_dem's plan (a
+      1-step dem_run with motion.plan scoop and the paper's bucket), the
+      waypoints both codes follow, the bucket as an STL, the LIGGGHTS data
+      file in a box that holds the bucket, params.in with the scoop's
+      velocities, and loader_dem_fast.yaml (numerics.profile fast).
+
   peers.py timeit --out FILE -- CMD...
       Runs CMD and writes its user and system CPU time and wall time [s] to
       FILE (from wait4's rusage: finer than /usr/bin/time's 10 ms).
@@ -36,6 +43,8 @@ RANDOM_FRACTION = 0.80
 BLADE_GAP = 1.0e-3    # default blade face to leftmost disc at t = 0 [m] (run varies it per repeat)
 BLADE_SPEED = 0.05    # horizontal blade speed [m/s] (the paper's penetration speed)
 SLAB_HALF = 0.01      # LIGGGHTS slab: box z in [-SLAB_HALF, SLAB_HALF] [m]
+# The paper's bucket outline in the bucket frame [m] (config/paper.yaml bucket.shape).
+PAPER_BUCKET = [[0, 0], [-0.1, 0.005], [-0.1, 0.08], [-0.075, 0.095]]
 
 
 # ---------------------------------------------------------------- scene file
@@ -208,6 +217,92 @@ def cmd_inputs(args):
         json.dump(info, f, indent=2)
     print(f"peers.py: {len(parts)} discs, back wall x {back_x:.6f} m, blade starts at x {xb0:.6f} m, "
           f"disc mass {mass:.6e} kg -> {args.out}")
+
+
+def cmd_scoop(args):
+    """Inputs of the full-scoop comparison (see the module docstring)."""
+    with open(os.path.join(args.inputs, "inputs.json")) as f:
+        inp = json.load(f)
+    with open(args.plan) as f:
+        plan = json.load(f)
+    dt = inp["dt"]
+    v_pen, v_lift, theta = BLADE_SPEED, BLADE_SPEED, math.radians(90.0)  # scene defaults of motion.*
+    toe, depth, s = plan["toe_x_m"], plan["D_m"], plan["lift_length_m"]
+    t_pen = plan["penetration_end_s"]
+    x1 = toe + depth
+    x0 = x1 - v_pen * t_pen
+    y0 = inp["floor_y"]
+    t_end = t_pen + s / v_lift
+    waypoints = [[0.0, x0, y0, 0.0], [t_pen, x1, y0, 0.0],
+                 [t_end, x1 + s * math.cos(theta), y0 + s * math.sin(theta), 0.0]]
+    # The peer's steps: the penetration ends on a step, at the same place.
+    npen = int(round(t_pen / dt))
+    nsteps = int(round(t_end / dt))
+    vpx = (x1 - x0) / (npen * dt)
+    vlx, vly = v_lift * math.cos(theta), v_lift * math.sin(theta)
+    os.makedirs(args.out, exist_ok=True)
+    out = lambda name: os.path.join(args.out, name)
+
+    # The bucket outline at its start pose, each segment a quad across the slab.
+    z = 0.8 * SLAB_HALF
+    pts = [(x0 + px, y0 + py) for px, py in PAPER_BUCKET]
+    with open(out("bucket.stl"), "w") as f:
+        f.write("solid bucket\n")
+        for (ax, ay), (bx, by) in zip(pts, pts[1:]):
+            quad = [(ax, ay, -z), (bx, by, -z), (bx, by, z), (ax, ay, z)]
+            nx, ny = by - ay, -(bx - ax)
+            n = math.hypot(nx, ny)
+            for tri in ((0, 1, 2), (0, 2, 3)):
+                f.write(f"  facet normal {nx / n!r} {ny / n!r} 0\n    outer loop\n")
+                for k in tri:
+                    f.write("      vertex {!r} {!r} {!r}\n".format(*quad[k]))
+                f.write("    endloop\n  endfacet\n")
+        f.write("endsolid bucket\n")
+
+    # The same discs, in a box that holds the bucket over the whole scoop.
+    parts = first_snapshot(args.particles)
+    d, rho = inp["diameter"], read_scene(args.scene_density)["material"]["density"]
+    xs = [float(p["x"]) for p in parts]
+    ys = [float(p["y"]) for p in parts]
+    bx = [x for x, _ in pts] + [x + s * math.cos(theta) for x, _ in pts]
+    by = [y for _, y in pts] + [y + s * math.sin(theta) for _, y in pts]
+    x_lo, x_hi = min(min(bx), min(xs)) - 0.03, max(inp["back_x"], max(bx)) + 0.03
+    y_lo, y_hi = y0 - 0.02, max(max(by), max(ys)) + 0.2
+    with open(out("pile_liggghts.data"), "w") as f:
+        f.write(f"loader_dem pile, t = 0 snapshot of {args.particles}\n\n")
+        f.write(f"{len(parts)} atoms\n3 atom types\n\n")
+        f.write(f"{x_lo!r} {x_hi!r} xlo xhi\n{y_lo!r} {y_hi!r} ylo yhi\n")
+        f.write(f"{-SLAB_HALF!r} {SLAB_HALF!r} zlo zhi\n\n")
+        write_atoms(f, parts, d, rho)
+    with open(os.path.join(args.inputs, "params.in")) as f:
+        params = f.read()
+    with open(out("params.in"), "w") as f:
+        f.write(params)
+        f.write("# The scoop (peers.py scoop): penetration steps and velocities [m/s].\n")
+        for k, v in (("npen", npen), ("vpx", vpx), ("vlx", vlx), ("vly", vly)):
+            f.write(f"variable {k} equal {float(v)!r}\n")
+
+    # loader_dem with the fast profile: the same list scene without its
+    # explicit time step, so the profile sets it.
+    with open(os.path.join(args.inputs, "loader_dem.yaml")) as f:
+        lines = f.read().splitlines()
+    kept, section = [], None
+    for line in lines:
+        if line and not line[0].isspace() and not line.startswith("#"):
+            section = line.split(":", 1)[0]
+        if section != "time":
+            kept.append(line)
+    with open(out("loader_dem_fast.yaml"), "w") as f:
+        f.write("\n".join(kept) + "\n")
+        f.write("numerics:\n  profile: fast            # appended by peers.py scoop: dt, guard and sleep "
+                "from the profile\n")
+    info = {"waypoints": waypoints, "t_pen": t_pen, "t_end": t_end, "npen": npen, "steps": nsteps,
+            "dt": dt, "vpx": vpx, "vlx": vlx, "vly": vly, "x0": x0, "D_m": depth, "lift_length_m": s,
+            "bucket": PAPER_BUCKET, "start_gap": args.start_gap}
+    with open(out("scoop.json"), "w") as f:
+        json.dump(info, f, indent=2)
+    print(f"peers.py scoop: D {depth:.4f} m, penetration {t_pen:.3f} s, lift {s:.4f} m, {t_end:.3f} s in all, "
+          f"{nsteps} peer steps -> {args.out}")
 
 
 def write_atoms(f, parts, d, rho):
@@ -471,9 +566,115 @@ def cmd_table(args):
             md.append(f"| {row['code']} | {cell(row['force_early'])} | {cell(row['force_mean'])} | "
                       f"{cell(row['force_late'])} | {rel} |")
     md.append("")
+    md += scoop_tables(args.work, os.path.splitext(args.csv)[0] + "_scoop.csv")
     with open(args.md, "w") as f:
         f.write("\n".join(md))
     print("\n".join(md))
+
+
+def scoop_tables(work, csv_path):
+    """The full-scoop rows (runs under WORK/scoop/runs): markdown lines, and
+    the same numbers in csv_path. [] when the run had no scoop."""
+    recs = []
+    for rec_path in sorted(glob.glob(os.path.join(work, "scoop", "runs", "*", "run.json"))):
+        with open(rec_path) as f:
+            rec = json.load(f)
+        d = os.path.dirname(rec_path)
+        with open(os.path.join(work, "scoop", f"inputs_r{rec['repeat']}", "scoop.json")) as f:
+            sc = json.load(f)
+        run = os.path.join(d, "scoop")
+        r = {"code": rec["code"], "repeat": rec["repeat"],
+             "cpu_s": max(process_cpu(run) - process_cpu(os.path.join(d, "setup")), 0.0)}
+        with open(os.path.join(run, "load.txt")) as f:
+            r["load"] = float(f.read().split()[0])
+        if rec["kind"] == "loader_dem":
+            with open(os.path.join(run, "summary.json")) as f:
+                sm = json.load(f)
+            r.update(dt=sm["dt_s"], steps=sm["steps"], sim=sm["sim_time_s"], wall=sm["wall_time_s"],
+                     awake=sm["mean_awake_particles"], recoveries=sm["guard_recoveries"],
+                     failed=sm["run_failed"])
+            with open(os.path.join(run, "forces.csv")) as f:
+                rows = [(float(x["t"]), float(x["fx"]), float(x["fy"])) for x in csv.DictReader(f)]
+        else:
+            runs = parse_peer_log(os.path.join(run, "log.txt"))
+            if len(runs) != 1:
+                sys.exit(f"{run}/log.txt: expected one run, found {len(runs)}")
+            r.update(dt=sc["dt"], steps=runs[0]["steps"], sim=runs[0]["steps"] * sc["dt"],
+                     wall=runs[0]["loop_s"], awake=None, recoveries=None, failed=False)
+            rows = []
+            with open(os.path.join(run, "bucket_force.txt")) as f:
+                for line in f:
+                    if line.startswith("#") or not line.strip():
+                        continue
+                    step, fx, fy = line.split()[:3]
+                    rows.append((int(step) * sc["dt"], float(fx), float(fy)))
+
+        def mean(vals):
+            return sum(vals) / len(vals) if vals else float("nan")
+        pen = [x for x in rows if x[0] <= sc["t_pen"]]
+        lift = [x for x in rows if x[0] > sc["t_pen"]]
+        r.update(fx_pen=mean([x[1] for x in pen]), fy_pen=mean([x[2] for x in pen]),
+                 fx_lift=mean([x[1] for x in lift]), fy_lift=mean([x[2] for x in lift]))
+        recs.append(r)
+    if not recs:
+        return []
+    codes = list(dict.fromkeys(r["code"] for r in recs))
+    rows = []
+    for code in codes:
+        rs = [r for r in recs if r["code"] == code]
+        row = {"code": code, "repeats": len(rs), "dt": rs[0]["dt"], "steps": rs[0]["steps"],
+               "sim": statistics.median(r["sim"] for r in rs),
+               "wall": statistics.median(r["wall"] for r in rs), "wall_min": min(r["wall"] for r in rs),
+               "wall_max": max(r["wall"] for r in rs), "cpu": statistics.median(r["cpu_s"] for r in rs),
+               "load": statistics.median(r["load"] for r in rs),
+               "awake": rs[0]["awake"] and statistics.median(r["awake"] for r in rs),
+               "recoveries": None if rs[0]["recoveries"] is None else max(r["recoveries"] for r in rs),
+               "failed": any(r["failed"] for r in rs)}
+        for k in ("fx_pen", "fy_pen", "fx_lift", "fy_lift"):
+            vals = [r[k] for r in rs]
+            row[k] = (sum(vals) / len(vals), min(vals), max(vals))
+        rows.append(row)
+    peer = next((r for r in rows if r["code"] == "liggghts"), None)
+    for row in rows:
+        row["x_wall"] = peer["wall"] / row["wall"] if peer and row["wall"] > 0 else float("nan")
+        row["x_cpu"] = peer["cpu"] / row["cpu"] if peer and row["cpu"] > 0 else float("nan")
+    with open(csv_path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["code", "repeats", "dt_s", "steps", "sim_s", "wall_s_median", "wall_s_min", "wall_s_max",
+                    "cpu_s_median", "liggghts_over_this_wall", "liggghts_over_this_cpu", "fx_penetration_N",
+                    "fy_penetration_N", "fx_lift_N", "fy_lift_N", "mean_awake", "guard_recoveries", "load_1min"])
+        for r in rows:
+            w.writerow([r["code"], r["repeats"], f"{r['dt']:g}", r["steps"], f"{r['sim']:.4f}", f"{r['wall']:.4f}",
+                        f"{r['wall_min']:.4f}", f"{r['wall_max']:.4f}", f"{r['cpu']:.4f}", f"{r['x_wall']:.2f}",
+                        f"{r['x_cpu']:.2f}", fmt(r["fx_pen"][0]), fmt(r["fy_pen"][0]), fmt(r["fx_lift"][0]),
+                        fmt(r["fy_lift"][0]), "" if r["awake"] is None else f"{r['awake']:.1f}",
+                        "" if r["recoveries"] is None else r["recoveries"], f"{r['load']:.2f}"])
+
+    def cell(v):
+        return f"{v[0]:.2f} ({v[1]:.2f}..{v[2]:.2f})"
+    md = ["## The full paper scoop: loader_dem against LIGGGHTS", "",
+          f"The paper's bucket penetrates the same t = 0 pile along the floor at 5 cm/s, then lifts vertically "
+          f"at 5 cm/s until its tip reaches the slope ({rows[0]['sim']:g} s simulated; D and the lift length "
+          "from loader_dem's plan, as waypoints for loader_dem and a moving STL mesh for LIGGGHTS). Each code "
+          "runs the whole scoop in one process. `wall`: the stepping loop's wall time (loader_dem summary.json "
+          "`wall_time_s`, LIGGGHTS `Loop time`); `CPU`: the process's user + system time minus that of a "
+          "1-step run (start-up). Medians over the repeats (the start 0.5 mm further back each); the forces "
+          "are the slice forces of the discs on the bucket [N], ensemble mean (range).", "",
+          "| code | dt [s] | steps | wall [s] | min..max | CPU [s] | LIGGGHTS / this (wall) | LIGGGHTS / this "
+          "(CPU) | fx penetration [N] | fy penetration [N] | fx lift [N] | fy lift [N] | mean awake | guard "
+          "recoveries | load |",
+          "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        md.append(f"| {r['code']} | {r['dt']:.3g} | {r['steps']} | {r['wall']:.3f} | {r['wall_min']:.3f}.."
+                  f"{r['wall_max']:.3f} | {r['cpu']:.3f} | {r['x_wall']:.1f} | {r['x_cpu']:.1f} | "
+                  f"{cell(r['fx_pen'])} | {cell(r['fy_pen'])} | {cell(r['fx_lift'])} | {cell(r['fy_lift'])} | "
+                  f"{'-' if r['awake'] is None else format(r['awake'], '.0f')} | "
+                  f"{'-' if r['recoveries'] is None else r['recoveries']} | {r['load']:.2f} |")
+    if any(r["failed"] for r in rows):
+        md.append("")
+        md.append("A loader_dem run FAILED (summary.json run_failed): its row means nothing.")
+    md.append("")
+    return md
 
 
 def fmt(v, digits=4):
@@ -491,12 +692,19 @@ def main():
     e = sub.add_parser("timeit")
     e.add_argument("--out", required=True)
     e.add_argument("cmd", nargs=argparse.REMAINDER)
+    c = sub.add_parser("scoop")
+    c.add_argument("--inputs", required=True)
+    c.add_argument("--plan", required=True)
+    c.add_argument("--particles", required=True)
+    c.add_argument("--scene-density", required=True, help="scene.yaml, for the discs' density")
+    c.add_argument("--start-gap", type=float, required=True, help="motion.start_gap of the plan [m]")
+    c.add_argument("--out", required=True)
     t = sub.add_parser("table")
     t.add_argument("--work", required=True)
     t.add_argument("--md", required=True)
     t.add_argument("--csv", required=True)
     args = ap.parse_args()
-    {"inputs": cmd_inputs, "timeit": cmd_timeit, "table": cmd_table}[args.sub](args)
+    {"inputs": cmd_inputs, "scoop": cmd_scoop, "timeit": cmd_timeit, "table": cmd_table}[args.sub](args)
 
 
 if __name__ == "__main__":

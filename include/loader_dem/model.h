@@ -93,6 +93,13 @@ struct SleepParams {
   double wake_force = 1.0;
 };
 
+// Which accuracy the numerical settings aim at (numerics.profile;
+// docs/stability.md, "The fast profile").
+enum class Profile {
+  kPaper,  // the paper's dt, the guard's conservative time-step limit
+  kFast,   // dt near the stability bound, the guard and sleep set for it
+};
+
 // A default-constructed Model is what an empty scene file loads (before
 // prepare_scene resolves the automatic walls): every default below equals
 // the scene schema's, and test_scene checks it field by field.
@@ -100,6 +107,7 @@ struct Model {
   Material material;
   Vec2 gravity{0.0, -9.81};       // [m/s^2]
   double dt = 1e-5;               // time step [s]
+  Profile profile = Profile::kPaper;  // sets the time-step limit (timestep.h)
   std::vector<Polyline> walls;    // static walls (floor, back wall)
   BucketShape bucket;
   bool has_bucket = true;

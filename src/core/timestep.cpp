@@ -5,6 +5,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "loader_dem/guard.h"
+
 namespace loader_dem {
 
 TimestepLimits timestep_limits(const Model& model, double min_radius) {
@@ -28,7 +30,10 @@ TimestepLimits timestep_limits(const Model& model, double min_radius) {
   const double g = m.eta_n / (2.0 * ms);
   const double w2 = m.k_n / ms - g * g;
   t.contact_time = w2 > 0 ? M_PI / std::sqrt(w2) : INFINITY;
-  t.safe = std::min(kSafeFraction * t.critical, t.rotational);
+  // The fast profile gives up the rotational accuracy bound: friction caps
+  // that mode, so past it the pile jitters instead of blowing up.
+  t.safe = model.profile == Profile::kFast ? kFastFraction * t.critical
+                                           : std::min(kSafeFraction * t.critical, t.rotational);
   return t;
 }
 
@@ -36,12 +41,32 @@ std::string check_timestep(const Model& model, double min_radius) {
   const TimestepLimits t = timestep_limits(model, min_radius);
   if (model.dt <= t.safe) return "";
   std::ostringstream os;
-  os << "time step " << model.dt << " s exceeds the safe limit " << t.safe << " s (the smaller of " << kSafeFraction
-     << " x critical " << t.critical << " s and the rotational limit " << t.rotational << " s, for k "
-     << std::max(model.material.k_n, model.material.k_s) << " N/m, smallest disc mass " << t.min_mass
+  os << "time step " << model.dt << " s exceeds the safe limit " << t.safe << " s (";
+  if (model.profile == Profile::kFast)
+    os << "numerics.profile fast: " << kFastFraction << " x critical " << t.critical << " s";
+  else
+    os << "the smaller of " << kSafeFraction << " x critical " << t.critical << " s and the rotational limit "
+       << t.rotational << " s";
+  os << ", for k " << std::max(model.material.k_n, model.material.k_s) << " N/m, smallest disc mass " << t.min_mass
      << " kg, coordination " << kCoordinationBound << "; contact time " << t.contact_time
      << " s); set time.allow_unsafe_dt: true to override";
   return os.str();
+}
+
+double fast_check_interval(double dt) {
+  const double steps = GuardParams{}.check_interval / Model{}.dt;
+  return steps * dt;
+}
+
+double fast_sleep_speed(const Model& model, double min_radius, double depth, double diameter) {
+  if (!(model.dt > timestep_limits(model, min_radius).rotational)) return SleepParams{}.speed;
+  // A disc under n layers carries about n of their weights; past the
+  // rotational bound its tangential forces flip by up to mu F_n each step,
+  // which spins its surface by about mu g n dt / beta.
+  const double layers = 0.5 * depth / (diameter * std::sqrt(3.0) / 2.0);
+  const double jitter = model.material.friction_particle * std::abs(model.gravity.y()) * layers * model.dt /
+                        model.inertia_factor();
+  return std::max(SleepParams{}.speed, jitter);
 }
 
 }  // namespace loader_dem

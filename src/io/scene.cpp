@@ -511,6 +511,21 @@ class Reader {
 
   const YAML::Node& root() const { return root_; }
 
+  // The scene (or an override) sets `key` itself, not by its default.
+  bool given(const char* key) const {
+    std::stringstream ss(key);
+    YAML::Node n;
+    n.reset(root_);
+    for (std::string p; std::getline(ss, p, '.');) {
+      if (!n.IsMap()) return false;
+      const YAML::Node& cn = n;
+      const YAML::Node c = cn[p];
+      if (!c.IsDefined()) return false;
+      n.reset(c);
+    }
+    return true;
+  }
+
  private:
   YAML::Node root_;
   const Document& doc_;
@@ -688,6 +703,11 @@ Scene build_scene(const Reader& r) {
     r_min = INFINITY;
     for (const auto& q : s.particles) r_min = std::min(r_min, q[2]);
   }
+  // numerics.profile fast: what the scene leaves to the profile follows the
+  // time step (docs/stability.md, "The fast profile").
+  const bool fast = r.choice("numerics.profile") == "fast";
+  s.model.profile = fast ? Profile::kFast : Profile::kPaper;
+  if (fast && !r.given("time.dt")) s.model.dt = timestep_limits(s.model, r_min).safe;
   if (dt_auto) {
     // A tenth of the lightest pair's contact period, within the guard's limit.
     const TimestepLimits lim = timestep_limits(s.model, r_min);
@@ -697,6 +717,21 @@ Scene build_scene(const Reader& r) {
   if (!dt_problem.empty()) {
     if (!s.allow_unsafe_dt) throw SceneError("time.dt", dt_problem);
     s.dt_warning = "accepted with time.allow_unsafe_dt: " + dt_problem;
+  }
+  if (fast) {
+    g.check_interval = fast_check_interval(s.model.dt);
+    double depth = pile_height(p), diameter = p.diameter;
+    if (!s.use_pile) {
+      double lo = INFINITY, hi = -INFINITY, sum = 0;
+      for (const auto& q : s.particles) {
+        lo = std::min(lo, q[1] - q[2]);
+        hi = std::max(hi, q[1] + q[2]);
+        sum += 2.0 * q[2];
+      }
+      depth = hi - lo;
+      diameter = sum / double(s.particles.size());
+    }
+    if (!r.given("sleep.speed")) sl.speed = fast_sleep_speed(s.model, r_min, depth, diameter);
   }
   return s;
 }

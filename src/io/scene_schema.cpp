@@ -32,6 +32,8 @@ const std::vector<SchemaKey>& scene_schema() {
     {"gravity", K::kNumber, "9.81", 0, 1000, "", "m/s^2", "gravity, acting along -y"},
     {"time.dt", K::kNumber, "1.0e-5", 1e-9, 1e-2, "", "s", "time step (Table 1), or auto: contact time / 10 within the guard's limit"},
     {"time.allow_unsafe_dt", K::kBool, "false", 0, 0, "", "-", "accept dt above the guard's safe limit (logged)"},
+    {"numerics.profile", K::kChoice, "paper", 0, 0, "paper|fast", "-",
+     "paper: Table 1's dt; fast: dt at 0.8 x the critical step, guard and sleep set for it; explicit keys win"},
     {"time.duration", K::kNumber, "0", 0, 1e6, "", "s", "simulated time; 0 = until the bucket motion ends"},
     {"particles.source", K::kChoice, "pile", 0, 0, "pile|list", "-", "generate a pile or read particles.list"},
     {"particles.list", K::kList, "[]", 0, 0, "", "m, m/s, rad/s", "explicit discs: [x, y, r, vx, vy, omega] each"},

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "fixtures.h"
+#include "loader_dem/guard.h"
 #include "loader_dem/run_output.h"
 #include "loader_dem/scene_file.h"
 #include "loader_dem/timestep.h"
@@ -101,6 +102,119 @@ TEST(Timestep, SceneRefusesUnsafeDtUnlessOverridden) {
   const TimestepLimits t = timestep_limits(a.model, 0.5 * a.pile.diameter * (1.0 - a.pile.size_spread));
   EXPECT_LE(a.model.dt, t.safe * (1 + 1e-12));
   EXPECT_LE(a.model.dt, t.contact_time / kAutoDtDivisor * (1 + 1e-12));
+}
+
+// ------------------------------------------------------------ profiles
+
+// The fast profile's values are their formulas (docs/stability.md, "The
+// fast profile"), on the paper's pile: dt = 0.8 x critical, the guard
+// checks every 100 steps as at the paper's dt, and discs sleep below the
+// jitter of the friction-capped rotational mode at half the pile's depth.
+TEST(Timestep, FastProfileValuesAreTheirFormulas) {
+  const Scene paper = load_scene_text("{}");
+  const Scene fast = load_scene_text("numerics:\n  profile: fast\n");
+  const double r_min = 0.5 * fast.pile.diameter * (1.0 - fast.pile.size_spread);
+  EXPECT_EQ(paper.model.profile, Profile::kPaper);
+  EXPECT_EQ(fast.model.profile, Profile::kFast);
+  const TimestepLimits t = timestep_limits(paper.model, r_min);
+  EXPECT_DOUBLE_EQ(fast.model.dt, kFastFraction * t.critical);
+  EXPECT_NEAR(fast.model.dt, 1.99e-5, 0.01e-5);
+  EXPECT_DOUBLE_EQ(timestep_limits(fast.model, r_min).safe, kFastFraction * t.critical);
+  EXPECT_GT(fast.model.dt, t.rotational);  // past the rotational bound: the jitter branch
+  EXPECT_NEAR(fast.guard.check_interval, 100 * fast.model.dt, 1e-15);
+  const double d = fast.pile.diameter, layers = 0.5 * pile_height(fast.pile) / (d * std::sqrt(3.0) / 2.0);
+  const double jitter = 0.93 * 9.81 * layers * fast.model.dt / 0.4;  // mu_p g n dt / (I / m r^2)
+  EXPECT_NEAR(fast.model.sleep.speed, jitter, 1e-12);
+  EXPECT_NEAR(fast.model.sleep.speed, 5.2e-3, 0.1e-3);
+  // What the profile leaves alone.
+  EXPECT_EQ(fast.guard.max_overlap_ratio, paper.guard.max_overlap_ratio);
+  EXPECT_EQ(fast.guard.retry_factor, paper.guard.retry_factor);
+  EXPECT_EQ(fast.model.sleep.time, paper.model.sleep.time);
+  EXPECT_EQ(fast.model.sleep.bucket_margin, paper.model.sleep.bucket_margin);
+  EXPECT_EQ(fast.model.sleep.wake_force, paper.model.sleep.wake_force);
+  EXPECT_EQ(fast.dt_warning, "");
+  // The paper profile is the schema's defaults.
+  EXPECT_EQ(paper.model.dt, Model{}.dt);
+  EXPECT_EQ(paper.guard.check_interval, GuardParams{}.check_interval);
+  EXPECT_EQ(paper.model.sleep.speed, SleepParams{}.speed);
+  // Without friction nothing jitters: the default threshold.
+  const Scene smooth = load_scene_text(
+      "numerics:\n  profile: fast\nmaterial:\n  friction_particle: 0\n  friction_wall: 0\n  friction_bucket: 0\n");
+  EXPECT_TRUE(std::isinf(timestep_limits(smooth.model, r_min).rotational));
+  EXPECT_EQ(smooth.model.sleep.speed, SleepParams{}.speed);
+  // A listed pile: its height and mean diameter.
+  const Scene list = load_scene_text(
+      "numerics:\n  profile: fast\nparticles:\n  source: list\n"
+      "  list: [[0, 0.006, 0.006, 0, 0, 0], [0, 0.3, 0.006, 0, 0, 0]]\nmotion:\n  plan: none\n");
+  const double list_jitter = 0.93 * 9.81 * (0.5 * 0.306 / (0.012 * std::sqrt(3.0) / 2.0)) * list.model.dt / 0.4;
+  EXPECT_NEAR(list.model.sleep.speed, list_jitter, 1e-12);
+}
+
+// Keys the scene sets itself win over the profile, from the file and from
+// an override; the profile's limit still guards an explicit dt.
+TEST(Timestep, ExplicitKeysOverrideTheProfile) {
+  const Scene s = load_scene_text("numerics:\n  profile: fast\ntime:\n  dt: 1.5e-5\nsleep:\n  speed: 3.0e-3\n");
+  EXPECT_EQ(s.model.dt, 1.5e-5);
+  EXPECT_EQ(s.model.sleep.speed, 3e-3);
+  EXPECT_NEAR(s.guard.check_interval, 100 * 1.5e-5, 1e-15);
+  EXPECT_EQ(s.dt_warning, "");  // above the paper's limit, within the fast one
+  const Scene o = load_scene_text("numerics:\n  profile: fast\n", {"time.dt=1.2e-5", "sleep.speed=4e-3"});
+  EXPECT_EQ(o.model.dt, 1.2e-5);
+  EXPECT_EQ(o.model.sleep.speed, 4e-3);
+  const Scene p = load_scene_text("{}", {"numerics.profile=fast"});
+  EXPECT_EQ(p.model.profile, Profile::kFast);
+  EXPECT_NEAR(p.model.dt, 1.99e-5, 0.01e-5);
+  // The fast limit is 0.8 x critical: 2.2e-5 s is refused, naming the profile.
+  try {
+    load_scene_text("numerics:\n  profile: fast\ntime:\n  dt: 2.2e-5\n");
+    FAIL() << "dt 2.2e-5 s was accepted";
+  } catch (const SceneError& e) {
+    EXPECT_EQ(e.key(), "time.dt");
+    EXPECT_NE(std::string(e.what()).find("numerics.profile fast"), std::string::npos) << e.what();
+  }
+  EXPECT_NE(load_scene_text("numerics:\n  profile: fast\ntime:\n  dt: 2.2e-5\n  allow_unsafe_dt: true\n")
+                .dt_warning.find("allow_unsafe_dt"),
+            std::string::npos);
+  // auto: t_c / 10, within the fast limit.
+  const Scene a = load_scene_text("numerics:\n  profile: fast\ntime:\n  dt: auto\n");
+  const TimestepLimits t = timestep_limits(a.model, 0.5 * a.pile.diameter * (1.0 - a.pile.size_spread));
+  EXPECT_NEAR(a.model.dt, t.contact_time / kAutoDtDivisor, 1e-15);
+  try {
+    load_scene_text("numerics:\n  profile: faster\n");
+    FAIL() << "an unknown profile was accepted";
+  } catch (const SceneError& e) {
+    EXPECT_EQ(e.key(), "numerics.profile");
+  }
+}
+
+// config/fast.yaml (the paper's scene with the fast profile) through the
+// guard, as dem_run steps it: the first second of the scoop, into the pile,
+// with no recovery and the overlaps of the paper's dt (bench/results runs
+// the whole scoop).
+TEST(Timestep, FastProfileRunsThePaperScoopWithoutRecovery) {
+  const Scene scene = load_scene_file(std::string(LOADER_DEM_SOURCE_DIR) + "/config/fast.yaml",
+                                      {"output.particle_rate=0"});
+  PreparedScene p = prepare_scene(scene);
+  ASSERT_EQ(p.state.size(), 374);
+  GuardedStepper g(p.model, scene.guard);
+  double max_overlap = 0, peak_fx = 0;
+  int64_t steps = 0;
+  const bool ok = g.advance(p.state, 1.0, [&](double t) { return p.trajectory.pose_at(t); },
+                            [&](const StepRecord& r) {
+                              ++steps;
+                              max_overlap = std::max(max_overlap, r.report.max_overlap_ratio);
+                              ASSERT_TRUE(std::isfinite(r.report.fx) && std::isfinite(r.report.fy));
+                              peak_fx = std::max(peak_fx, std::abs(r.report.fx));
+                            });
+  ASSERT_TRUE(ok) << g.status().message;
+  EXPECT_EQ(g.status().recoveries, 0) << g.status().message;
+  EXPECT_EQ(g.status().removed, 0);
+  EXPECT_EQ(g.status().dt, p.model.dt);
+  EXPECT_NEAR(double(steps), 1.0 / p.model.dt, 1.0);
+  // The paper's dt reaches about 0.003 r here (bench/results); the guard's
+  // limit is 0.2 r.
+  EXPECT_LT(max_overlap, 0.02);
+  EXPECT_GT(peak_fx, 0.1);  // the bucket is in the pile [N]
 }
 
 TEST(Timestep, SummaryReportsCriticalAndSafeDt) {
