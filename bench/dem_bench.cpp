@@ -2,12 +2,19 @@
 // and the scaling table. A program that measures; nothing here asserts.
 //
 //   dem_bench [--quick | --smoke] [--scene FILE] [--seeds N] [--out DIR]
-//             [--only TEXT,TEXT,...] [--rounds N] [--sizes N,N,... | --sizes none]
+//             [--only TEXT,TEXT,...] [--timing-only] [--rounds N] [--sizes N,N,... | --sizes none]
+//   dem_bench --jitter [--out DIR]
 //
 // --only keeps the reference and the settings whose name contains one of the
-// TEXTs; --rounds times every setting but the reference N times, interleaved
+// TEXTs; --timing-only drops the reference too (no errors: for settings whose
+// physics is known to equal a measured one's, such as a skin); --rounds times every setting but the reference N times, interleaved
 // (round after round over all settings), and keeps each seed's fastest;
-// --sizes replaces the scaling table's pile sizes.
+// --sizes replaces the scaling table's pile sizes. --jitter measures only
+// the resting pile's speed jitter against dt (DIR/jitter.md): the settled
+// paper pile left alone, sleep off, for 0.2 s; per disc the largest of its
+// speed and its surface spin speed |omega| r over the last 0.1 s, by height
+// band (what the fast profile's sleep threshold is derived against,
+// docs/stability.md).
 //
 // Settings marked guarded step through GuardedStepper with their scene's
 // guard parameters (as dem_run does) and count its recoveries; the others
@@ -211,6 +218,63 @@ double error_vs(const Ensemble& e, const Ensemble& ref, int c) {
 
 using bench::shell;
 
+// --jitter: see the header.
+int rest_jitter(const std::string& out_dir, const std::string& cmdline) {
+  const std::vector<double> dts = {1e-5, 1.5e-5, 2e-5, 2.5e-5};
+  constexpr int kBands = 5;
+  std::ostringstream md;
+  md.precision(3);
+  PreparedScene p = prepare_scene(load_scene_file(LOADER_DEM_SOURCE_DIR "/config/paper.yaml",
+                                                  {"pile.seed=1", "output.particle_rate=0", "motion.plan=none"}));
+  double top = 0;
+  for (int i = 0; i < p.state.size(); ++i) top = std::max(top, p.state.y[i] + p.state.radius[i]);
+  const double floor = p.plan.floor_y, height = top - floor;
+  md << "| dt [s] | median [m/s] | 90 % | max |";
+  for (int b = 0; b < kBands; ++b) md << " band " << b + 1 << " max [m/s] |";
+  md << "\n|---|---|---|---|";
+  for (int b = 0; b < kBands; ++b) md << "---|";
+  md << "\n";
+  for (double dt : dts) {
+    Model m = p.model;
+    m.dt = dt;
+    m.sleep.enabled = false;
+    State st = p.state;
+    Scratch sc;
+    const int n = st.size();
+    std::vector<double> top_speed(n, 0.0);
+    while (st.time < 0.2) {
+      step(m, st, sc, st.bucket);
+      if (st.time < 0.1) continue;
+      for (int i = 0; i < n; ++i)
+        top_speed[i] = std::max({top_speed[i], std::hypot(st.vx[i], st.vy[i]), std::abs(st.omega[i]) * st.radius[i]});
+    }
+    std::vector<double> sorted = top_speed;
+    std::sort(sorted.begin(), sorted.end());
+    md << "| " << dt << " | " << sorted[n / 2] << " | " << sorted[n * 9 / 10] << " | " << sorted[n - 1] << " |";
+    for (int b = 0; b < kBands; ++b) {
+      double v = 0;
+      for (int i = 0; i < n; ++i)
+        if (std::min(kBands - 1, int((p.state.y[i] - floor) / height * kBands)) == b) v = std::max(v, top_speed[i]);
+      md << " " << v << " |";
+    }
+    md << "\n";
+    std::cerr << "jitter dt " << dt << ": median " << sorted[n / 2] << " max " << sorted[n - 1] << " m/s\n";
+  }
+  std::system(("mkdir -p '" + out_dir + "'").c_str());
+  std::ofstream f(out_dir + "/jitter.md");
+  f << "# Speed jitter of the resting paper pile against dt\n\n"
+    << "- command: `" << cmdline << "`\n"
+    << "- commit: " << shell("git -C " LOADER_DEM_SOURCE_DIR " rev-parse --short HEAD 2>/dev/null")
+    << "\n- date: " << shell("date -u +%Y-%m-%dT%H:%MZ") << "\n\n"
+    << "The settled paper pile (seed 1, " << p.state.size() << " discs, " << height
+    << " m high) left alone, sleep off, 0.2 s at each dt; per disc the largest of |v| and |omega| r over the "
+       "last 0.1 s. Bands: fifths of the pile's height from the floor (band 1 at the bottom, carrying the most "
+       "weight). docs/stability.md, \"The fast profile\", compares it with mu g n dt / beta.\n\n"
+    << md.str();
+  std::cout << "wrote " << out_dir << "/jitter.md\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -218,13 +282,25 @@ int main(int argc, char** argv) {
   std::string out_dir = LOADER_DEM_SOURCE_DIR "/bench/results";
   std::string mode = "full";
   int seeds = 5, rounds = 1;
+  bool timing_only = false;
   std::string only, sizes_arg;
   std::string cmdline = "dem_bench";
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     const bool has_value = k + 1 < argc;
     cmdline += " " + a;
-    if (a == "--quick" || a == "--smoke") {
+    if (a == "--jitter") {
+      std::string line = "dem_bench --jitter";
+      for (int j = k + 1; j + 1 < argc; ++j)
+        if (std::string(argv[j]) == "--out") {
+          out_dir = argv[j + 1];
+          line += " --out " + out_dir;
+        }
+      return rest_jitter(out_dir, line);
+    }
+    if (a == "--timing-only") {
+      timing_only = true;
+    } else if (a == "--quick" || a == "--smoke") {
       mode = a.substr(2);
     } else if ((a == "--scene" || a == "--out" || a == "--seeds" || a == "--only" || a == "--sizes" ||
                 a == "--rounds") &&
@@ -239,7 +315,8 @@ int main(int argc, char** argv) {
       if (a == "--rounds") rounds = std::max(1, std::atoi(v.c_str()));
     } else {
       std::cerr << "usage: dem_bench [--quick|--smoke] [--scene FILE] [--seeds N] [--out DIR] "
-                   "[--only TEXT,TEXT,...] [--rounds N] [--sizes N,N,...|none]\n";
+                   "[--only TEXT,TEXT,...] [--timing-only] [--rounds N] [--sizes N,N,...|none]\n"
+                   "       dem_bench --jitter [--out DIR]\n";
       return 2;
     }
   }
@@ -282,9 +359,15 @@ int main(int argc, char** argv) {
       {"fast profile sleep off", "fast profile", {"sleep.enabled=false"}, fast_scene, true},
       {"fast profile sleep v<2mm/s", "fast profile", {"sleep.speed=2e-3"}, fast_scene, true},
       {"fast profile sleep v<10mm/s", "fast profile", {"sleep.speed=1e-2"}, fast_scene, true},
+      {"fast profile skin=4mm", "fast profile", {"neighbour.skin=0.004"}, fast_scene, true},
+      {"fast profile unguarded", "fast profile", {}, fast_scene, false},
       {"dt=1e-5 sleep (default) guarded", "fast profile", {"time.dt=1e-5", "sleep.enabled=true"}, "", true},
   };
   if (smoke) settings.resize(3);
+  if (timing_only)
+    settings.erase(std::remove_if(settings.begin(), settings.end(),
+                                  [](const Setting& x) { return x.knob == "reference"; }),
+                   settings.end());
   if (!only.empty()) {
     std::vector<std::string> wanted;
     std::stringstream list(only);
