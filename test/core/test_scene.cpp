@@ -197,7 +197,11 @@ TEST(Scene, RemovedKeysSayWhy) {
     }
   };
   rejected_with("numerics:\n  contact_precision: double\n", {});
-  rejected_with(paper_text() + "numerics:\n  contact_precision: float\n", {});
+  // paper.yaml has a numerics section (profile): the old key inside it.
+  std::string paper = paper_text();
+  ASSERT_NE(paper.find("\nnumerics:\n"), std::string::npos);
+  paper.replace(paper.find("\nnumerics:\n"), 11, "\nnumerics:\n  contact_precision: float\n");
+  rejected_with(paper, {});
   rejected_with(paper_text(), {key + "=float"});
   // Other keys under the old section are unknown, as anywhere.
   expect_rejected("numerics:\n  other: 1\n", "numerics.other");
@@ -455,6 +459,7 @@ void expect_same_model(const Model& a, const Model& b) {
   EXPECT_EQ(p.thickness, q.thickness);
   EXPECT_EQ(a.gravity, b.gravity);
   EXPECT_EQ(a.dt, b.dt);
+  EXPECT_EQ(a.profile, b.profile);
   ASSERT_EQ(a.walls.size(), b.walls.size());
   for (size_t w = 0; w < a.walls.size(); ++w) EXPECT_EQ(a.walls[w].points, b.walls[w].points) << "wall " << w;
   EXPECT_EQ(a.bucket.outline.points, b.bucket.outline.points);

@@ -125,7 +125,7 @@ TEST(Timestep, FastProfileValuesAreTheirFormulas) {
   const double d = fast.pile.diameter, layers = 0.5 * pile_height(fast.pile) / (d * std::sqrt(3.0) / 2.0);
   const double jitter = 0.93 * 9.81 * layers * fast.model.dt / 0.4;  // mu_p g n dt / (I / m r^2)
   EXPECT_NEAR(fast.model.sleep.speed, jitter, 1e-12);
-  EXPECT_NEAR(fast.model.sleep.speed, 5.2e-3, 0.1e-3);
+  EXPECT_NEAR(fast.model.sleep.speed, 5.5e-3, 0.1e-3);
   // What the profile leaves alone.
   EXPECT_EQ(fast.guard.max_overlap_ratio, paper.guard.max_overlap_ratio);
   EXPECT_EQ(fast.guard.retry_factor, paper.guard.retry_factor);
