@@ -3,13 +3,17 @@
 //
 //   dem_bench [--quick | --smoke] [--scene FILE] [--seeds N] [--out DIR]
 //             [--only TEXT,TEXT,...] [--timing-only] [--rounds N] [--sizes N,N,... | --sizes none]
+//             [--previous RESULTS.csv --previous-note TEXT]
 //   dem_bench --jitter [--out DIR]
 //
 // --only keeps the reference and the settings whose name contains one of the
 // TEXTs; --timing-only drops the reference too (no errors: for settings whose
 // physics is known to equal a measured one's, such as a skin); --rounds times every setting but the reference N times, interleaved
 // (round after round over all settings), and keeps each seed's fastest;
-// --sizes replaces the scaling table's pile sizes. --jitter measures only
+// --sizes replaces the scaling table's pile sizes (none: the scaling table
+// and scaling.csv are left as they are). --previous lists the settings of an
+// earlier run's results.csv that this run did not measure, in a table of
+// their own (TEXT says which run; its times are not comparable). --jitter measures only
 // the resting pile's speed jitter against dt (DIR/jitter.md): the settled
 // paper pile left alone, sleep off, for 0.2 s; per disc the largest of its
 // speed and its surface spin speed |omega| r over the last 0.1 s, by height
@@ -283,7 +287,7 @@ int main(int argc, char** argv) {
   std::string mode = "full";
   int seeds = 5, rounds = 1;
   bool timing_only = false;
-  std::string only, sizes_arg;
+  std::string only, sizes_arg, previous, previous_note;
   std::string cmdline = "dem_bench";
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
@@ -303,7 +307,7 @@ int main(int argc, char** argv) {
     } else if (a == "--quick" || a == "--smoke") {
       mode = a.substr(2);
     } else if ((a == "--scene" || a == "--out" || a == "--seeds" || a == "--only" || a == "--sizes" ||
-                a == "--rounds") &&
+                a == "--rounds" || a == "--previous" || a == "--previous-note") &&
                has_value) {
       const std::string v = argv[++k];
       cmdline += " " + v;
@@ -313,9 +317,12 @@ int main(int argc, char** argv) {
       if (a == "--out") out_dir = v;
       if (a == "--seeds") seeds = std::max(2, std::atoi(v.c_str()));
       if (a == "--rounds") rounds = std::max(1, std::atoi(v.c_str()));
+      if (a == "--previous") previous = v;
+      if (a == "--previous-note") previous_note = v;
     } else {
       std::cerr << "usage: dem_bench [--quick|--smoke] [--scene FILE] [--seeds N] [--out DIR] "
-                   "[--only TEXT,TEXT,...] [--timing-only] [--rounds N] [--sizes N,N,...|none]\n"
+                   "[--only TEXT,TEXT,...] [--timing-only] [--rounds N] [--sizes N,N,...|none] "
+                   "[--previous RESULTS.csv --previous-note TEXT]\n"
                    "       dem_bench --jitter [--out DIR]\n";
       return 2;
     }
@@ -530,7 +537,7 @@ int main(int argc, char** argv) {
           << r.max_overlap << ',' << r.cpu_us_per_step << ',' << r.cpu_rtf << ',' << r.sleep_speed << ','
           << r.recoveries << '\n';
   }
-  {
+  if (!scaling.empty()) {
     std::ofstream csv(out_dir + "/scaling.csv");
     csv << "particles,threads,us_per_step,particle_steps_per_s,contacts_per_disc,hash_equals_1_thread\n";
     for (const Scale& s : scaling)
@@ -577,6 +584,40 @@ int main(int argc, char** argv) {
     if (tot <= 0) continue;
     md << "\n## Stage profile: " << r.set.name << "\n\n| stage | share |\n|---|---|\n";
     for (int k = 0; k < kStageCount; ++k) md << "| " << stage_name(k) << " | " << 100 * r.stages[k] / tot << " % |\n";
+  }
+  if (!previous.empty()) {
+    // The earlier run's rows this run did not measure, as that run wrote them.
+    std::ifstream in(previous);
+    std::string line, header;
+    std::getline(in, header);
+    md << "\n## Settings not measured in this run: " << previous_note << "\n\n"
+       << "Copied from that run's results.csv; its times come from another load and commit, so compare them "
+          "with each other only. Its errors are against its own reference run.\n\n| ";
+    for (char c : header) md << (c == ',' ? std::string(" | ") : std::string(1, c));
+    md << " |\n|";
+    for (char c : header + ",")
+      if (c == ',') md << "---|";
+    md << "\n";
+    while (std::getline(in, line)) {
+      if (line.empty()) continue;
+      const std::string name = line[0] == '"' ? line.substr(1, line.find('"', 1) - 1) : line.substr(0, line.find(','));
+      bool measured = false;
+      for (const Row& r : rows) measured = measured || r.set.name == name;
+      if (measured) continue;
+      std::string cells;
+      bool quoted = false;
+      for (char c : line) {
+        if (c == '"') quoted = !quoted;
+        else if (c == ',' && !quoted) cells += " | ";
+        else cells += c;
+      }
+      md << "| " << cells << " |\n";
+    }
+  }
+  if (scaling.empty()) {
+    md << "\n## Scaling\n\nNot run this time (`--sizes none`): scaling.csv is from the last run that ran it.\n";
+    std::cout << "wrote " << out_dir << "/results.md, results.csv\n";
+    return 0;
   }
   md << "\n## Scaling (hex piles of equal discs settled 0.02 s under gravity, paper material, no bucket, nothing skipped)\n\n"
      << "| particles | threads | us/step | particle-steps/s | contacts per disc | state hash = 1 thread |\n"
