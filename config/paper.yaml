@@ -35,8 +35,8 @@ numerics:
   profile: paper            # paper | fast, default paper: the values in this file. fast (config/fast.yaml):
                             #   dt = 0.8 x the critical step (2e-5 s here) and the guard's limit there, the
                             #   guard's energy check every 100 steps, sleep.speed above the rotational jitter
-                            #   at that dt (5.5e-3 m/s for this pile); error within the seed spread at 2.4x the
-                            #   speed (bench/results/results.md; docs/stability.md, "The fast profile").
+                            #   at that dt (5.5e-3 m/s for this pile); error within the seed spread at 2.3x the
+                            #   default's speed (bench/results/results.md; docs/stability.md, "The fast profile").
                             #   Keys a scene sets win: time.dt and sleep.speed set here keep their values, so
                             #   use a scene that leaves them out (config/fast.yaml) for the profile's own
 particles:
