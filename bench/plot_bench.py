@@ -41,7 +41,7 @@ def main(out_dir):
     ax.text(0.01, 1.03, "seed-to-seed spread of the reference", color="grey", fontsize=8,
             transform=ax.get_yaxis_transform())
     ax.axvline(1.0, color="grey", lw=0.8, ls="-.")
-    ax.text(1.0, 0.98, " 10x real time", color="grey", fontsize=8, transform=ax.get_xaxis_transform(), va="top")
+    ax.text(1.0, 0.02, " 10x real time", color="grey", fontsize=8, transform=ax.get_xaxis_transform(), va="bottom")
     what = "CPU" if cpu else "wall"
     ax.set_xlabel(f"{what} time per 10 us of simulated time [us] (= 10 / real-time factor)")
     ax.set_ylabel("error / seed-to-seed std of the reference  (max of fx, fy)")
