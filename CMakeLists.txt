@@ -23,6 +23,7 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(hwy REQUIRED)
 
 # ------------------------------------------------- sanitizers (fuzz build)
 # A separate build, with clang: fuzz/run configures build/fuzz with
@@ -51,6 +52,7 @@ add_library(loader_dem_core STATIC
   src/core/state.cpp
   src/core/neighbours.cpp
   src/core/contacts.cpp
+  src/core/pair_kernel.cpp
   src/core/forces.cpp
   src/core/integrate.cpp
   src/core/sleep.cpp
@@ -83,25 +85,9 @@ set_target_properties(loader_dem_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # and another not) the scalar and the vectorized pair pass give the same
 # bits. No errno from sqrt lets the pair loop vectorize.
 target_compile_options(loader_dem_core PRIVATE -ffp-contract=off -fno-math-errno)
-# auto: the vectorized pair pass as AVX-512 code where the CPU has it, the
-# scalar pass elsewhere (src/core/contacts.cpp). The other values build one
-# choice alone, to measure it (bench/pair_kernel) and compare its bits.
-set(LOADER_DEM_PAIR_KERNEL "auto" CACHE STRING
-  "pair pass: auto, scalar, baseline, x86-64-v3 or x86-64-v4")
-if(LOADER_DEM_PAIR_KERNEL STREQUAL "clones")  # the former default, kept in older build folders
-  set(LOADER_DEM_PAIR_KERNEL "auto" CACHE STRING "pair pass: auto, scalar, baseline, x86-64-v3 or x86-64-v4" FORCE)
-endif()
-if(LOADER_DEM_PAIR_KERNEL STREQUAL "scalar")
-  target_compile_definitions(loader_dem_core PRIVATE LOADER_DEM_PAIR_KERNEL_SCALAR)
-elseif(LOADER_DEM_PAIR_KERNEL STREQUAL "baseline")
-  target_compile_definitions(loader_dem_core PRIVATE LOADER_DEM_PAIR_KERNEL_BASELINE)
-elseif(LOADER_DEM_PAIR_KERNEL STREQUAL "x86-64-v3")
-  target_compile_definitions(loader_dem_core PRIVATE LOADER_DEM_PAIR_KERNEL_V3)
-elseif(LOADER_DEM_PAIR_KERNEL STREQUAL "x86-64-v4")
-  target_compile_definitions(loader_dem_core PRIVATE LOADER_DEM_PAIR_KERNEL_V4)
-elseif(NOT LOADER_DEM_PAIR_KERNEL STREQUAL "auto")
-  message(FATAL_ERROR "LOADER_DEM_PAIR_KERNEL must be auto, scalar, baseline, x86-64-v3 or x86-64-v4")
-endif()
+# The vectorized pair pass (src/core/pair_kernel.cpp) is written once with
+# Google Highway, compiled for each instruction set and chosen at run time.
+target_link_libraries(loader_dem_core PRIVATE hwy::hwy)
 
 # File-reading edge: the scene schema and its YAML loader (yaml-cpp, no ROS).
 add_library(loader_dem_io STATIC

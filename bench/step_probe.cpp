@@ -1,9 +1,16 @@
 // step_probe: a repeatable timing of the step loop for A/B comparisons of
 // engine changes. The paper scene (seed 1) runs to a given time, then the
 // same 20000 steps from that state are timed `repeats` times; prints the
-// fastest us/step and the contact counts. A program that measures.
+// fastest us/step, the contact counts and the state hash. A program that
+// measures. The other options switch the step's speed paths (Scratch's
+// Tuning) to measure each against its simpler path:
+//   --pair-pass rule|scalar|vector   which pair pass runs (default rule)
+//   --target NAME                    the vectorized pass's instruction set (Highway's name: AVX3, AVX2, SSE4, ...)
+//   --profile 1                      also prints the stage clocks (one more, untimed run)
+//   --vector-min-touching F --bucket-reuse M --wake-scan-travel F --sleep-check N
 //
-//   step_probe [--scene FILE] [--at SECONDS] [--steps N] [--repeats N] [--set KEY=VALUE ...]
+//   step_probe --targets             lists the instruction sets of --target, best first
+//   step_probe [--scene FILE] [--at SECONDS] [--steps N] [--repeats N] [--set KEY=VALUE ...] [OPTIONS]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -12,6 +19,7 @@
 #include <vector>
 
 #include "loader_dem/scene_file.h"
+#include "pair_kernel.h"
 #include "stages.h"
 
 using namespace loader_dem;
@@ -21,9 +29,30 @@ int main(int argc, char** argv) {
   double at = 1.0;
   int steps = 20000, repeats = 5;
   std::vector<std::string> sets = {"pile.seed=1", "output.particle_rate=0"};
+  Tuning tune;
+  bool profile = false;
+  if (argc == 2 && std::string(argv[1]) == "--targets") {  // the vectorized pass's instruction sets here
+    for (const std::string& t : pair_kernel_targets()) std::printf("%s\n", t.c_str());
+    return 0;
+  }
   for (int k = 1; k + 1 < argc; k += 2) {
     const std::string a = argv[k], v = argv[k + 1];
     if (a == "--scene") scene_path = v;
+    else if (a == "--pair-pass" && (v == "rule" || v == "scalar" || v == "vector"))
+      tune.pair_pass = v == "rule" ? PairPass::kRule : v == "scalar" ? PairPass::kScalar : PairPass::kVector;
+    else if (a == "--target") {
+      if (!force_pair_kernel_target(v)) {
+        std::fprintf(stderr, "step_probe: no target %s here; this CPU has:", v.c_str());
+        for (const std::string& t : pair_kernel_targets()) std::fprintf(stderr, " %s", t.c_str());
+        std::fprintf(stderr, "\n");
+        return 2;
+      }
+    }
+    else if (a == "--vector-min-touching") tune.vector_min_touching = std::atof(v.c_str());
+    else if (a == "--bucket-reuse") tune.bucket_reuse = std::atof(v.c_str());
+    else if (a == "--wake-scan-travel") tune.wake_scan_travel = std::atof(v.c_str());
+    else if (a == "--profile") profile = v == "1";
+    else if (a == "--sleep-check") tune.sleep_check = std::max(1, std::atoi(v.c_str()));
     else if (a == "--at") at = std::atof(v.c_str());
     else if (a == "--steps") steps = std::atoi(v.c_str());
     else if (a == "--repeats") repeats = std::atoi(v.c_str());
@@ -42,6 +71,7 @@ int main(int argc, char** argv) {
   for (int r = 0; r < repeats; ++r) {
     State st = start;
     Scratch sc;
+    sc.tuning = tune;
     step(p.model, st, sc, p.trajectory.pose_at(st.time + p.model.dt));  // lists built outside the timing
     awake = contacts = pairs = 0;
     const auto t0 = std::chrono::steady_clock::now();
@@ -55,7 +85,24 @@ int main(int argc, char** argv) {
     best = std::min(best, 1e6 * s / steps);
     hash = st.hash();
   }
-  std::printf("us/step %.3f  awake %.1f  active pairs %.1f  contacts %.1f  hash %016llx\n", best,
-              double(awake) / steps, double(pairs) / steps, double(contacts) / steps, (unsigned long long)hash);
+  if (profile) {  // one more run with the stage clocks, not part of the timing
+    State st = start;
+    Scratch sc;
+    sc.tuning = tune;
+    step(p.model, st, sc, p.trajectory.pose_at(st.time + p.model.dt));
+    sc.profile = true;
+    sc.stage_seconds = {};
+    for (int k = 0; k < steps; ++k) step(p.model, st, sc, p.trajectory.pose_at(st.time + p.model.dt));
+    double total = 0;
+    for (double v : sc.stage_seconds) total += v;
+    std::printf("stages (us/step, share):");
+    for (int k = 0; k < kStageCount; ++k)
+      std::printf("  %s %.3f %.0f%%", stage_name(k), 1e6 * sc.stage_seconds[k] / steps,
+                  100.0 * sc.stage_seconds[k] / total);
+    std::printf("\n");
+  }
+  std::printf("us/step %.3f  awake %.1f  active pairs %.1f  contacts %.1f  hash %016llx  target %s\n", best,
+              double(awake) / steps, double(pairs) / steps, double(contacts) / steps, (unsigned long long)hash,
+              pair_kernel_target());
   return 0;
 }

@@ -59,36 +59,31 @@ ContactParamsT<Real> contact_params(const Material& m, double mu) {
           Real(m.rolling_friction), Real(m.rolling_damping_ratio)};
 }
 
-// The normal and tangential law, written once and branch-free (selects
-// only), so the scalar loops call it and the vectorized pair loop
-// (contacts.cpp) compiles it into vector lanes: the same operations in the
-// same order either way, hence the same bits (the core builds without
-// floating-point contraction). fn_floor is 0 under no_tension (the dashpot
-// never pulls) and -inf for the paper's literal rule; `spring` is the
-// tangential spring before the step [m].
-template <class Real>
-struct NormalTangentialT {
-  Real f_n;     // [N]
-  Real f_t;     // [N]
-  Real spring;  // tangential spring after the step [m]
-  bool sliding;
+// The lanes the pair law runs on: plain doubles here (ScalarLanes), a
+// Highway vector of them in pair_kernel.cpp. A Lanes type names its value
+// V and mask M and gives constants, compares, selects and the few functions
+// the law needs; arithmetic is the value's own + - * /. Each operation is
+// exact IEEE (no contraction: the core builds without it), so every
+// instantiation gives the same bits.
+struct ScalarLanes {
+  using V = double;
+  using M = bool;
+  static double constant(double c) { return c; }
+  static bool lt(double a, double b) { return a < b; }
+  static bool gt(double a, double b) { return a > b; }
+  static bool both(bool a, bool b) { return a & b; }
+  static double select(bool m, double a, double b) { return m ? a : b; }
+  static double sqrt(double a) { return std::sqrt(a); }
+  static double neg(double a) { return -a; }
+  static double abs(double a) { return std::fabs(a); }
+  static double copysign(double mag, double sign) { return std::copysign(mag, sign); }
 };
 
-template <class Real>
-__attribute__((always_inline)) inline NormalTangentialT<Real> normal_tangential(
-    const ContactParamsT<Real>& p, Real fn_floor, Real overlap, Real v_n, Real v_t, Real dt, Real spring) {
-  const Real fn_raw = p.k_n * overlap - p.eta_n * v_n;
-  const Real fn = fn_raw < fn_floor ? fn_floor : fn_raw;
-  const Real stick = spring + v_t * dt;
-  const Real ft_stick = p.k_s * stick + p.eta_s * v_t;
-  const Real cap = p.mu * (fn > Real(0) ? fn : Real(0));
-  const Real ft_slide = std::copysign(cap, ft_stick);
-  const bool sliding = std::fabs(ft_stick) > cap;
-  const Real ft = sliding ? ft_slide : ft_stick;
-  // While sliding the spring is reset so that spring + dashpot equals the cap.
-  const Real spring_new = sliding ? (ft_slide - p.eta_s * v_t) / p.k_s : stick;
-  return {fn, ft, spring_new, sliding};
-}
+// The pair law over Lanes (normal_tangential, pair_frame, pair_slot): one
+// text, included here for ScalarLanes and once per instruction set into
+// pair_kernel.cpp's Highway namespaces, so each copy is compiled for its
+// target and all compute the same operations in the same order.
+#include "pair_law-inl.h"
 
 template <class Real>
 inline Real normal_force_floor(const ContactParamsT<Real>& p) {
@@ -101,7 +96,8 @@ inline Real normal_force_floor(const ContactParamsT<Real>& p) {
 template <class Real>
 __attribute__((always_inline)) inline ContactForceT<Real> evaluate_contact(
     const ContactParamsT<Real>& p, const ContactKinematicsT<Real>& k, Real dt, Real& spring_t, Real& rolling_m) {
-  const NormalTangentialT<Real> nt = normal_tangential(p, normal_force_floor(p), k.overlap, k.v_n, k.v_t, dt, spring_t);
+  const NormalTangentialT<ScalarLanes> nt =
+      normal_tangential<ScalarLanes>(p, normal_force_floor(p), k.overlap, k.v_n, k.v_t, dt, spring_t);
   spring_t = nt.spring;
   ContactForceT<Real> out{};
   out.f_n = nt.f_n;

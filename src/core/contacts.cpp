@@ -8,24 +8,15 @@
 // and keep their history by a sorted merge.
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 
 #include "contact_law.h"
 #include "geometry.h"
+#include "pair_kernel.h"
 #include "stages.h"
 
 namespace loader_dem {
 
 namespace {
-
-// The vectorized pair pass evaluates the law for every candidate and masks
-// the non-touching ones; below this touching fraction the scalar pass,
-// which skips them, is faster (bench/results/pair_kernel.md). Both give the
-// same bits.
-constexpr double kVectorMinTouching = 0.2;
-
-// Bucket travel before its contact candidates are gathered again [m].
-constexpr double kBucketReuse = 1e-3;
 
 // The sleeper that touching pair (i, j), normal force fn [N], wakes, or -1:
 // a moving (or, with wake_force, pushing) disc pressing on a sleeper.
@@ -38,84 +29,15 @@ int woken_by_pair(const Model& model, const State& s, int i, int j, double fn) {
   return wakes ? (s.asleep[i] ? i : j) : -1;
 }
 
-// The vectorized pair pass is faster than the scalar one only as AVX-512
-// code (bench/results/pair_kernel.md); compiled for AVX2 or baseline x86-64
-// it is slower. By default (LOADER_DEM_PAIR_KERNEL=auto) the kernel is
-// built for x86-64-v4 and runs only where the CPU has it; elsewhere the
-// scalar pass runs. The other settings exist to measure that choice:
-// scalar never runs the kernel, and baseline, x86-64-v3 or x86-64-v4 build
-// it for that instruction set and run it wherever enough pairs touch. All
-// give the same bits.
-#if defined(LOADER_DEM_PAIR_KERNEL_SCALAR) || (!defined(__x86_64__) && !defined(LOADER_DEM_PAIR_KERNEL_BASELINE))
-#define PAIR_KERNEL_TARGET
-bool vector_pass_available() { return false; }
-#elif defined(LOADER_DEM_PAIR_KERNEL_BASELINE)
-#define PAIR_KERNEL_TARGET
-bool vector_pass_available() { return true; }
-#elif defined(LOADER_DEM_PAIR_KERNEL_V3)
-#define PAIR_KERNEL_TARGET __attribute__((target("arch=x86-64-v3")))
-bool vector_pass_available() { return true; }
-#elif defined(LOADER_DEM_PAIR_KERNEL_V4)
-#define PAIR_KERNEL_TARGET __attribute__((target("arch=x86-64-v4")))
-bool vector_pass_available() { return true; }
-#else
-#define PAIR_KERNEL_TARGET __attribute__((target("arch=x86-64-v4")))
-bool vector_pass_available() {
-  // x86-64-v4 is AVX-512 F, BW, CD, DQ and VL (feature names both GCC and clang know).
-  static const bool has = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-                          __builtin_cpu_supports("avx512cd") && __builtin_cpu_supports("avx512dq") &&
-                          __builtin_cpu_supports("avx512vl");
-  return has;
-}
-#endif
-
-// One candidate pair (i, j) in its contact frame: n from j towards i,
-// t = perp(n). Written once, branch-free, for both pair passes (the scalar
-// one and the vectorized pair_kernel), so they compute the same operations
-// in the same order. Not touching (or coincident): touching = false and
-// the other fields are finite but meaningless.
-struct PairFrame {
-  bool touching;
-  double nx, ny, tx, ty;  // [-]
-  double overlap;         // [m]
-  double v_n, v_t;        // relative velocity of i against j, normal (> 0 separating) and tangential [m/s]
-  double ri, rj;          // [m]
-};
-
-__attribute__((always_inline)) inline PairFrame pair_frame(const double* __restrict x, const double* __restrict y,
-                                                           const double* __restrict vx, const double* __restrict vy,
-                                                           const double* __restrict om,
-                                                           const double* __restrict rad, int i, int j) {
-  const double dx = x[i] - x[j], dy = y[i] - y[j], rsum = rad[i] + rad[j];
-  const double d2 = dx * dx + dy * dy;
-  PairFrame f;
-  f.touching = (d2 < rsum * rsum) & (d2 > 0.0);
-  f.ri = rad[i];
-  f.rj = rad[j];
-  const double d = std::sqrt(f.touching ? d2 : 1.0), inv = 1.0 / d;
-  f.nx = dx * inv;
-  f.ny = dy * inv;
-  f.tx = -f.ny;
-  f.ty = f.nx;
-  f.overlap = (f.ri + f.rj) - d;
-  const double w = om[i] * f.ri + om[j] * f.rj;
-  const double vrx = (vx[i] - vx[j]) - w * f.tx, vry = (vy[i] - vy[j]) - w * f.ty;
-  f.v_n = vrx * f.nx + vry * f.ny;
-  f.v_t = vrx * f.tx + vry * f.ty;
-  return f;
-}
-
-// The slot of a touching pair: force on i, torques on i and j.
-__attribute__((always_inline)) inline Scratch::PairForce pair_slot(const PairFrame& f, double fn, double ft,
-                                                                   double m_roll) {
-  return {fn * f.nx - ft * f.tx, fn * f.ny - ft * f.ty, f.ri * ft - m_roll, f.rj * ft + m_roll};
-}
-
 // Narrow phase and contact law of active pairs [b, e) into their slots,
 // skipping the law for pairs that do not touch; with rolling resistance
 // when mu_r > 0.
 void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairForce* __restrict out, int chunk, int64_t b,
                int64_t e) {
+  const double* __restrict x = s.x.data();
+  const double* __restrict y = s.y.data();
+  const double* __restrict vx = s.vx.data();
+  const double* __restrict vy = s.vy.data();
   const double* __restrict rad = s.radius.data();
   const double* __restrict im = s.inv_mass.data();
   const double* __restrict om = s.omega.data();
@@ -132,7 +54,9 @@ void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairForce* __
   for (int64_t q = b; q < e; ++q) {
     PairContact& c = pairs[act[q]];
     const int i = c.i, j = c.j;
-    const PairFrame f = pair_frame(s.x.data(), s.y.data(), s.vx.data(), s.vy.data(), om, rad, i, j);
+    const double ri = rad[i], rj = rad[j];
+    const PairFrameT<ScalarLanes> f = pair_frame<ScalarLanes>(x[i], y[i], vx[i], vy[i], om[i], ri, x[j], y[j],
+                                                              vx[j], vy[j], om[j], rj);
     if (!f.touching) {
       c.spring_t = c.rolling_m = 0.0;
       out[q] = {0.0, 0.0, 0.0, 0.0};
@@ -141,10 +65,11 @@ void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairForce* __
     ++touching;
     // The rolling terms cost two divisions, so they are computed only when
     // rolling resistance is on.
-    const ContactKinematics k{f.overlap, f.v_n, f.v_t, om[i] - om[j], roll ? f.ri * f.rj / (f.ri + f.rj) : 0.0,
+    const ContactKinematics k{f.overlap, f.v_n, f.v_t, om[i] - om[j], roll ? ri * rj / (ri + rj) : 0.0,
                               roll ? 1.0 / (im[i] + im[j]) : 0.0};
     const ContactForce law = evaluate_contact(par, k, dt, c.spring_t, c.rolling_m);
-    out[q] = pair_slot(f, law.f_n, law.f_t, law.m_roll);
+    const PairSlotT<ScalarLanes> slot = pair_slot<ScalarLanes>(f, ri, rj, law.f_n, law.f_t, law.m_roll);
+    out[q] = {slot.fx, slot.fy, slot.ti, slot.tj};
     if (asleep[i] != asleep[j]) {
       const int woken = woken_by_pair(model, s, i, j, law.f_n);
       if (woken >= 0) wake.push_back(woken);
@@ -156,65 +81,41 @@ void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairForce* __
   sc.chunk_touching[chunk] = touching;
 }
 
-// The same pair_frame and normal_tangential for double without rolling
-// resistance, in a loop the compiler vectorizes: every candidate is
-// computed, the non-touching ones are masked to zero, and nothing in the
-// loop branches or calls. The history goes back to State::pairs in a
-// second, scalar loop (a scatter), and the wake checks run over the pairs
-// with one sleeper only. *worst_bits is the largest overlap / smaller
-// radius as the bits of a double: for non-negative doubles the integer
-// order is the numeric order, and an integer max vectorizes where a
-// floating-point one (NaN rules) does not.
-PAIR_KERNEL_TARGET
-void pair_kernel(const double* __restrict x, const double* __restrict y, const double* __restrict vx,
-                 const double* __restrict vy, const double* __restrict om, const double* __restrict rad,
-                 const int32_t* __restrict pi, const int32_t* __restrict pj, const int32_t* __restrict act,
-                 const PairContact* __restrict hist, const ContactParams par, double dt, double fn_floor,
-                 int64_t n, Scratch::PairForce* __restrict out, double* __restrict spring,
-                 double* __restrict fn_out, int64_t* worst_bits) {
-  int64_t worst = 0;
-  for (int64_t q = 0; q < n; ++q) {
-    const PairFrame f = pair_frame(x, y, vx, vy, om, rad, pi[q], pj[q]);
-    const bool t = f.touching;
-    const NormalTangentialT<double> law =
-        normal_tangential(par, fn_floor, f.overlap, f.v_n, f.v_t, dt, hist[act[q]].spring_t);
-    const Scratch::PairForce slot = pair_slot(f, law.f_n, law.f_t, 0.0);
-    out[q].fx = t ? slot.fx : 0.0;
-    out[q].fy = t ? slot.fy : 0.0;
-    out[q].ti = t ? slot.ti : 0.0;
-    out[q].tj = t ? slot.tj : 0.0;
-    spring[q] = t ? law.spring : 0.0;  // separation clears the history
-    fn_out[q] = t ? law.f_n : -INFINITY;  // -inf: not touching (fn < 0 is a contact under the literal rule)
-    const double ratio = t ? f.overlap / (f.ri < f.rj ? f.ri : f.rj) : 0.0;
-    int64_t bits;
-    std::memcpy(&bits, &ratio, sizeof bits);
-    worst = bits > worst ? bits : worst;
-  }
-  *worst_bits = worst;
-}
-
 // pair_kernel over active pairs [b, e), then the history and the wake checks.
 void pair_pass_vector(const Model& model, State& s, Scratch& sc, int chunk, int64_t b, int64_t e) {
   PairContact* __restrict pairs = s.pairs.data();
   const int32_t* __restrict act = sc.active_pairs.data();
   const double* __restrict spring = sc.pair_spring.data();
   const double* __restrict fn = sc.pair_fn.data();
-  const ContactParams par = contact_params(model.material, model.material.friction_particle);
-  int64_t worst_bits = 0;
-  pair_kernel(s.x.data(), s.y.data(), s.vx.data(), s.vy.data(), s.omega.data(), s.radius.data(),
-              sc.active_i.data() + b, sc.active_j.data() + b, act + b, pairs, par, model.dt,
-              normal_force_floor(par), e - b, sc.pair_force.data() + b,
-              sc.pair_spring.data() + b, sc.pair_fn.data() + b, &worst_bits);
-  std::memcpy(&sc.chunk_overlap[chunk], &worst_bits, sizeof worst_bits);
-  int32_t touching = 0;
+  PairKernelArgs a;
+  a.x = s.x.data();
+  a.y = s.y.data();
+  a.vx = s.vx.data();
+  a.vy = s.vy.data();
+  a.om = s.omega.data();
+  a.rad = s.radius.data();
+  a.pi = sc.active_i.data() + b;
+  a.pj = sc.active_j.data() + b;
+  a.act = act + b;
+  a.hist = pairs;
+  a.par = contact_params(model.material, model.material.friction_particle);
+  a.dt = model.dt;
+  a.fn_floor = normal_force_floor(a.par);
+  a.n = e - b;
+  a.out = sc.pair_force.data() + b;
+  a.spring = sc.pair_spring.data() + b;
+  a.fn = sc.pair_fn.data() + b;
+  a.worst = 0.0;
+  a.touching = 0;
+  pair_kernel(a);
+  sc.chunk_overlap[chunk] = a.worst;
+  sc.chunk_touching[chunk] = int32_t(a.touching);
+  // The history back to State::pairs (a scatter); separation clears it.
   for (int64_t q = b; q < e; ++q) {
     PairContact& c = pairs[act[q]];
-    const bool t = fn[q] > -INFINITY;
     c.spring_t = spring[q];
-    c.rolling_m = t ? c.rolling_m : 0.0;
-    touching += t;
+    c.rolling_m = fn[q] > -INFINITY ? c.rolling_m : 0.0;
   }
-  sc.chunk_touching[chunk] = touching;
   std::vector<int32_t>& wake = sc.chunk_wake[chunk];
   wake.clear();
   const auto first = std::lower_bound(sc.mixed_pairs.begin(), sc.mixed_pairs.end(), int32_t(b));
@@ -236,11 +137,16 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
   // Pairs: narrow phase and contact law in one pass, one slot per active
   // pair (parallel chunks; each slot depends only on its own pair).
   const int64_t n_pairs = int64_t(sc.active_pairs.size());
-  if (!vector_pass_available() || model.material.rolling_friction > 0.0 ||
-             (sc.pair_touching >= 0 && double(sc.pair_touching) < kVectorMinTouching * double(n_pairs))) {
-    // No fast vector unit, rolling resistance, or few candidates touching
-    // (a loose or falling bed): the scalar pass, which skips the law for
-    // non-touching pairs.
+  const Tuning& tune = sc.tuning;
+  const bool few_touch =
+      sc.pair_touching >= 0 && double(sc.pair_touching) < tune.vector_min_touching * double(n_pairs);
+  const bool vector = model.material.rolling_friction <= 0.0 &&
+                      (tune.pair_pass == PairPass::kVector ||
+                       (tune.pair_pass == PairPass::kRule && pair_kernel_pays() && !few_touch));
+  if (!vector) {
+    // Rolling resistance, no vector unit that pays, or few candidates
+    // touching (a loose or falling bed): the scalar pass, which skips the
+    // law for non-touching pairs.
     sc.pair_force.resize(n_pairs);
     sc.pair_chunks = for_chunks(model, sc, n_pairs, [&](int c, int64_t b, int64_t e) {
       pair_pass(model, s, sc, sc.pair_force.data(), c, b, e);
@@ -286,8 +192,8 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
     const auto& bw = sc.bucket.outline;
     const Box& box = sc.bucket.box;
     const double bx0 = box.x0, bx1 = box.x1, by0 = box.y0, by1 = box.y1;
-    if (sc.candidates_grid != sc.grid_builds || max_vertex_shift(sc.bucket_at_candidates, bw) >= kBucketReuse) {
-      particles_near(model, s, sc, bx0, bx1, by0, by1, kBucketReuse, sc.bucket_candidates);
+    if (sc.candidates_grid != sc.grid_builds || !(max_vertex_shift(sc.bucket_at_candidates, bw) < tune.bucket_reuse)) {
+      particles_near(model, s, sc, bx0, bx1, by0, by1, tune.bucket_reuse, sc.bucket_candidates);
       sc.bucket_at_candidates = bw;
       sc.candidates_grid = sc.grid_builds;
     }

@@ -30,6 +30,30 @@ struct Touch {
   double px, py;     // contact point on the wall (wall contacts only) [m]
 };
 
+// Which pair pass runs: the one the rule picks (default), or always one of
+// them (benchmarks and tests measure and compare them).
+enum class PairPass { kRule, kScalar, kVector };
+
+// The step's speed constants, each measured against its simpler path in
+// bench/results/speed_rules.md; the defaults are what every Stepper uses,
+// only benchmarks change them. None changes the physics except
+// wake_scan_travel (it pads the margin the scan wakes within).
+struct Tuning {
+  PairPass pair_pass = PairPass::kRule;
+  // The vectorized pass computes every candidate and masks the ones that do
+  // not touch; below this touching fraction the rule picks the scalar pass,
+  // which skips them [-].
+  double vector_min_touching = 0.2;
+  // Bucket travel before its contact candidates are gathered again [m];
+  // 0 gathers every step.
+  double bucket_reuse = 1e-3;
+  // Bucket travel between two sleep-stage wake scans, as a fraction of
+  // sleep.bucket_margin [-]; 0 scans every step.
+  double wake_scan_travel = 0.1;
+  // Steps between checks for discs falling asleep.
+  int sleep_check = 100;
+};
+
 // Cell grid, active lists and buffers: all derived from State and rebuilt on
 // demand. A Scratch follows one state's history; stepping a different state
 // (a loaded checkpoint, a copy) is detected by the step counter and resets it.
@@ -89,6 +113,7 @@ struct Scratch {
   std::vector<int32_t> chunk_touching;   // touching pairs
   std::vector<std::vector<int32_t>> chunk_wake;  // sleepers woken by the pair pass, per chunk
   int64_t rebuilds = 0;
+  Tuning tuning;
   bool profile = false;
   std::array<double, kStageCount> stage_seconds{};  // filled when profiling [s]
 };

@@ -2,13 +2,14 @@
 // A disc that has rested for sleep.time, away from the bucket, stops being
 // integrated, and contacts between two sleepers are frozen. It wakes when
 // the bucket comes within bucket_margin or a moving disc presses on it.
-// Falling asleep is checked every kSleepCheck steps so the active lists are
-// rebuilt in batches; waking is immediate.
+// Falling asleep is checked every Tuning::sleep_check steps so the active
+// lists are rebuilt in batches; waking is immediate.
 //
-// The bucket-margin scan runs only when a bucket vertex has moved a tenth
-// of the margin since the last scan. To keep "no sleeper within the margin"
-// true in between, the scan wakes sleepers within margin + that tenth and a
-// disc falls asleep only that far from the bucket.
+// The bucket-margin scan runs only when a bucket vertex has moved a
+// fraction (Tuning::wake_scan_travel) of the margin since the last scan. To
+// keep "no sleeper within the margin" true in between, the scan wakes
+// sleepers within margin + that travel and a disc falls asleep only that
+// far from the bucket.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -19,8 +20,6 @@
 namespace loader_dem {
 
 namespace {
-
-constexpr int kSleepCheck = 100;
 
 double bucket_gap(const std::vector<Vec2>& bw, double x, double y, double r) {
   double best = std::numeric_limits<double>::infinity();
@@ -37,7 +36,7 @@ double bucket_gap(const std::vector<Vec2>& bw, double x, double y, double r) {
 void stage_sleep(const Model& model, State& s, Scratch& sc) {
   const SleepParams& sp = model.sleep;
   const bool bucket = sc.bucket.present;
-  const double travel = 0.1 * sp.bucket_margin;     // bucket travel between scans [m]
+  const double travel = sc.tuning.wake_scan_travel * sp.bucket_margin;     // bucket travel between scans [m]
   const double margin = sp.bucket_margin + travel;  // [m]
   // Wake: pressed by a moving disc or touched by the bucket (this step), or
   // the bucket within the margin.
@@ -59,7 +58,7 @@ void stage_sleep(const Model& model, State& s, Scratch& sc) {
   if (!sp.enabled) return;
 
   const double v2 = sp.speed * sp.speed;
-  const bool check = s.step % kSleepCheck == 0;
+  const bool check = s.step % sc.tuning.sleep_check == 0;
   for (int i : sc.awake) {
     if (s.asleep[i]) continue;
     const double sp2 = s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i];

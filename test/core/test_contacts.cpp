@@ -6,10 +6,12 @@
 
 #include <cmath>
 #include <random>
+#include <string>
 #include <utility>
 
 #include "contact_law.h"
 #include "geometry.h"
+#include "pair_kernel.h"
 #include "stages.h"
 
 namespace loader_dem {
@@ -105,11 +107,11 @@ TEST(Contacts, PairFrameAndOverlap) {
 }
 
 // The pair slots and histories equal the contact law of contact_law.h
-// applied pair by pair, bit for bit (both pair passes call normal_tangential
-// and pair_frame): 400 jittered discs with random velocities, spins and
+// applied pair by pair, bit for bit (every pair pass instantiates
+// pair_law-inl.h): 400 jittered discs with random velocities, spins and
 // tangential springs, so contacts stick, slide and separate; for both
-// normal-force rules.
-void check_slots_against_law(bool no_tension) {
+// normal-force rules and the given pass.
+void check_slots_against_law(bool no_tension, PairPass pass) {
   Model model = quiet_model();
   model.material.no_tension = no_tension;
   std::mt19937_64 rng(no_tension ? 7 : 8);
@@ -120,6 +122,7 @@ void check_slots_against_law(bool no_tension) {
     s.add_particle(model, x, y, kR * (1.0 + 0.05 * u(rng)), 0.3 * u(rng), 0.3 * u(rng), 50.0 * u(rng));
   }
   Scratch sc;
+  sc.tuning.pair_pass = pass;
   stage_neighbours(model, s, sc);
   for (PairContact& c : s.pairs) c.spring_t = 1e-3 * u(rng);  // up to ~mu f_n / k_s: some slide
   const std::vector<PairContact> before = s.pairs;
@@ -127,6 +130,7 @@ void check_slots_against_law(bool no_tension) {
   ASSERT_EQ(sc.pair_force.size(), sc.active_pairs.size());
   const ContactParams par = contact_params(model.material, model.material.friction_particle);
   int touching = 0, sliding = 0, separated = 0;
+  double worst = 0.0;  // largest overlap / smaller radius
   for (size_t q = 0; q < sc.active_pairs.size(); ++q) {
     const int k = sc.active_pairs[q];
     const PairContact& c = before[k];
@@ -142,6 +146,7 @@ void check_slots_against_law(bool no_tension) {
     }
     ++touching;
     const double d = std::sqrt(d2), inv = 1.0 / d, nx = dx * inv, ny = dy * inv, tx = -ny, ty = nx;
+    worst = std::max(worst, (ri + rj - d) / std::min(ri, rj));
     const double w = s.omega[i] * ri + s.omega[j] * rj;
     const double vrx = (s.vx[i] - s.vx[j]) - w * tx, vry = (s.vy[i] - s.vy[j]) - w * ty;
     const ContactKinematics kin{ri + rj - d, vrx * nx + vry * ny, vrx * tx + vry * ty, 0.0, 0.0, 0.0};
@@ -157,10 +162,36 @@ void check_slots_against_law(bool no_tension) {
   EXPECT_GT(touching, 100);
   EXPECT_GT(sliding, 10);
   EXPECT_GT(separated, 100);
+  // The pass's count and largest overlap ratio (the guard's input; the
+  // scalar pass divides only on a new maximum, hence 1e-12 relative).
+  EXPECT_EQ(sc.pair_touching, touching);
+  ASSERT_EQ(sc.pair_chunks, 1);
+  EXPECT_NEAR(sc.chunk_overlap[0], worst, 1e-12 * worst);
 }
 
-TEST(Contacts, PairSlotsEqualTheContactLaw) { check_slots_against_law(true); }
-TEST(Contacts, PairSlotsEqualTheContactLawLiteralRule) { check_slots_against_law(false); }
+TEST(Contacts, PairSlotsEqualTheContactLaw) { check_slots_against_law(true, PairPass::kRule); }
+TEST(Contacts, PairSlotsEqualTheContactLawLiteralRule) { check_slots_against_law(false, PairPass::kRule); }
+TEST(Contacts, PairSlotsEqualTheContactLawScalarPass) {
+  check_slots_against_law(true, PairPass::kScalar);
+  check_slots_against_law(false, PairPass::kScalar);
+}
+
+// The vectorized pass on every instruction set it is compiled for and this
+// CPU has (Highway's dispatch forced to each in turn), bit for bit.
+TEST(Contacts, PairSlotsEqualTheContactLawVectorPassOnEveryTarget) {
+  const std::vector<std::string> targets = pair_kernel_targets();
+  ASSERT_FALSE(targets.empty());
+  for (const std::string& t : targets) {
+    SCOPED_TRACE(t);
+    ASSERT_TRUE(force_pair_kernel_target(t));
+    EXPECT_EQ(std::string(pair_kernel_target()), t);
+    check_slots_against_law(true, PairPass::kVector);
+    check_slots_against_law(false, PairPass::kVector);
+  }
+  ASSERT_TRUE(force_pair_kernel_target(""));
+  EXPECT_EQ(std::string(pair_kernel_target()), targets.front());
+  EXPECT_FALSE(force_pair_kernel_target("no such target"));
+}
 
 // Wall contact point is the foot of the perpendicular on an inclined
 // segment, normal from the wall towards the disc (1e-15).

@@ -1,0 +1,160 @@
+// The vectorized pair pass (pair_kernel.h) with Google Highway: this file
+// is compiled once per instruction set (foreach_target) and the law comes
+// from pair_law-inl.h, included into each target's namespace.
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "pair_kernel.cpp"
+#include "hwy/foreach_target.h"  // IWYU pragma: keep
+#include "hwy/highway.h"
+
+#include "pair_kernel.h"
+
+#include <cmath>
+#include <cstddef>
+
+HWY_BEFORE_NAMESPACE();
+namespace loader_dem {
+namespace HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+// Lanes (contact_law.h) over a Highway vector of doubles.
+template <class D>
+struct HwyLanes {
+  using V = hn::Vec<D>;
+  using M = hn::Mask<D>;
+  static V constant(double c) { return hn::Set(D(), c); }
+  static M lt(V a, V b) { return hn::Lt(a, b); }
+  static M gt(V a, V b) { return hn::Gt(a, b); }
+  static M both(M a, M b) { return hn::And(a, b); }
+  static V select(M m, V a, V b) { return hn::IfThenElse(m, a, b); }
+  static V sqrt(V a) { return hn::Sqrt(a); }
+  static V neg(V a) { return hn::Neg(a); }
+  static V abs(V a) { return hn::Abs(a); }
+  static V copysign(V mag, V sign) { return hn::CopySign(mag, sign); }
+};
+
+#include "pair_law-inl.h"
+
+// Slots [b, e) one at a time, with the same law on plain doubles (the tail
+// that fills no whole vector).
+void scalar_slots(PairKernelArgs& a, int64_t b, int64_t e) {
+  using L = ScalarLanes;
+  for (int64_t q = b; q < e; ++q) {
+    const int i = a.pi[q], j = a.pj[q];
+    const double ri = a.rad[i], rj = a.rad[j];
+    const PairFrameT<L> f = HWY_NAMESPACE::pair_frame<L>(a.x[i], a.y[i], a.vx[i], a.vy[i], a.om[i], ri, a.x[j], a.y[j], a.vx[j],
+                                          a.vy[j], a.om[j], rj);
+    const bool t = f.touching;
+    const NormalTangentialT<L> law =
+        HWY_NAMESPACE::normal_tangential<L>(a.par, a.fn_floor, f.overlap, f.v_n, f.v_t, a.dt, a.hist[a.act[q]].spring_t);
+    const PairSlotT<L> s = HWY_NAMESPACE::pair_slot<L>(f, ri, rj, law.f_n, law.f_t, 0.0);
+    a.out[q] = t ? Scratch::PairForce{s.fx, s.fy, s.ti, s.tj} : Scratch::PairForce{0.0, 0.0, 0.0, 0.0};
+    a.spring[q] = t ? law.spring : 0.0;
+    a.fn[q] = t ? law.f_n : -HUGE_VAL;
+    const double ratio = t ? f.overlap / (ri < rj ? ri : rj) : 0.0;
+    a.worst = ratio > a.worst ? ratio : a.worst;
+    a.touching += t;
+  }
+}
+
+void PairKernel(PairKernelArgs& a) {
+  const hn::ScalableTag<double> d;
+  const hn::Rebind<int32_t, decltype(d)> di32;
+  const hn::RebindToSigned<decltype(d)> di64;
+  using L = HwyLanes<decltype(d)>;
+  using V = L::V;
+  const size_t lanes = hn::Lanes(d);
+  const ContactParamsT<V> par{hn::Set(d, a.par.k_n), hn::Set(d, a.par.k_s), hn::Set(d, a.par.eta_n),
+                              hn::Set(d, a.par.eta_s), hn::Set(d, a.par.mu), a.par.no_tension,
+                              hn::Set(d, a.par.mu_r), hn::Set(d, a.par.rolling_damping_ratio)};
+  const V fn_floor = hn::Set(d, a.fn_floor), dt = hn::Set(d, a.dt), zero = hn::Zero(d);
+  const V not_touching = hn::Set(d, -HUGE_VAL);
+  // The spring of pair k is the double at index 3 k + 1 from the array's
+  // start (PairContact is two int32 and two doubles).
+  static_assert(sizeof(PairContact) == 3 * sizeof(double) && offsetof(PairContact, spring_t) == sizeof(double),
+                "PairContact layout");
+  const double* hist = reinterpret_cast<const double*>(a.hist) + 1;
+  V worst = zero;
+  int64_t touching = 0;
+  int64_t q = 0;
+  for (; q + int64_t(lanes) <= a.n; q += int64_t(lanes)) {
+    const auto i = hn::PromoteTo(di64, hn::LoadU(di32, a.pi + q));
+    const auto j = hn::PromoteTo(di64, hn::LoadU(di32, a.pj + q));
+    const auto k = hn::PromoteTo(di64, hn::LoadU(di32, a.act + q));
+    const V ri = hn::GatherIndex(d, a.rad, i), rj = hn::GatherIndex(d, a.rad, j);
+    const PairFrameT<L> f = HWY_NAMESPACE::pair_frame<L>(
+        hn::GatherIndex(d, a.x, i), hn::GatherIndex(d, a.y, i), hn::GatherIndex(d, a.vx, i),
+        hn::GatherIndex(d, a.vy, i), hn::GatherIndex(d, a.om, i), ri, hn::GatherIndex(d, a.x, j),
+        hn::GatherIndex(d, a.y, j), hn::GatherIndex(d, a.vx, j), hn::GatherIndex(d, a.vy, j),
+        hn::GatherIndex(d, a.om, j), rj);
+    const V spring = hn::GatherIndex(d, hist, hn::Add(hn::ShiftLeft<1>(k), k));
+    const NormalTangentialT<L> law = HWY_NAMESPACE::normal_tangential<L>(par, fn_floor, f.overlap, f.v_n, f.v_t, dt, spring);
+    const PairSlotT<L> s = HWY_NAMESPACE::pair_slot<L>(f, ri, rj, law.f_n, law.f_t, zero);
+    const auto t = f.touching;
+    hn::StoreInterleaved4(hn::IfThenElseZero(t, s.fx), hn::IfThenElseZero(t, s.fy), hn::IfThenElseZero(t, s.ti),
+                          hn::IfThenElseZero(t, s.tj), d, reinterpret_cast<double*>(a.out + q));
+    hn::StoreU(hn::IfThenElseZero(t, law.spring), d, a.spring + q);
+    hn::StoreU(hn::IfThenElse(t, law.f_n, not_touching), d, a.fn + q);
+    worst = hn::Max(worst, hn::IfThenElseZero(t, hn::Div(f.overlap, hn::Min(ri, rj))));
+    touching += int64_t(hn::CountTrue(d, t));
+  }
+  a.worst = hn::GetLane(hn::MaxOfLanes(d, worst));
+  a.touching = touching;
+  scalar_slots(a, q, a.n);
+}
+
+}  // namespace HWY_NAMESPACE
+}  // namespace loader_dem
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace loader_dem {
+
+HWY_EXPORT(PairKernel);
+
+void pair_kernel(PairKernelArgs& a) { HWY_DYNAMIC_DISPATCH(PairKernel)(a); }
+
+namespace {
+
+// The target the dispatch picks: the best one compiled and supported
+// (Highway numbers its targets best first, from the lowest bit).
+int64_t chosen_target() {
+  const int64_t t = hwy::SupportedTargets() & HWY_TARGETS;
+  return t & -t;
+}
+
+// Compiled and supported with no target forced.
+int64_t available_targets() {
+  static const int64_t all = hwy::SupportedTargets() & HWY_TARGETS;
+  return all;
+}
+
+}  // namespace
+
+const char* pair_kernel_target() { return hwy::TargetName(chosen_target()); }
+
+std::vector<std::string> pair_kernel_targets() {
+  std::vector<std::string> out;
+  for (int64_t t = available_targets(); t != 0; t &= t - 1) out.push_back(hwy::TargetName(t & -t));
+  return out;
+}
+
+bool force_pair_kernel_target(const std::string& name) {
+  const int64_t all = available_targets();
+  if (name.empty()) {
+    hwy::SetSupportedTargetsForTest(0);
+    return true;
+  }
+  for (int64_t t = all; t != 0; t &= t - 1)
+    if (name == hwy::TargetName(t & -t)) {
+      hwy::SetSupportedTargetsForTest(t & -t);
+      return true;
+    }
+  return false;
+}
+
+bool pair_kernel_pays() {
+  return chosen_target() == HWY_AVX3;  // to be set from bench/results/pair_kernel.md
+}
+
+}  // namespace loader_dem
+#endif

@@ -1,0 +1,57 @@
+// The vectorized pair pass (internal): the pair law of pair_law-inl.h over
+// Highway vectors, compiled for each instruction set Highway knows and
+// dispatched at run time to the best one the CPU has (pair_kernel.cpp).
+// Every candidate is computed and the non-touching ones are masked, so it
+// pays only when enough candidates touch (contacts.cpp decides).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "contact_law.h"
+#include "loader_dem/state.h"
+#include "scratch.h"
+
+namespace loader_dem {
+
+struct PairKernelArgs {
+  // Per disc: position [m], velocity [m/s], spin [rad/s], radius [m].
+  const double *x, *y, *vx, *vy, *om, *rad;
+  // Per slot q < n: the discs and the State::pairs entry of the pair.
+  const int32_t *pi, *pj, *act;
+  const PairContact* hist;  // State::pairs: the springs before the step
+  ContactParams par;
+  double dt;        // [s]
+  double fn_floor;  // normal_force_floor(par) [N]
+  int64_t n;
+  // Out, per slot: the slot, the spring after the step [m] (0 when not
+  // touching), the normal force [N] (-inf when not touching).
+  Scratch::PairForce* out;
+  double* spring;
+  double* fn;
+  // Out: the largest overlap / smaller radius [-] and the touching count.
+  double worst;
+  int64_t touching;
+};
+
+// Runs the pair law for slots [0, n) on the chosen instruction set.
+void pair_kernel(PairKernelArgs& a);
+
+// Highway's name of the instruction set pair_kernel runs on now.
+const char* pair_kernel_target();
+
+// The names of the instruction sets pair_kernel is compiled for and this
+// CPU has, best first.
+std::vector<std::string> pair_kernel_targets();
+
+// Makes pair_kernel run on the named one of those from now on (benchmarks
+// and tests; process-wide), or with "" on the best again. False, changing
+// nothing, for a name not in pair_kernel_targets().
+bool force_pair_kernel_target(const std::string& name);
+
+// Whether the vectorized pass is faster than the scalar one on that
+// instruction set (bench/results/pair_kernel.md).
+bool pair_kernel_pays();
+
+}  // namespace loader_dem
