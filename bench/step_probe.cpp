@@ -1,7 +1,8 @@
 // step_probe: a repeatable timing of the step loop for A/B comparisons of
 // engine changes. The paper scene (seed 1) runs to a given time, then the
 // same 20000 steps from that state are timed `repeats` times; prints the
-// fastest us/step, the contact counts and the state hash. A program that
+// fastest us/step (wall clock, and the main thread's CPU time, which other
+// jobs on a shared machine disturb less), the contact counts and the state hash. A program that
 // measures. The other options switch the step's speed paths (Scratch's
 // Tuning) to measure each against its simpler path:
 //   --pair-pass rule|scalar|vector   which pair pass runs (default rule)
@@ -15,6 +16,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -23,6 +25,14 @@
 #include "stages.h"
 
 using namespace loader_dem;
+
+// CPU time of the calling thread [s]: on a shared machine it leaves out the
+// time other jobs hold the core, which the wall clock counts.
+static double thread_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
 
 int main(int argc, char** argv) {
   std::string scene_path = LOADER_DEM_SOURCE_DIR "/config/paper.yaml";
@@ -65,7 +75,7 @@ int main(int argc, char** argv) {
     Scratch sc;
     while (start.time < at) step(p.model, start, sc, p.trajectory.pose_at(start.time + p.model.dt));
   }
-  double best = 1e9;
+  double best = 1e9, best_cpu = 1e9;
   int64_t awake = 0, contacts = 0, pairs = 0;
   uint64_t hash = 0;
   for (int r = 0; r < repeats; ++r) {
@@ -75,6 +85,7 @@ int main(int argc, char** argv) {
     step(p.model, st, sc, p.trajectory.pose_at(st.time + p.model.dt));  // lists built outside the timing
     awake = contacts = pairs = 0;
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = thread_cpu_seconds();
     for (int k = 0; k < steps; ++k) {
       const StepReport rep = step(p.model, st, sc, p.trajectory.pose_at(st.time + p.model.dt));
       awake += rep.awake;
@@ -83,6 +94,7 @@ int main(int argc, char** argv) {
     }
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     best = std::min(best, 1e6 * s / steps);
+    best_cpu = std::min(best_cpu, 1e6 * (thread_cpu_seconds() - c0) / steps);
     hash = st.hash();
   }
   if (profile) {  // one more run with the stage clocks, not part of the timing
@@ -101,8 +113,8 @@ int main(int argc, char** argv) {
                   100.0 * sc.stage_seconds[k] / total);
     std::printf("\n");
   }
-  std::printf("us/step %.3f  awake %.1f  active pairs %.1f  contacts %.1f  hash %016llx  target %s\n", best,
-              double(awake) / steps, double(pairs) / steps, double(contacts) / steps, (unsigned long long)hash,
+  std::printf("us/step %.3f  cpu_us/step %.3f  awake %.1f  active pairs %.1f  contacts %.1f  hash %016llx  target %s\n", best,
+              best_cpu, double(awake) / steps, double(pairs) / steps, double(contacts) / steps, (unsigned long long)hash,
               pair_kernel_target());
   return 0;
 }

@@ -32,10 +32,12 @@ BucketPose GuardedStepper::limit_bucket(const State& s, const BucketPose& target
 }
 
 bool GuardedStepper::remove_escaped(State& s) {
-  // Only discs integrated this step can have moved out.
+  // Only discs integrated this step can have moved out, and integrate
+  // notes whether one did.
+  Scratch& sc = stepper_.impl().scratch;
+  if (!sc.left_domain) return true;
   const Domain& d = model_.domain;
   std::vector<int32_t> out;
-  Scratch& sc = stepper_.impl().scratch;
   for (int i : sc.awake) {
     if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) return false;  // a blow-up, not an escape
     if (!(s.x[i] >= d.x_min && s.x[i] <= d.x_max && s.y[i] >= d.y_min && s.y[i] <= d.y_max)) out.push_back(i);

@@ -1,4 +1,6 @@
-// Integrate stage: semi-implicit Euler (see step.h for why), awake discs only.
+// Integrate stage: semi-implicit Euler (see step.h for why), awake discs
+// only. The same loop notes whether a moved disc left the domain or is no
+// longer finite (Scratch::left_domain), so the guard scans only then.
 #include "stages.h"
 
 namespace loader_dem {
@@ -17,7 +19,10 @@ void stage_integrate(const Model& model, State& s, Scratch& sc) {
   const double* __restrict fy = sc.fy.data();
   const double* __restrict tq = sc.torque.data();
   const int32_t* __restrict awake = sc.awake.data();
-  auto advance = [&](int64_t b, int64_t e) {
+  const Domain& dom = model.domain;
+  const double x0 = dom.x_min, x1 = dom.x_max, y0 = dom.y_min, y1 = dom.y_max;
+  auto advance = [&](int c, int64_t b, int64_t e) {
+    bool outside = false;
     for (int64_t q = b; q < e; ++q) {
       const int i = awake[q];
       vx[i] += fx[i] * im[i] * dt;
@@ -26,13 +31,13 @@ void stage_integrate(const Model& model, State& s, Scratch& sc) {
       x[i] += vx[i] * dt;
       y[i] += vy[i] * dt;
       ang[i] += om[i] * dt;
+      outside |= !((x[i] >= x0) & (x[i] <= x1) & (y[i] >= y0) & (y[i] <= y1));  // NaN: outside
     }
+    sc.chunk_outside[c] = outside;
   };
-  const int64_t n = int64_t(sc.awake.size());
-  if (WorkerPool* pool = pool_for(model, sc, size_t(n)))
-    pool->run(n, [&](int, int64_t b, int64_t e) { advance(b, e); });
-  else
-    advance(0, n);
+  const int chunks = for_chunks(model, sc, int64_t(sc.awake.size()), advance);
+  sc.left_domain = false;
+  for (int c = 0; c < chunks; ++c) sc.left_domain |= sc.chunk_outside[c] != 0;
 }
 
 }  // namespace loader_dem

@@ -34,6 +34,17 @@ struct HwyLanes {
 
 #include "pair_law-inl.h"
 
+// base[idx[l] * stride] in lane l, from scalar loads: the CPU's gather
+// instruction is slower here (bench/results/pair_kernel.md), and the
+// compiler builds the vector from the loads in registers.
+template <class D>
+HWY_INLINE hn::Vec<D> load_at(D d, const double* HWY_RESTRICT base, const int32_t* HWY_RESTRICT idx,
+                              int64_t stride = 1) {
+  HWY_ALIGN double lanes[hn::MaxLanes(d)];
+  for (size_t l = 0; l < hn::Lanes(d); ++l) lanes[l] = base[int64_t(idx[l]) * stride];
+  return hn::Load(d, lanes);
+}
+
 // Slots [b, e) one at a time, with the same law on plain doubles (the tail
 // that fills no whole vector).
 void scalar_slots(PairKernelArgs& a, int64_t b, int64_t e) {
@@ -58,8 +69,6 @@ void scalar_slots(PairKernelArgs& a, int64_t b, int64_t e) {
 
 void PairKernel(PairKernelArgs& a) {
   const hn::ScalableTag<double> d;
-  const hn::Rebind<int32_t, decltype(d)> di32;
-  const hn::RebindToSigned<decltype(d)> di64;
   using L = HwyLanes<decltype(d)>;
   using V = L::V;
   const size_t lanes = hn::Lanes(d);
@@ -77,16 +86,13 @@ void PairKernel(PairKernelArgs& a) {
   int64_t touching = 0;
   int64_t q = 0;
   for (; q + int64_t(lanes) <= a.n; q += int64_t(lanes)) {
-    const auto i = hn::PromoteTo(di64, hn::LoadU(di32, a.pi + q));
-    const auto j = hn::PromoteTo(di64, hn::LoadU(di32, a.pj + q));
-    const auto k = hn::PromoteTo(di64, hn::LoadU(di32, a.act + q));
-    const V ri = hn::GatherIndex(d, a.rad, i), rj = hn::GatherIndex(d, a.rad, j);
+    const int32_t* i = a.pi + q;
+    const int32_t* j = a.pj + q;
+    const V ri = load_at(d, a.rad, i), rj = load_at(d, a.rad, j);
     const PairFrameT<L> f = HWY_NAMESPACE::pair_frame<L>(
-        hn::GatherIndex(d, a.x, i), hn::GatherIndex(d, a.y, i), hn::GatherIndex(d, a.vx, i),
-        hn::GatherIndex(d, a.vy, i), hn::GatherIndex(d, a.om, i), ri, hn::GatherIndex(d, a.x, j),
-        hn::GatherIndex(d, a.y, j), hn::GatherIndex(d, a.vx, j), hn::GatherIndex(d, a.vy, j),
-        hn::GatherIndex(d, a.om, j), rj);
-    const V spring = hn::GatherIndex(d, hist, hn::Add(hn::ShiftLeft<1>(k), k));
+        load_at(d, a.x, i), load_at(d, a.y, i), load_at(d, a.vx, i), load_at(d, a.vy, i), load_at(d, a.om, i), ri,
+        load_at(d, a.x, j), load_at(d, a.y, j), load_at(d, a.vx, j), load_at(d, a.vy, j), load_at(d, a.om, j), rj);
+    const V spring = load_at(d, hist, a.act + q, 3);
     const NormalTangentialT<L> law = HWY_NAMESPACE::normal_tangential<L>(par, fn_floor, f.overlap, f.v_n, f.v_t, dt, spring);
     const PairSlotT<L> s = HWY_NAMESPACE::pair_slot<L>(f, ri, rj, law.f_n, law.f_t, zero);
     const auto t = f.touching;

@@ -111,6 +111,7 @@ int for_chunks(const Model& model, Scratch& sc, int64_t n,
     sc.chunk_overlap.resize(chunks);
     sc.chunk_touching.resize(chunks);
     sc.chunk_wake.resize(chunks);
+    sc.chunk_outside.resize(chunks);
   }
   if (pool)
     pool->run(n, fn);

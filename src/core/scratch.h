@@ -112,6 +112,10 @@ struct Scratch {
   std::vector<double> chunk_overlap;     // largest pair overlap / smaller radius [-]
   std::vector<int32_t> chunk_touching;   // touching pairs
   std::vector<std::vector<int32_t>> chunk_wake;  // sleepers woken by the pair pass, per chunk
+  std::vector<uint8_t> chunk_outside;    // integrate moved a disc out of the domain (or to non-finite)
+  // After integrate: some disc it moved is outside Model::domain or not
+  // finite (the guard's escaped-disc scan runs only then).
+  bool left_domain = false;
   int64_t rebuilds = 0;
   Tuning tuning;
   bool profile = false;
