@@ -113,6 +113,8 @@ void PairKernel(PairKernelArgs& a) {
 HWY_AFTER_NAMESPACE();
 
 #if HWY_ONCE
+#include <atomic>
+
 namespace loader_dem {
 
 HWY_EXPORT(PairKernel);
@@ -121,17 +123,22 @@ void pair_kernel(PairKernelArgs& a) { HWY_DYNAMIC_DISPATCH(PairKernel)(a); }
 
 namespace {
 
-// The target the dispatch picks: the best one compiled and supported
-// (Highway numbers its targets best first, from the lowest bit).
-int64_t chosen_target() {
-  const int64_t t = hwy::SupportedTargets() & HWY_TARGETS;
-  return t & -t;
-}
-
-// Compiled and supported with no target forced.
+// Compiled and supported with no target forced. hwy::SupportedTargets
+// runs CPUID (slow, and in a virtual machine a trap), so it is asked once.
 int64_t available_targets() {
   static const int64_t all = hwy::SupportedTargets() & HWY_TARGETS;
   return all;
+}
+
+// The target the dispatch picks: the best one compiled and supported
+// (Highway numbers its targets best first, from the lowest bit), or the
+// forced one.
+std::atomic<int64_t> forced_target{0};
+
+int64_t chosen_target() {
+  const int64_t forced = forced_target.load(std::memory_order_relaxed);
+  const int64_t t = forced != 0 ? forced : available_targets();
+  return t & -t;
 }
 
 }  // namespace
@@ -146,16 +153,13 @@ std::vector<std::string> pair_kernel_targets() {
 
 bool force_pair_kernel_target(const std::string& name) {
   const int64_t all = available_targets();
-  if (name.empty()) {
-    hwy::SetSupportedTargetsForTest(0);
-    return true;
-  }
-  for (int64_t t = all; t != 0; t &= t - 1)
-    if (name == hwy::TargetName(t & -t)) {
-      hwy::SetSupportedTargetsForTest(t & -t);
-      return true;
-    }
-  return false;
+  int64_t pick = 0;
+  for (int64_t t = all; t != 0 && !name.empty(); t &= t - 1)
+    if (name == hwy::TargetName(t & -t)) pick = t & -t;
+  if (!name.empty() && pick == 0) return false;
+  hwy::SetSupportedTargetsForTest(pick);  // 0: back to what the CPU has
+  forced_target.store(pick, std::memory_order_relaxed);
+  return true;
 }
 
 bool pair_kernel_pays() {
