@@ -85,7 +85,6 @@ void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairForce* __
 void pair_pass_vector(const Model& model, State& s, Scratch& sc, int chunk, int64_t b, int64_t e) {
   PairContact* __restrict pairs = s.pairs.data();
   const int32_t* __restrict act = sc.active_pairs.data();
-  const double* __restrict spring = sc.pair_spring.data();
   const double* __restrict fn = sc.pair_fn.data();
   PairKernelArgs a;
   a.x = s.x.data();
@@ -103,19 +102,12 @@ void pair_pass_vector(const Model& model, State& s, Scratch& sc, int chunk, int6
   a.fn_floor = normal_force_floor(a.par);
   a.n = e - b;
   a.out = sc.pair_force.data() + b;
-  a.spring = sc.pair_spring.data() + b;
   a.fn = sc.pair_fn.data() + b;
   a.worst = 0.0;
   a.touching = 0;
   pair_kernel(a);
   sc.chunk_overlap[chunk] = a.worst;
   sc.chunk_touching[chunk] = int32_t(a.touching);
-  // The history back to State::pairs (a scatter); separation clears it.
-  for (int64_t q = b; q < e; ++q) {
-    PairContact& c = pairs[act[q]];
-    c.spring_t = spring[q];
-    c.rolling_m = fn[q] > -INFINITY ? c.rolling_m : 0.0;
-  }
   std::vector<int32_t>& wake = sc.chunk_wake[chunk];
   wake.clear();
   const auto first = std::lower_bound(sc.mixed_pairs.begin(), sc.mixed_pairs.end(), int32_t(b));
@@ -153,7 +145,6 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
     });
   } else {
     sc.pair_force.resize(n_pairs);
-    sc.pair_spring.resize(n_pairs);
     sc.pair_fn.resize(n_pairs);
     sc.pair_chunks = for_chunks(model, sc, n_pairs, [&](int c, int64_t b, int64_t e) {
       pair_pass_vector(model, s, sc, c, b, e);

@@ -45,6 +45,22 @@ HWY_INLINE hn::Vec<D> load_at(D d, const double* HWY_RESTRICT base, const int32_
   return hn::Load(d, lanes);
 }
 
+// The history of the lanes' pairs back to State::pairs (scalar stores, as
+// load_at): the spring after the step, and separation clears it.
+template <class D>
+HWY_INLINE void store_history(D d, hn::Vec<D> spring, hn::Mask<D> touching, PairContact* HWY_RESTRICT hist,
+                              const int32_t* HWY_RESTRICT act) {
+  HWY_ALIGN double s[hn::MaxLanes(d)];
+  HWY_ALIGN double keep[hn::MaxLanes(d)];
+  hn::Store(hn::IfThenElseZero(touching, spring), d, s);
+  hn::Store(hn::IfThenElseZero(touching, hn::Set(d, 1.0)), d, keep);
+  for (size_t l = 0; l < hn::Lanes(d); ++l) {
+    PairContact& c = hist[act[l]];
+    c.spring_t = s[l];
+    c.rolling_m = keep[l] != 0.0 ? c.rolling_m : 0.0;
+  }
+}
+
 // Slots [b, e) one at a time, with the same law on plain doubles (the tail
 // that fills no whole vector).
 void scalar_slots(PairKernelArgs& a, int64_t b, int64_t e) {
@@ -59,7 +75,9 @@ void scalar_slots(PairKernelArgs& a, int64_t b, int64_t e) {
         HWY_NAMESPACE::normal_tangential<L>(a.par, a.fn_floor, f.overlap, f.v_n, f.v_t, a.dt, a.hist[a.act[q]].spring_t);
     const PairSlotT<L> s = HWY_NAMESPACE::pair_slot<L>(f, ri, rj, law.f_n, law.f_t, 0.0);
     a.out[q] = t ? Scratch::PairForce{s.fx, s.fy, s.ti, s.tj} : Scratch::PairForce{0.0, 0.0, 0.0, 0.0};
-    a.spring[q] = t ? law.spring : 0.0;
+    PairContact& h = a.hist[a.act[q]];
+    h.spring_t = t ? law.spring : 0.0;
+    h.rolling_m = t ? h.rolling_m : 0.0;
     a.fn[q] = t ? law.f_n : -HUGE_VAL;
     const double ratio = t ? f.overlap / (ri < rj ? ri : rj) : 0.0;
     a.worst = ratio > a.worst ? ratio : a.worst;
@@ -98,7 +116,7 @@ void PairKernel(PairKernelArgs& a) {
     const auto t = f.touching;
     hn::StoreInterleaved4(hn::IfThenElseZero(t, s.fx), hn::IfThenElseZero(t, s.fy), hn::IfThenElseZero(t, s.ti),
                           hn::IfThenElseZero(t, s.tj), d, reinterpret_cast<double*>(a.out + q));
-    hn::StoreU(hn::IfThenElseZero(t, law.spring), d, a.spring + q);
+    store_history(d, law.spring, t, a.hist, a.act + q);
     hn::StoreU(hn::IfThenElse(t, law.f_n, not_touching), d, a.fn + q);
     worst = hn::Max(worst, hn::IfThenElseZero(t, hn::Div(f.overlap, hn::Min(ri, rj))));
     touching += int64_t(hn::CountTrue(d, t));

@@ -20,15 +20,13 @@ struct PairKernelArgs {
   const double *x, *y, *vx, *vy, *om, *rad;
   // Per slot q < n: the discs and the State::pairs entry of the pair.
   const int32_t *pi, *pj, *act;
-  const PairContact* hist;  // State::pairs: the springs before the step
+  PairContact* hist;  // State::pairs: the history, advanced in place (separation clears it)
   ContactParams par;
   double dt;        // [s]
   double fn_floor;  // normal_force_floor(par) [N]
   int64_t n;
-  // Out, per slot: the slot, the spring after the step [m] (0 when not
-  // touching), the normal force [N] (-inf when not touching).
+  // Out, per slot: the slot and the normal force [N] (-inf when not touching).
   Scratch::PairForce* out;
-  double* spring;
   double* fn;
   // Out: the largest overlap / smaller radius [-] and the touching count.
   double worst;

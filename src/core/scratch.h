@@ -87,7 +87,6 @@ struct Scratch {
     double ti, tj;   // [N*m]
   };
   std::vector<PairForce> pair_force;
-  std::vector<double> pair_spring;     // tangential spring of each slot, this step [m]
   std::vector<double> pair_fn;         // normal force of each slot, -inf when not touching [N]
   std::vector<Touch> touch_walls, touch_bucket;
   std::vector<WallContact> next_bucket;
