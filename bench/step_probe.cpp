@@ -8,7 +8,7 @@
 //   --pair-pass rule|scalar|vector   which pair pass runs (default rule)
 //   --target NAME                    the vectorized pass's instruction set (Highway's name: AVX3, AVX2, SSE4, ...)
 //   --profile 1                      also prints the stage clocks (one more, untimed run)
-//   --vector-min-touching F --bucket-reuse M --wake-scan-travel F --sleep-check N
+//   --vector-min-touching F --bucket-reuse M --wake-scan-travel F --sleep-check N --integrate-all-awake F
 //
 //   step_probe --targets             lists the instruction sets of --target, best first
 //   step_probe [--scene FILE] [--at SECONDS] [--steps N] [--repeats N] [--set KEY=VALUE ...] [OPTIONS]
@@ -62,6 +62,7 @@ int main(int argc, char** argv) {
     else if (a == "--bucket-reuse") tune.bucket_reuse = std::atof(v.c_str());
     else if (a == "--wake-scan-travel") tune.wake_scan_travel = std::atof(v.c_str());
     else if (a == "--profile") profile = v == "1";
+    else if (a == "--integrate-all-awake") tune.integrate_all_awake = std::atof(v.c_str());
     else if (a == "--sleep-check") tune.sleep_check = std::max(1, std::atoi(v.c_str()));
     else if (a == "--at") at = std::atof(v.c_str());
     else if (a == "--steps") steps = std::atoi(v.c_str());

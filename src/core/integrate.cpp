@@ -1,11 +1,85 @@
 // Integrate stage: semi-implicit Euler (see step.h for why), awake discs
 // only. The same loop notes whether a moved disc left the domain or is no
 // longer finite (Scratch::left_domain), so the guard scans only then.
+//
+// Two loops give the same bits: one over the awake list (indexed), and
+// one over every disc in Highway vectors that keeps the sleepers' values
+// by a select (contiguous, no indexing). The second runs when at least
+// Tuning::integrate_all_awake of the discs are awake
+// (bench/results/profile.md).
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "integrate.cpp"
+#include "hwy/foreach_target.h"  // IWYU pragma: keep
+#include "hwy/highway.h"
+
 #include "stages.h"
 
+HWY_BEFORE_NAMESPACE();
+namespace loader_dem {
+namespace HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+// Discs [b, e) (a multiple of the lane count from b), awake where
+// awake_flag is 1; returns whether an awake one is outside the domain.
+bool IntegrateAll(const Model& model, State& s, Scratch& sc, int64_t b, int64_t e) {
+  const hn::ScalableTag<double> d;
+  using V = hn::Vec<decltype(d)>;
+  const int64_t lanes = int64_t(hn::Lanes(d));
+  const V dt = hn::Set(d, model.dt), zero = hn::Zero(d);
+  const V x0 = hn::Set(d, model.domain.x_min), x1 = hn::Set(d, model.domain.x_max);
+  const V y0 = hn::Set(d, model.domain.y_min), y1 = hn::Set(d, model.domain.y_max);
+  double* HWY_RESTRICT x = s.x.data();
+  double* HWY_RESTRICT y = s.y.data();
+  double* HWY_RESTRICT vx = s.vx.data();
+  double* HWY_RESTRICT vy = s.vy.data();
+  double* HWY_RESTRICT om = s.omega.data();
+  double* HWY_RESTRICT ang = s.angle.data();
+  const double* HWY_RESTRICT im = s.inv_mass.data();
+  const double* HWY_RESTRICT ii = s.inv_inertia.data();
+  const double* HWY_RESTRICT fx = sc.fx.data();
+  const double* HWY_RESTRICT fy = sc.fy.data();
+  const double* HWY_RESTRICT tq = sc.torque.data();
+  const double* HWY_RESTRICT flag = sc.awake_flag.data();
+  auto outside = hn::FirstN(d, 0);
+  for (int64_t i = b; i < e; i += lanes) {
+    const auto m = hn::Ne(hn::LoadU(d, flag + i), zero);
+    const V im_i = hn::LoadU(d, im + i);
+    // The same operations as the indexed loop: v += (f * inv_mass) * dt, then x += v * dt.
+    const V vxn = hn::Add(hn::LoadU(d, vx + i), hn::Mul(hn::Mul(hn::LoadU(d, fx + i), im_i), dt));
+    const V vyn = hn::Add(hn::LoadU(d, vy + i), hn::Mul(hn::Mul(hn::LoadU(d, fy + i), im_i), dt));
+    const V omn = hn::Add(hn::LoadU(d, om + i), hn::Mul(hn::Mul(hn::LoadU(d, tq + i), hn::LoadU(d, ii + i)), dt));
+    const V xn = hn::Add(hn::LoadU(d, x + i), hn::Mul(vxn, dt));
+    const V yn = hn::Add(hn::LoadU(d, y + i), hn::Mul(vyn, dt));
+    const V angn = hn::Add(hn::LoadU(d, ang + i), hn::Mul(omn, dt));
+    hn::StoreU(hn::IfThenElse(m, vxn, hn::LoadU(d, vx + i)), d, vx + i);
+    hn::StoreU(hn::IfThenElse(m, vyn, hn::LoadU(d, vy + i)), d, vy + i);
+    hn::StoreU(hn::IfThenElse(m, omn, hn::LoadU(d, om + i)), d, om + i);
+    hn::StoreU(hn::IfThenElse(m, xn, hn::LoadU(d, x + i)), d, x + i);
+    hn::StoreU(hn::IfThenElse(m, yn, hn::LoadU(d, y + i)), d, y + i);
+    hn::StoreU(hn::IfThenElse(m, angn, hn::LoadU(d, ang + i)), d, ang + i);
+    const auto inside = hn::And(hn::And(hn::Ge(xn, x0), hn::Le(xn, x1)), hn::And(hn::Ge(yn, y0), hn::Le(yn, y1)));
+    outside = hn::Or(outside, hn::AndNot(inside, m));  // NaN: not inside
+  }
+  return !hn::AllFalse(d, outside);
+}
+
+size_t IntegrateLanes() { return hn::Lanes(hn::ScalableTag<double>()); }
+
+}  // namespace HWY_NAMESPACE
+}  // namespace loader_dem
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
 namespace loader_dem {
 
-void stage_integrate(const Model& model, State& s, Scratch& sc) {
+HWY_EXPORT(IntegrateAll);
+HWY_EXPORT(IntegrateLanes);
+
+namespace {
+
+// Awake discs a[b..e) through the awake list; whether one is outside the domain.
+bool integrate_listed(const Model& model, State& s, Scratch& sc, const int32_t* __restrict awake, int64_t b,
+                      int64_t e) {
   const double dt = model.dt;
   double* __restrict x = s.x.data();
   double* __restrict y = s.y.data();
@@ -18,26 +92,45 @@ void stage_integrate(const Model& model, State& s, Scratch& sc) {
   const double* __restrict fx = sc.fx.data();
   const double* __restrict fy = sc.fy.data();
   const double* __restrict tq = sc.torque.data();
-  const int32_t* __restrict awake = sc.awake.data();
   const Domain& dom = model.domain;
   const double x0 = dom.x_min, x1 = dom.x_max, y0 = dom.y_min, y1 = dom.y_max;
-  auto advance = [&](int c, int64_t b, int64_t e) {
-    bool outside = false;
-    for (int64_t q = b; q < e; ++q) {
-      const int i = awake[q];
-      vx[i] += fx[i] * im[i] * dt;
-      vy[i] += fy[i] * im[i] * dt;
-      om[i] += tq[i] * ii[i] * dt;
-      x[i] += vx[i] * dt;
-      y[i] += vy[i] * dt;
-      ang[i] += om[i] * dt;
-      outside |= !((x[i] >= x0) & (x[i] <= x1) & (y[i] >= y0) & (y[i] <= y1));  // NaN: outside
+  bool outside = false;
+  for (int64_t q = b; q < e; ++q) {
+    const int i = awake[q];
+    vx[i] += fx[i] * im[i] * dt;
+    vy[i] += fy[i] * im[i] * dt;
+    om[i] += tq[i] * ii[i] * dt;
+    x[i] += vx[i] * dt;
+    y[i] += vy[i] * dt;
+    ang[i] += om[i] * dt;
+    outside |= !((x[i] >= x0) & (x[i] <= x1) & (y[i] >= y0) & (y[i] <= y1));  // NaN: outside
+  }
+  return outside;
+}
+
+}  // namespace
+
+void stage_integrate(const Model& model, State& s, Scratch& sc) {
+  const int64_t n = s.size(), n_awake = int64_t(sc.awake.size());
+  const bool all = n > 0 && double(n_awake) >= sc.tuning.integrate_all_awake * double(n);
+  const int chunks = for_chunks(model, sc, all ? n : n_awake, [&](int c, int64_t b, int64_t e) {
+    if (!all) {
+      sc.chunk_outside[c] = integrate_listed(model, s, sc, sc.awake.data(), b, e);
+      return;
     }
-    sc.chunk_outside[c] = outside;
-  };
-  const int chunks = for_chunks(model, sc, int64_t(sc.awake.size()), advance);
+    // Whole vectors from b, the rest through the list of the awake discs there.
+    const int64_t lanes = int64_t(HWY_DYNAMIC_DISPATCH(IntegrateLanes)());
+    const int64_t v_end = b + (e - b) / lanes * lanes;
+    bool out = HWY_DYNAMIC_DISPATCH(IntegrateAll)(model, s, sc, b, v_end);
+    for (int64_t i = v_end; i < e; ++i) {
+      const int32_t k = int32_t(i);
+      if (!s.asleep[k]) out |= integrate_listed(model, s, sc, &k, 0, 1);
+    }
+    sc.chunk_outside[c] = out;
+  });
   sc.left_domain = false;
   for (int c = 0; c < chunks; ++c) sc.left_domain |= sc.chunk_outside[c] != 0;
 }
 
 }  // namespace loader_dem
+#endif

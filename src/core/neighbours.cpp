@@ -169,6 +169,8 @@ void rebuild_active(const State& s, Scratch& sc) {
   for (int k = 0; k < int(s.wall_pairs.size()); ++k)
     if (!s.asleep[s.wall_pairs[k].i]) sc.active_walls.push_back(k);
 
+  sc.awake_flag.assign(n, 0.0);
+  for (int k : sc.awake) sc.awake_flag[k] = 1.0;
   sc.awake_mass.resize(sc.awake.size());
   for (size_t a = 0; a < sc.awake.size(); ++a) sc.awake_mass[a] = 1.0 / s.inv_mass[sc.awake[a]];
 

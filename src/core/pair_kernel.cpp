@@ -181,7 +181,10 @@ bool force_pair_kernel_target(const std::string& name) {
 }
 
 bool pair_kernel_pays() {
-  return chosen_target() == HWY_AVX3;  // to be set from bench/results/pair_kernel.md
+  // AVX-512 and AVX2 beat the scalar pass; SSE4, SSSE3 and Highway's
+  // scalar target do not (bench/results/pair_kernel.md).
+  const int64_t t = chosen_target();
+  return t == HWY_AVX3 || t == HWY_AVX2;
 }
 
 }  // namespace loader_dem

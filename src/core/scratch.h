@@ -52,6 +52,10 @@ struct Tuning {
   double wake_scan_travel = 0.1;
   // Steps between checks for discs falling asleep.
   int sleep_check = 100;
+  // Awake fraction from which integrate runs over every disc in vectors
+  // (sleepers kept by a select) instead of through the awake list [-];
+  // above 1: always the list.
+  double integrate_all_awake = 0.5;
 };
 
 // Cell grid, active lists and buffers: all derived from State and rebuilt on
@@ -79,6 +83,7 @@ struct Scratch {
   std::vector<int32_t> awake_pair_start, awake_pair_entry;
   std::vector<int32_t> awake_index;    // particle -> position in `awake`, -1 asleep
   std::vector<double> awake_mass;      // mass of each awake disc, `awake` order [kg]
+  std::vector<double> awake_flag;      // per particle: 1 awake, 0 asleep [-]
   // Narrow phase output.
   // Pair slot q belongs to active_pairs[q]: the law's force on i (j gets
   // the opposite) and the torques on i and j; zero when not touching.
