@@ -1,13 +1,18 @@
 // Integrator (semi-implicit Euler) and body forces through the full step:
 // one exact step, free fall with linear drag, rolling and slipping down an
-// incline, and energy conservation of elastic frictionless discs in a box.
+// incline, and energy conservation of elastic frictionless discs in a box;
+// its two loops (vectors over every disc, the awake list) bit for bit, and
+// the domain flag the guard reads.
 #include "fixtures.h"
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
+#include <string>
+#include <utility>
 
 #include "loader_dem/energy.h"
+#include "pair_kernel.h"
 #include "stages.h"
 
 namespace loader_dem {
@@ -24,6 +29,62 @@ Model no_bucket_model() {
   m.sleep.enabled = false;
   m.domain = Domain{-1.0, 2.0, -0.5, 2.0};
   return m;
+}
+
+// The loop over every disc in vectors (on each instruction set this CPU
+// has) and the loop over the awake list give the same bits; sleepers keep
+// theirs; Scratch::left_domain is set exactly when an awake disc ends
+// outside the domain or non-finite. 203 discs (not a multiple of any lane
+// count), a third asleep, random velocities and forces.
+TEST(Integrate, VectorLoopEqualsAwakeListBitForBit) {
+  const Model model = no_bucket_model();
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  State s0 = empty_state();
+  for (int k = 0; k < 203; ++k)
+    s0.add_particle(model, 0.5 + 0.4 * u(rng), 0.5 + 0.4 * u(rng), kR, u(rng), u(rng), 30.0 * u(rng));
+  for (int k = 0; k < s0.size(); k += 3) {
+    s0.asleep[k] = 1;
+    s0.vx[k] = s0.vy[k] = s0.omega[k] = 0.0;
+  }
+  std::vector<double> fx(s0.size()), fy(s0.size()), tq(s0.size());
+  for (int k = 0; k < s0.size(); ++k) {
+    fx[k] = 0.1 * u(rng);
+    fy[k] = 0.1 * u(rng);
+    tq[k] = 1e-4 * u(rng);
+  }
+  auto run = [&](State s, double all_awake, double x_of_last) {
+    Scratch sc;
+    stage_neighbours(model, s, sc);  // the awake list and flags
+    sc.fx = fx;
+    sc.fy = fy;
+    sc.torque = tq;
+    s.x[s.size() - 1] = x_of_last;
+    sc.tuning.integrate_all_awake = all_awake;
+    stage_integrate(model, s, sc);
+    return std::make_pair(s, sc.left_domain);
+  };
+  const std::vector<std::string> targets = pair_kernel_targets();  // Highway's dispatch, shared
+  for (const std::string& t : targets) {
+    SCOPED_TRACE(t);
+    ASSERT_TRUE(force_pair_kernel_target(t));
+    for (double x_last : {0.5, 5.0, std::nan("")}) {
+      const auto list = run(s0, 2.0, x_last), all = run(s0, 0.0, x_last);
+      for (int k = 0; k < s0.size(); ++k) {
+        const bool nan_x = std::isnan(x_last) && k == s0.size() - 1;
+        if (!nan_x) EXPECT_EQ(all.first.x[k], list.first.x[k]) << k;
+        EXPECT_EQ(all.first.y[k], list.first.y[k]) << k;
+        EXPECT_EQ(all.first.vx[k], list.first.vx[k]) << k;
+        EXPECT_EQ(all.first.vy[k], list.first.vy[k]) << k;
+        EXPECT_EQ(all.first.omega[k], list.first.omega[k]) << k;
+        EXPECT_EQ(all.first.angle[k], list.first.angle[k]) << k;
+        if (s0.asleep[k]) EXPECT_EQ(all.first.x[k], s0.x[k]) << k;
+      }
+      EXPECT_EQ(list.second, x_last != 0.5);
+      EXPECT_EQ(all.second, x_last != 0.5);
+    }
+  }
+  ASSERT_TRUE(force_pair_kernel_target(""));
 }
 
 // v += a dt, then x += v dt with the new v (exact to rounding, 1e-15).
