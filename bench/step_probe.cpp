@@ -8,7 +8,7 @@
 //   --pair-pass rule|scalar|vector   which pair pass runs (default rule)
 //   --target NAME                    the vectorized pass's instruction set (Highway's name: AVX3, AVX2, SSE4, ...)
 //   --profile 1                      also prints the stage clocks (one more, untimed run)
-//   --vector-min-touching F --bucket-reuse M --wake-scan-travel F --sleep-check N --integrate-all-awake F
+//   --bucket-reuse M --wake-scan-travel F --sleep-check N --integrate-all-awake F
 //
 //   step_probe --targets             lists the instruction sets of --target, best first
 //   step_probe [--scene FILE] [--at SECONDS] [--steps N] [--repeats N] [--set KEY=VALUE ...] [OPTIONS]
@@ -58,7 +58,6 @@ int main(int argc, char** argv) {
         return 2;
       }
     }
-    else if (a == "--vector-min-touching") tune.vector_min_touching = std::atof(v.c_str());
     else if (a == "--bucket-reuse") tune.bucket_reuse = std::atof(v.c_str());
     else if (a == "--wake-scan-travel") tune.wake_scan_travel = std::atof(v.c_str());
     else if (a == "--profile") profile = v == "1";

@@ -25,11 +25,13 @@ file(MAKE_DIRECTORY "${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_PYTHON_DESTINATION}"
 safe_execute_process(COMMAND ${GENERATE_ENVIRONMENT_CACHE_COMMAND})
 
 # The engine is what another package links (test/downstream): io before
-# core, as static libraries are linked in that order.
+# core, as static libraries are linked in that order. The core's
+# vectorized passes need Highway's run-time dispatch (libhwy), by its path.
+get_target_property(HWY_LIBRARIES hwy::hwy LOCATION)
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES loader_dem_io loader_dem_core
-  DEPENDS EIGEN3 YAML_CPP
+  DEPENDS EIGEN3 YAML_CPP HWY
   CATKIN_DEPENDS roscpp std_msgs geometry_msgs visualization_msgs diagnostic_msgs std_srvs tf2 tf2_ros
     message_runtime
 )

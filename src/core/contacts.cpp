@@ -1,9 +1,9 @@
 // Contacts stage: narrow phase over the active candidates and the walls.
 // Separation clears a candidate's history. Candidates between two sleepers
 // are not visited, so their contacts stay frozen. Pair contacts run the law
-// where they are found: in a vectorized pass (pair_kernel) when enough
-// candidates touch, otherwise (or with rolling resistance) in a scalar
-// pass; both give the same bits. Bucket contacts are found from the cell
+// where they are found: in the vectorized pass (pair_kernel.h) where the
+// instruction set makes it pay, otherwise (or with rolling resistance) in
+// the scalar pass; both give the same bits. Bucket contacts are found from the cell
 // grid around the bucket (its outline and box come from the bucket stage)
 // and keep their history by a sorted merge.
 #include <algorithm>
@@ -130,15 +130,12 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
   // pair (parallel chunks; each slot depends only on its own pair).
   const int64_t n_pairs = int64_t(sc.active_pairs.size());
   const Tuning& tune = sc.tuning;
-  const bool few_touch =
-      sc.pair_touching >= 0 && double(sc.pair_touching) < tune.vector_min_touching * double(n_pairs);
   const bool vector = model.material.rolling_friction <= 0.0 &&
                       (tune.pair_pass == PairPass::kVector ||
-                       (tune.pair_pass == PairPass::kRule && pair_kernel_pays() && !few_touch));
+                       (tune.pair_pass == PairPass::kRule && pair_kernel_pays()));
   if (!vector) {
-    // Rolling resistance, no vector unit that pays, or few candidates
-    // touching (a loose or falling bed): the scalar pass, which skips the
-    // law for non-touching pairs.
+    // Rolling resistance, or no vector unit that pays: the scalar pass,
+    // which skips the law for non-touching pairs.
     sc.pair_force.resize(n_pairs);
     sc.pair_chunks = for_chunks(model, sc, n_pairs, [&](int c, int64_t b, int64_t e) {
       pair_pass(model, s, sc, sc.pair_force.data(), c, b, e);

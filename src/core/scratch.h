@@ -40,10 +40,6 @@ enum class PairPass { kRule, kScalar, kVector };
 // wake_scan_travel (it pads the margin the scan wakes within).
 struct Tuning {
   PairPass pair_pass = PairPass::kRule;
-  // The vectorized pass computes every candidate and masks the ones that do
-  // not touch; below this touching fraction the rule picks the scalar pass,
-  // which skips them [-].
-  double vector_min_touching = 0.2;
   // Bucket travel before its contact candidates are gathered again [m];
   // 0 gathers every step.
   double bucket_reuse = 1e-3;
