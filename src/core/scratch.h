@@ -30,6 +30,30 @@ struct Touch {
   double px, py;     // contact point on the wall (wall contacts only) [m]
 };
 
+// Which pair pass runs: the one the rule picks (default), or always one of
+// them (benchmarks and tests measure and compare them).
+enum class PairPass { kRule, kScalar, kVector };
+
+// The step's speed constants, each measured against its simpler path in
+// bench/results/speed_rules.md; the defaults are what every Stepper uses,
+// only benchmarks change them. None changes the physics except
+// wake_scan_travel (it pads the margin the scan wakes within).
+struct Tuning {
+  PairPass pair_pass = PairPass::kRule;
+  // Bucket travel before its contact candidates are gathered again [m];
+  // 0 gathers every step.
+  double bucket_reuse = 1e-3;
+  // Bucket travel between two sleep-stage wake scans, as a fraction of
+  // sleep.bucket_margin [-]; 0 scans every step.
+  double wake_scan_travel = 0.1;
+  // Steps between checks for discs falling asleep.
+  int sleep_check = 100;
+  // Awake fraction from which integrate runs over every disc in vectors
+  // (sleepers kept by a select) instead of through the awake list [-];
+  // above 1: always the list.
+  double integrate_all_awake = 0.5;
+};
+
 // Cell grid, active lists and buffers: all derived from State and rebuilt on
 // demand. A Scratch follows one state's history; stepping a different state
 // (a loaded checkpoint, a copy) is detected by the step counter and resets it.
@@ -55,6 +79,7 @@ struct Scratch {
   std::vector<int32_t> awake_pair_start, awake_pair_entry;
   std::vector<int32_t> awake_index;    // particle -> position in `awake`, -1 asleep
   std::vector<double> awake_mass;      // mass of each awake disc, `awake` order [kg]
+  std::vector<double> awake_flag;      // per particle: 1 awake, 0 asleep [-]
   // Narrow phase output.
   // Pair slot q belongs to active_pairs[q]: the law's force on i (j gets
   // the opposite) and the torques on i and j; zero when not touching.
@@ -63,7 +88,6 @@ struct Scratch {
     double ti, tj;   // [N*m]
   };
   std::vector<PairForce> pair_force;
-  std::vector<double> pair_spring;     // tangential spring of each slot, this step [m]
   std::vector<double> pair_fn;         // normal force of each slot, -inf when not touching [N]
   std::vector<Touch> touch_walls, touch_bucket;
   std::vector<WallContact> next_bucket;
@@ -88,7 +112,12 @@ struct Scratch {
   std::vector<double> chunk_overlap;     // largest pair overlap / smaller radius [-]
   std::vector<int32_t> chunk_touching;   // touching pairs
   std::vector<std::vector<int32_t>> chunk_wake;  // sleepers woken by the pair pass, per chunk
+  std::vector<uint8_t> chunk_outside;    // integrate moved a disc out of the domain (or to non-finite)
+  // After integrate: some disc it moved is outside Model::domain or not
+  // finite (the guard's escaped-disc scan runs only then).
+  bool left_domain = false;
   int64_t rebuilds = 0;
+  Tuning tuning;
   bool profile = false;
   std::array<double, kStageCount> stage_seconds{};  // filled when profiling [s]
 };
