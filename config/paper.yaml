@@ -115,7 +115,7 @@ guard:                      # blow-up detection and recovery (include/loader_dem
 parallel:
   threads: 1                # worker threads for the step [-], default 1; results are the same bytes
                             #   for any count (fixed chunks, sums in a fixed order)
-  min_contacts: 4000        # loops with fewer items than this run on one thread [-], default 4000
+  min_contacts: 16000       # loops with fewer items than this run on one thread [-], default 16000 (bench/results/speed_rules.md)
 sleep:
   enabled: true             # stop integrating resting discs far from the bucket [bool], default true
                             #   (bench/results: error within the seed spread at half the integrated discs)

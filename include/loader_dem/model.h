@@ -79,7 +79,7 @@ struct NeighbourParams {
 // How the step uses the CPU. Results are the same bytes for any thread count.
 struct ParallelParams {
   int threads = 1;            // worker threads [-]
-  int min_contacts = 4000;    // below this many candidates a loop runs on one thread [-]
+  int min_contacts = 16000;   // below this many candidates a loop runs on one thread [-]
 };
 
 // Sleeping: resting discs far from the bucket stop being integrated.

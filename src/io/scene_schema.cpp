@@ -75,7 +75,7 @@ const std::vector<SchemaKey>& scene_schema() {
     {"neighbour.skin", K::kNumber, "0.002", 0, 10, "", "m", "Verlet skin; lists rebuild after skin/2 of motion"},
     {"neighbour.rebuild_every", K::kInteger, "0", 0, 1e6, "", "steps", "0: rebuild after skin/2 of motion (exact); N: every N steps, unchecked"},
     {"parallel.threads", K::kInteger, "1", 1, 256, "", "-", "worker threads for the step; results are identical for any count"},
-    {"parallel.min_contacts", K::kInteger, "4000", 0, 1e9, "", "-", "loops with fewer items run on one thread"},
+    {"parallel.min_contacts", K::kInteger, "16000", 0, 1e9, "", "-", "loops with fewer items run on one thread"},
     {"guard.policy", K::kChoice, "recover", 0, 0, "recover|stop", "-", "on a blow-up: roll back and retry with a smaller dt, or stop"},
     {"guard.max_overlap_ratio", K::kNumber, "0.2", 1e-6, 1, "", "-", "overlap / radius beyond this is a blow-up"},
     {"guard.max_bucket_speed", K::kNumber, "2.0", 1e-6, 1e3, "", "m/s", "bucket commands are followed at most this fast"},
