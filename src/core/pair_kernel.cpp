@@ -99,6 +99,12 @@ void PairKernel(PairKernelArgs& a) {
   // start (PairContact is two int32 and two doubles).
   static_assert(sizeof(PairContact) == 3 * sizeof(double) && offsetof(PairContact, spring_t) == sizeof(double),
                 "PairContact layout");
+  // No pairs: no history array (and no pointer arithmetic on a null one).
+  if (a.n <= 0) {
+    a.worst = 0.0;
+    a.touching = 0;
+    return;
+  }
   const double* hist = reinterpret_cast<const double*>(a.hist) + 1;
   V worst = zero;
   int64_t touching = 0;
