@@ -107,6 +107,9 @@ class DemNode {
   void reset_body(std_srvs::Trigger::Response&);
   void save_body(loader_dem::SaveState::Request&, loader_dem::SaveState::Response&);
   void load_body(loader_dem::LoadState::Request&, loader_dem::LoadState::Response&);
+  // Copies the live session and its clock epoch under the lock for a
+  // prediction; empty when usable, else why not.
+  std::string fork_live(Session* copy, conv::Epoch* epoch);
   void predict_body(loader_dem::Predict::Request&, loader_dem::Predict::Response&);
   void predict_batch_body(loader_dem::PredictBatch::Request&, loader_dem::PredictBatch::Response&);
   void get_state_body(loader_dem::GetState::Response&);

@@ -51,6 +51,17 @@ void run_niced(int nice, F&& f) {
 
 }  // namespace
 
+std::string DemNode::fork_live(Session* copy, conv::Epoch* epoch) {
+  {
+    const auto lock = callback_lock();
+    if (!epoch_set_) return "the simulation clock has not started";
+    *copy = session_;  // the live session is never stepped by a prediction
+    *epoch = epoch_;
+  }
+  if (copy->diverged()) return "the live simulation was stopped by the guard; call ~reset or ~load_state";
+  return "";
+}
+
 void DemNode::predict_body(loader_dem::Predict::Request& req, loader_dem::Predict::Response& res) {
   res.success = false;
   const std::string too_long = check_size(req.trajectory.waypoints.size(), params_.limits);
@@ -60,20 +71,8 @@ void DemNode::predict_body(loader_dem::Predict::Request& req, loader_dem::Predic
   }
   Session copy;
   conv::Epoch epoch;
-  {
-    const auto lock = callback_lock();
-    if (!epoch_set_) {
-      res.message = "the simulation clock has not started";
-      return;
-    }
-    copy = session_;  // the live session is never stepped here
-    epoch = epoch_;
-  }
-  res.success = false;
-  if (copy.diverged()) {
-    res.message = "the live simulation was stopped by the guard; call ~reset or ~load_state";
-    return;
-  }
+  res.message = fork_live(&copy, &epoch);
+  if (!res.message.empty()) return;
   const std::string why = take_command(req.trajectory, epoch, params_.pile_frame, params_.limits, &copy);
   if (!why.empty()) {
     res.message = "rejected: " + why;
@@ -158,21 +157,10 @@ void DemNode::predict_batch_body(loader_dem::PredictBatch::Request& req, loader_
       return;
     }
   }
-  Session start;
+  Session start;  // the fork every candidate starts from
   conv::Epoch epoch;
-  {
-    const auto lock = callback_lock();
-    if (!epoch_set_) {
-      res.message = "the simulation clock has not started";
-      return;
-    }
-    start = session_;  // the fork every candidate starts from; the live session is never stepped here
-    epoch = epoch_;
-  }
-  if (start.diverged()) {
-    res.message = "the live simulation was stopped by the guard; call ~reset or ~load_state";
-    return;
-  }
+  res.message = fork_live(&start, &epoch);
+  if (!res.message.empty()) return;
   PredictOptions options;
   try {
     options.sample_period =
