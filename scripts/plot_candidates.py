@@ -3,20 +3,27 @@
 
     scripts/plot_candidates.py DIR
 
-Reads DIR/summary.json (the candidates, in order) and DIR/<id>/forces.csv.
+Reads DIR/summary.json (the candidates in order, and `metrics`: the key,
+name and unit of every metric dem_predict writes) and DIR/<id>/forces.csv.
 Left: the horizontal resistive force -fx_width of every candidate against
-time. Right: the
-candidates' metrics side by side (payload, work, peak resistive force), one
-bar per candidate. Written through a temporary renamed into place.
+time. Right: every metric of summary.json's list, one panel each, one bar
+per candidate, so a metric added to the library appears here unchanged.
+Written through a temporary renamed into place.
 """
 import csv
 import json
+import math
 import os
 import sys
 
 import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+
+
+def value(c, key):
+    v = c.get(key)
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else float("nan")
 
 
 def main():
@@ -26,8 +33,14 @@ def main():
     with open(os.path.join(out, "summary.json")) as f:
         summary = json.load(f)
     cands = summary["candidates"]
-    fig, axes = plt.subplots(1, 4, figsize=(18, 4.5), gridspec_kw={"width_ratios": [2.2, 1, 1, 1]})
-    ax = axes[0]
+    metrics = summary.get("metrics")
+    if not isinstance(metrics, list) or not metrics:
+        sys.exit("plot_candidates.py: %s/summary.json has no `metrics` list" % out)
+    cols = 4
+    rows = int(math.ceil(len(metrics) / cols))
+    fig = plt.figure(figsize=(8 + 3.2 * cols, max(4.5, 3.4 * rows)))
+    grid = fig.add_gridspec(rows, cols + 2)
+    ax = fig.add_subplot(grid[:, :2])
     for c in cands:
         path = os.path.join(out, c["id"], "forces.csv")
         if not os.path.exists(path):
@@ -44,14 +57,15 @@ def main():
     if len(cands) <= 16:
         ax.legend(fontsize=6, ncol=2)
     ids = [c["id"] for c in cands]
-    for ax, key, label in ((axes[1], "payload_kg", "payload [kg]"), (axes[2], "work_J", "work [J]"),
-                           (axes[3], "peak_resistive_force_N", "peak resistive force [N]")):
-        vals = [c[key] if c[key] is not None else float("nan") for c in cands]
-        ax.barh(range(len(ids)), vals, color=["C%d" % (k % 10) for k in range(len(ids))])
+    colours = ["C%d" % (k % 10) for k in range(len(ids))]
+    for k, m in enumerate(metrics):
+        ax = fig.add_subplot(grid[k // cols, 2 + k % cols])
+        ax.barh(range(len(ids)), [value(c, m["key"]) for c in cands], color=colours)
         ax.set_yticks(range(len(ids)))
         ax.set_yticklabels(ids, fontsize=6)
         ax.invert_yaxis()
-        ax.set_xlabel(label)
+        unit = m.get("unit", "-")
+        ax.set_xlabel("%s [%s]" % (m.get("name", m["key"]).replace("_", " "), unit))
     fig.suptitle("dem_predict: %d candidates, %.1f candidate-seconds per wall second on %d thread(s)" % (
         len(cands), summary["candidate_seconds_per_wall_second"] or 0, summary["threads"]))
     fig.tight_layout()

@@ -466,6 +466,12 @@ int main(int argc, char** argv) {
     o["start_hash"] = start->state().hash();
     o["bucket_area_m2"] = number(prepared.model.bucket.area());
     o["bucket_bottom_length_L_m"] = number(L);
+    // What each candidate's metric keys mean, for readers such as plot_candidates.py.
+    nlohmann::ordered_json metrics = nlohmann::ordered_json::array();
+    ld::for_each_metric([&](const ld::MetricField& f) {
+      metrics.push_back({{"key", f.key}, {"name", f.name}, {"unit", f.unit}});
+    });
+    o["metrics"] = metrics;
     o["candidates"] = rows;
     o["threads"] = batch.threads;
     o["sim_seconds_total"] = number(batch.sim_seconds_total);

@@ -17,6 +17,7 @@
 
 #include "loader_dem/candidates.h"
 #include "loader_dem/checkpoint.h"
+#include "loader_dem/metrics.h"
 #include "loader_dem/scene_file.h"
 
 namespace loader_dem {
@@ -192,6 +193,16 @@ TEST_F(DemPredict, WritesEveryOutputWithTheIssuesColumns) {
   EXPECT_NEAR(j.at("candidate_seconds_per_wall_second").get<double>(), total / wall, 1e-6 * total / wall);
   // The deeper scoop carries more and costs more work.
   EXPECT_GT(j.at("candidates")[1].at("work_J").get<double>(), j.at("candidates")[0].at("work_J").get<double>());
+  // `metrics` describes every metric, in the library's order, and every
+  // candidate row carries each of them (what plot_candidates.py draws).
+  const nlohmann::json& metrics = j.at("metrics");
+  ASSERT_EQ(metrics.size(), kMetricCount);
+  for (std::size_t k = 0; k < kMetricCount; ++k) {
+    EXPECT_EQ(metrics[k].at("key"), kMetricFields[k].key);
+    EXPECT_EQ(metrics[k].at("name"), kMetricFields[k].name);
+    EXPECT_EQ(metrics[k].at("unit"), kMetricFields[k].unit);
+    for (const auto& row : j.at("candidates")) EXPECT_TRUE(row.contains(kMetricFields[k].key)) << kMetricFields[k].key;
+  }
   EXPECT_TRUE(fs::exists(out() / "candidates.png"));
 }
 
