@@ -29,7 +29,7 @@ int woken_by_pair(const Model& model, const State& s, int i, int j, double fn) {
   return wakes ? (s.asleep[i] ? i : j) : -1;
 }
 
-// Narrow phase and contact law of active pairs [b, e) into their slots,
+// Narrow phase and contact law of pair slots [b, e),
 // skipping the law for pairs that do not touch; with rolling resistance
 // when mu_r > 0.
 void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairForce* __restrict out, int chunk, int64_t b,
@@ -42,7 +42,7 @@ void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairForce* __
   const double* __restrict im = s.inv_mass.data();
   const double* __restrict om = s.omega.data();
   const uint8_t* __restrict asleep = s.asleep.data();
-  const int32_t* __restrict act = sc.active_pairs.data();
+  const int32_t* __restrict act = sc.slot_pairs.data();
   PairContact* __restrict pairs = s.pairs.data();
   const ContactParams par = contact_params(model.material, model.material.friction_particle);
   const double dt = model.dt;
@@ -81,10 +81,10 @@ void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairForce* __
   sc.chunk_touching[chunk] = touching;
 }
 
-// pair_kernel over active pairs [b, e), then the history and the wake checks.
+// pair_kernel over pair slots [b, e), then the wake checks.
 void pair_pass_vector(const Model& model, State& s, Scratch& sc, int chunk, int64_t b, int64_t e) {
   PairContact* __restrict pairs = s.pairs.data();
-  const int32_t* __restrict act = sc.active_pairs.data();
+  const int32_t* __restrict act = sc.slot_pairs.data();
   const double* __restrict fn = sc.pair_fn.data();
   PairKernelArgs a;
   a.x = s.x.data();
@@ -93,8 +93,8 @@ void pair_pass_vector(const Model& model, State& s, Scratch& sc, int chunk, int6
   a.vy = s.vy.data();
   a.om = s.omega.data();
   a.rad = s.radius.data();
-  a.pi = sc.active_i.data() + b;
-  a.pj = sc.active_j.data() + b;
+  a.pi = sc.slot_i.data() + b;
+  a.pj = sc.slot_j.data() + b;
   a.act = act + b;
   a.hist = pairs;
   a.par = contact_params(model.material, model.material.friction_particle);
@@ -110,12 +110,12 @@ void pair_pass_vector(const Model& model, State& s, Scratch& sc, int chunk, int6
   sc.chunk_touching[chunk] = int32_t(a.touching);
   std::vector<int32_t>& wake = sc.chunk_wake[chunk];
   wake.clear();
-  const auto first = std::lower_bound(sc.mixed_pairs.begin(), sc.mixed_pairs.end(), int32_t(b));
-  const auto last = std::lower_bound(first, sc.mixed_pairs.end(), int32_t(e));
+  const auto first = std::lower_bound(sc.mixed_slots.begin(), sc.mixed_slots.end(), int32_t(b));
+  const auto last = std::lower_bound(first, sc.mixed_slots.end(), int32_t(e));
   for (auto it = first; it != last; ++it) {
     const int32_t q = *it;
     if (!(fn[q] > -INFINITY)) continue;  // not touching
-    const int woken = woken_by_pair(model, s, sc.active_i[q], sc.active_j[q], fn[q]);
+    const int woken = woken_by_pair(model, s, sc.slot_i[q], sc.slot_j[q], fn[q]);
     if (woken >= 0) wake.push_back(woken);
   }
 }
@@ -126,9 +126,9 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
   sc.touch_walls.clear();
   sc.touch_bucket.clear();
 
-  // Pairs: narrow phase and contact law in one pass, one slot per active
-  // pair (parallel chunks; each slot depends only on its own pair).
-  const int64_t n_pairs = int64_t(sc.active_pairs.size());
+  // Pairs: narrow phase and contact law in one pass over the pair slots
+  // (parallel chunks; each slot depends only on its own pair).
+  const int64_t n_pairs = int64_t(sc.slot_pairs.size());
   const Tuning& tune = sc.tuning;
   const bool vector = model.material.rolling_friction <= 0.0 &&
                       (tune.pair_pass == PairPass::kVector ||

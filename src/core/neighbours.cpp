@@ -2,10 +2,14 @@
 // candidate pairs within contact distance plus a skin. The list is rebuilt
 // only when an awake disc has moved more than half the skin from its anchor,
 // which guarantees that no contact is missed in between; histories move to
-// the new list by a sorted merge. Then the active lists (what the hot loops
-// iterate) are rebuilt when the awake set has changed.
+// the new list by a sorted merge. Then the active lists are rebuilt when
+// the awake set has changed, and from them the pair slots (what the pair
+// pass visits): the active pairs within a smaller inner skin, rebuilt by
+// the same rule when a disc has moved half of it.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 #include "stages.h"
 
@@ -156,15 +160,6 @@ void rebuild_active(const State& s, Scratch& sc) {
   sc.active_pairs.clear();
   for (int k = 0; k < int(s.pairs.size()); ++k)
     if (!s.asleep[s.pairs[k].i] || !s.asleep[s.pairs[k].j]) sc.active_pairs.push_back(k);
-  sc.active_i.resize(sc.active_pairs.size());
-  sc.active_j.resize(sc.active_pairs.size());
-  sc.mixed_pairs.clear();
-  for (size_t q = 0; q < sc.active_pairs.size(); ++q) {
-    const PairContact& c = s.pairs[sc.active_pairs[q]];
-    sc.active_i[q] = c.i;
-    sc.active_j[q] = c.j;
-    if (s.asleep[c.i] != s.asleep[c.j]) sc.mixed_pairs.push_back(int32_t(q));
-  }
   sc.active_walls.clear();
   for (int k = 0; k < int(s.wall_pairs.size()); ++k)
     if (!s.asleep[s.wall_pairs[k].i]) sc.active_walls.push_back(k);
@@ -174,26 +169,94 @@ void rebuild_active(const State& s, Scratch& sc) {
   sc.awake_mass.resize(sc.awake.size());
   for (size_t a = 0; a < sc.awake.size(); ++a) sc.awake_mass[a] = 1.0 / s.inv_mass[sc.awake[a]];
 
-  // Each awake disc's pair slots, in slot order (a counting sort).
   std::vector<int32_t>& pos = sc.awake_index;
   pos.assign(n, -1);
   for (int a = 0; a < int(sc.awake.size()); ++a) pos[sc.awake[a]] = a;
+  sc.lists_valid = true;
+}
+
+// Whether the slots use the inner skin (otherwise every active pair is one).
+bool inner_list(const Model& model, const Scratch& sc) {
+  const double inner = sc.tuning.inner_skin;
+  return inner > 0.0 && inner < model.neighbour.skin;
+}
+
+// The Verlet rule for the slots: some disc has moved more than half the
+// inner skin since the last slot build. Sleepers do not move while the
+// slots stand (a disc falling asleep or waking rebuilds the active lists),
+// so scanning every disc, branch-free, finds the same answer as scanning
+// the awake ones.
+bool moved_past_inner(const State& s, const Scratch& sc) {
+  const int n = s.size();
+  if (int(sc.slot_x.size()) != n) return true;
+  const double lim = 0.25 * sc.tuning.inner_skin * sc.tuning.inner_skin;
+  const double* __restrict x = s.x.data();
+  const double* __restrict y = s.y.data();
+  const double* __restrict x0 = sc.slot_x.data();
+  const double* __restrict y0 = sc.slot_y.data();
+  int moved = 0;
+  for (int k = 0; k < n; ++k) {
+    const double dx = x[k] - x0[k], dy = y[k] - y0[k];
+    moved |= dx * dx + dy * dy > lim;
+  }
+  return moved != 0;
+}
+
+// A history other than +0.0 in both fields: the pass has yet to clear it
+// (a -0.0 too, so that leaving the pair out keeps the same bits).
+bool has_history(const PairContact& c) {
+  uint64_t a, b;
+  std::memcpy(&a, &c.spring_t, sizeof a);
+  std::memcpy(&b, &c.rolling_m, sizeof b);
+  return (a | b) != 0;
+}
+
+// The pair slots from the active pairs, and each awake disc's slots.
+void build_slots(const Model& model, const State& s, Scratch& sc) {
+  ++sc.slot_builds;
+  sc.slot_pairs.clear();
+  if (!inner_list(model, sc)) {
+    sc.slot_pairs = sc.active_pairs;
+  } else {
+    const double inner = sc.tuning.inner_skin;
+    for (int k : sc.active_pairs) {
+      const PairContact& c = s.pairs[k];
+      const double dx = s.x[c.j] - s.x[c.i], dy = s.y[c.j] - s.y[c.i];
+      const double reach = s.radius[c.i] + s.radius[c.j] + inner;
+      if (dx * dx + dy * dy < reach * reach || has_history(c)) sc.slot_pairs.push_back(k);
+    }
+    sc.slot_x = s.x;
+    sc.slot_y = s.y;
+  }
+  const size_t n_slots = sc.slot_pairs.size();
+  sc.slot_i.resize(n_slots);
+  sc.slot_j.resize(n_slots);
+  sc.mixed_slots.clear();
+  for (size_t q = 0; q < n_slots; ++q) {
+    const PairContact& c = s.pairs[sc.slot_pairs[q]];
+    sc.slot_i[q] = c.i;
+    sc.slot_j[q] = c.j;
+    if (s.asleep[c.i] != s.asleep[c.j]) sc.mixed_slots.push_back(int32_t(q));
+  }
+
+  // Each awake disc's pair slots, in slot order (a counting sort).
+  const std::vector<int32_t>& pos = sc.awake_index;
   std::vector<int32_t>& start = sc.awake_pair_start;
   start.assign(sc.awake.size() + 1, 0);
-  for (int k : sc.active_pairs) {
+  for (int k : sc.slot_pairs) {
     const PairContact& c = s.pairs[k];
     if (pos[c.i] >= 0) ++start[pos[c.i] + 1];
     if (pos[c.j] >= 0) ++start[pos[c.j] + 1];
   }
   for (size_t a = 0; a < sc.awake.size(); ++a) start[a + 1] += start[a];
   sc.awake_pair_entry.resize(start.back());
-  std::vector<int32_t> fill(start.begin(), start.end() - 1);
-  for (int q = 0; q < int(sc.active_pairs.size()); ++q) {
-    const PairContact& c = s.pairs[sc.active_pairs[q]];
+  std::vector<int32_t>& fill = sc.slot_fill;
+  fill.assign(start.begin(), start.end() - 1);
+  for (int q = 0; q < int(sc.slot_pairs.size()); ++q) {
+    const PairContact& c = s.pairs[sc.slot_pairs[q]];
     if (pos[c.i] >= 0) sc.awake_pair_entry[fill[pos[c.i]]++] = 2 * q;
     if (pos[c.j] >= 0) sc.awake_pair_entry[fill[pos[c.j]]++] = 2 * q + 1;
   }
-  sc.lists_valid = true;
 }
 
 }  // namespace
@@ -228,7 +291,12 @@ void stage_neighbours(const Model& model, State& s, Scratch& sc) {
   } else if (!sc.grid_valid) {
     build_grid(model, s, sc);
   }
-  if (!sc.lists_valid) rebuild_active(s, sc);
+  if (!sc.lists_valid) {
+    rebuild_active(s, sc);
+    build_slots(model, s, sc);
+  } else if (inner_list(model, sc) && moved_past_inner(s, sc)) {
+    build_slots(model, s, sc);
+  }
 }
 
 }  // namespace loader_dem

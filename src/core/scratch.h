@@ -52,6 +52,11 @@ struct Tuning {
   // (sleepers kept by a select) instead of through the awake list [-];
   // above 1: always the list.
   double integrate_all_awake = 0.5;
+  // Gap below which an active pair is a slot of the pair pass [m]: the
+  // slots are built again from the active pairs once a disc has moved half
+  // of it (the Verlet rule), so a pair left out cannot touch before then.
+  // 0, or at least the Verlet skin: every active pair is a slot.
+  double inner_skin = 5e-4;
 };
 
 // The energy budget's view of the step before its laws ran (Model::energy.track):
@@ -81,18 +86,27 @@ struct Scratch {
   std::vector<int32_t> awake;          // awake particles
   std::vector<int32_t> active_pairs;   // State::pairs with an awake member
   std::vector<int32_t> active_walls;   // State::wall_pairs with an awake particle
-  std::vector<int32_t> active_i, active_j;  // the discs of each active pair (hot-loop copy)
-  std::vector<int32_t> mixed_pairs;    // active slots with exactly one sleeper, ascending
-  // For each awake disc (in `awake` order) its active pairs: entries
+  // Pair slots: what the pair pass visits. Slot q is State::pairs[slot_pairs[q]],
+  // an active pair whose gap was below Tuning::inner_skin at the last slot
+  // build or whose history was not yet cleared; the active pairs left out
+  // cannot touch before the next build and hold no history, so the pass
+  // would only have zeroed them.
+  std::vector<int32_t> slot_pairs;
+  std::vector<int32_t> slot_i, slot_j;  // the discs of each slot (hot-loop copy)
+  std::vector<int32_t> mixed_slots;     // slots with exactly one sleeper, ascending
+  std::vector<double> slot_x, slot_y;   // every disc's position at the last slot build [m]
+  int64_t slot_builds = 0;
+  // For each awake disc (in `awake` order) its pair slots: entries
   // 2 q + (disc is the pair's j) for slot q, from awake_pair_start[a] to
   // awake_pair_start[a + 1]. The forces stage sums a disc's slots in this
   // fixed order, so the sums are the same for any thread count.
   std::vector<int32_t> awake_pair_start, awake_pair_entry;
+  std::vector<int32_t> slot_fill;      // the counting sort's cursors (kept to reuse the memory)
   std::vector<int32_t> awake_index;    // particle -> position in `awake`, -1 asleep
   std::vector<double> awake_mass;      // mass of each awake disc, `awake` order [kg]
   std::vector<double> awake_flag;      // per particle: 1 awake, 0 asleep [-]
   // Narrow phase output.
-  // Pair slot q belongs to active_pairs[q]: the law's force on i (j gets
+  // Pair slot q (slot_pairs[q]): the law's force on i (j gets
   // the opposite) and the torques on i and j; zero when not touching.
   struct PairForce {
     double fx, fy;   // [N]

@@ -94,7 +94,7 @@ TEST(Contacts, PairFrameAndOverlap) {
     const Scratch::PairForce& a = sc.pair_force[q];
     if (a.fx == 0.0 && a.fy == 0.0) continue;
     ++touching;
-    const PairContact& c = s.pairs[sc.active_pairs[q]];
+    const PairContact& c = s.pairs[sc.slot_pairs[q]];
     EXPECT_EQ(c.i, 0);
     EXPECT_EQ(c.j, 2);
     const double d = std::hypot(0.007, 0.0071);
@@ -125,14 +125,19 @@ void check_slots_against_law(bool no_tension, PairPass pass) {
   sc.tuning.pair_pass = pass;
   stage_neighbours(model, s, sc);
   for (PairContact& c : s.pairs) c.spring_t = 1e-3 * u(rng);  // up to ~mu f_n / k_s: some slide
+  // Histories set from outside: the slots are built again, and with a
+  // history to clear every active pair is a slot.
+  sc.lists_valid = false;
+  stage_neighbours(model, s, sc);
+  ASSERT_EQ(sc.slot_pairs, sc.active_pairs);
   const std::vector<PairContact> before = s.pairs;
   stage_contacts(model, s, sc);
-  ASSERT_EQ(sc.pair_force.size(), sc.active_pairs.size());
+  ASSERT_EQ(sc.pair_force.size(), sc.slot_pairs.size());
   const ContactParams par = contact_params(model.material, model.material.friction_particle);
   int touching = 0, sliding = 0, separated = 0;
   double worst = 0.0;  // largest overlap / smaller radius
-  for (size_t q = 0; q < sc.active_pairs.size(); ++q) {
-    const int k = sc.active_pairs[q];
+  for (size_t q = 0; q < sc.slot_pairs.size(); ++q) {
+    const int k = sc.slot_pairs[q];
     const PairContact& c = before[k];
     const int i = c.i, j = c.j;
     const double dx = s.x[i] - s.x[j], dy = s.y[i] - s.y[j], ri = s.radius[i], rj = s.radius[j];

@@ -1,11 +1,14 @@
-// Neighbour stage: the Verlet list (State::pairs, State::wall_pairs) must
-// hold every touching pair whenever the contacts stage reads it, checked
-// against brute force after random motion.
+// Neighbour stage: the Verlet list (State::pairs, State::wall_pairs) and
+// the pair slots (Scratch::slot_pairs, the inner list) must hold every
+// touching pair whenever the contacts stage reads it, checked against
+// brute force after random motion; stepping with the inner list gives the
+// same bits as stepping with every active pair as a slot.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <cstring>
 #include <set>
 
 #include "geometry.h"
@@ -179,6 +182,116 @@ TEST(Neighbours, StepFindsEveryContactInMovingGas) {
   EXPECT_GT(total, 1000);
   EXPECT_GT(sc.rebuilds, 10);
 }
+
+// The pair slots under a random walk of up to 0.3 inner skin per round:
+// every touching pair is a slot, every active pair left out is clear of
+// touching and holds a +0.0 history, and some pairs are left out.
+TEST(Neighbours, SlotsHoldEveryTouchingPairAfterRandomMotion) {
+  const Model model = box_model();
+  State s = random_discs(model, 3, 0.0);
+  std::mt19937_64 rng(6);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Scratch sc;
+  const double inner = sc.tuning.inner_skin;
+  ASSERT_GT(inner, 0.0);
+  ASSERT_LT(inner, model.neighbour.skin);
+  const double step_len = 0.3 * inner;
+  int64_t last = 0, built_rounds = 0, kept_rounds = 0, left_out = 0, touching_seen = 0;
+  for (int round = 0; round < 300; ++round) {
+    for (int k = 0; k < s.size(); ++k) {
+      s.x[k] = std::clamp(s.x[k] + step_len * u(rng), 0.0, kBox);
+      s.y[k] = std::clamp(s.y[k] + step_len * u(rng), 0.0, kBox);
+    }
+    stage_neighbours(model, s, sc);
+    (sc.slot_builds > last ? built_rounds : kept_rounds) += 1;
+    last = sc.slot_builds;
+    std::set<int> slots(sc.slot_pairs.begin(), sc.slot_pairs.end());
+    ASSERT_EQ(slots.size(), sc.slot_pairs.size());
+    std::set<std::pair<int, int>> slot_discs;
+    for (int k : sc.slot_pairs) slot_discs.insert({s.pairs[k].i, s.pairs[k].j});
+    for (const auto& p : touching_pairs(s))
+      ASSERT_TRUE(slot_discs.count(p)) << "round " << round << ": pair " << p.first << "-" << p.second;
+    for (int k : sc.active_pairs) {
+      if (slots.count(k)) continue;
+      ++left_out;
+      const PairContact& c = s.pairs[k];
+      ASSERT_GE(std::hypot(s.x[c.i] - s.x[c.j], s.y[c.i] - s.y[c.j]), s.radius[c.i] + s.radius[c.j]);
+      uint64_t a, b;
+      std::memcpy(&a, &c.spring_t, sizeof a);
+      std::memcpy(&b, &c.rolling_m, sizeof b);
+      ASSERT_EQ(a | b, 0u);
+    }
+    touching_seen += int64_t(touching_pairs(s).size());
+  }
+  EXPECT_GT(built_rounds, 20);
+  EXPECT_GT(kept_rounds, 20);
+  EXPECT_GT(left_out, 1000);
+  EXPECT_GT(touching_seen, 300);
+}
+
+// The slots are built again only once a disc has moved past half the inner
+// skin since their last build, and always with the active lists.
+TEST(Neighbours, SlotsRebuildOnlyPastHalfInnerSkin) {
+  const Model model = box_model();
+  State s = random_discs(model, 5, 0.0);
+  Scratch sc;
+  const double inner = sc.tuning.inner_skin;
+  stage_neighbours(model, s, sc);
+  const int64_t b0 = sc.slot_builds, r0 = sc.rebuilds;
+  s.x[7] += 0.45 * inner;
+  stage_neighbours(model, s, sc);
+  EXPECT_EQ(sc.slot_builds, b0);
+  s.x[7] += 0.1 * inner;
+  stage_neighbours(model, s, sc);
+  EXPECT_EQ(sc.slot_builds, b0 + 1);
+  EXPECT_EQ(sc.rebuilds, r0);  // the Verlet list still stands
+  sc.lists_valid = false;      // the awake set changed
+  stage_neighbours(model, s, sc);
+  EXPECT_EQ(sc.slot_builds, b0 + 2);
+}
+
+// A pile falling and settling in the box (friction, damping, and with
+// sleeping on, sleepers and wakes): stepping with the inner list (and, for
+// the first 4000 steps, on two threads in chunks) gives the same state, bit
+// for bit, as stepping with every active pair as a slot, at every 500th step.
+void check_inner_list_equals_full_list(bool sleep) {
+  Model model = box_model();
+  model.gravity = Vec2(0, -9.81);
+  model.sleep.enabled = sleep;
+  model.sleep.speed = 0.05;  // sleepers within the run's 0.2 s
+  model.sleep.time = 0.01;
+  const State start = random_discs(model, 11, 0.3);
+  Model two = model;
+  two.parallel.threads = 2;
+  two.parallel.min_contacts = 1;
+  State full = start, inner = start, inner2 = start;
+  Scratch sc_full, sc_inner, sc_inner2;
+  sc_full.tuning.inner_skin = 0.0;
+  int64_t slots = 0, active = 0, contacts = 0, asleep_steps = 0;
+  for (int n = 1; n <= 20000; ++n) {
+    step(model, full, sc_full, full.bucket);
+    const StepReport r = step(model, inner, sc_inner, inner.bucket);
+    if (n <= 4000) step(two, inner2, sc_inner2, inner2.bucket);  // the pool spins: kept short
+    slots += int64_t(sc_inner.slot_pairs.size());
+    active += int64_t(sc_inner.active_pairs.size());
+    contacts += r.contacts;
+    asleep_steps += r.awake < inner.size();
+    if (n % 500 == 0) {
+      ASSERT_EQ(inner.hash(), full.hash()) << "step " << n;
+      if (n <= 4000) ASSERT_EQ(inner2.hash(), full.hash()) << "step " << n;
+    }
+  }
+  EXPECT_EQ(sc_full.slot_pairs.size(), sc_full.active_pairs.size());
+  EXPECT_LT(slots, active);                            // pairs were left out
+  EXPECT_GT(sc_inner.slot_builds, sc_inner.rebuilds);  // and the slots followed the motion
+  if (sleep)
+    EXPECT_GT(asleep_steps, 5000);
+  else
+    EXPECT_GT(contacts, 20000 * 50);  // a pile, not a gas
+}
+
+TEST(Neighbours, InnerListRunEqualsFullListRun) { check_inner_list_equals_full_list(false); }
+TEST(Neighbours, InnerListRunEqualsFullListRunWithSleep) { check_inner_list_equals_full_list(true); }
 
 }  // namespace
 }  // namespace loader_dem
