@@ -93,6 +93,7 @@ void pair_pass_vector(const Model& model, State& s, Scratch& sc, int chunk, int6
   a.vy = s.vy.data();
   a.om = s.omega.data();
   a.rad = s.radius.data();
+  a.rows = sc.disc_rows.data();
   a.pi = sc.slot_i.data() + b;
   a.pj = sc.slot_j.data() + b;
   a.act = act + b;
@@ -143,6 +144,7 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
   } else {
     sc.pair_force.resize(n_pairs);
     sc.pair_fn.resize(n_pairs);
+    pack_disc_rows(s, sc.disc_rows);
     sc.pair_chunks = for_chunks(model, sc, n_pairs, [&](int c, int64_t b, int64_t e) {
       pair_pass_vector(model, s, sc, c, b, e);
     });

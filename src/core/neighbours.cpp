@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <cstring>
 
+#include "pair_kernel.h"
 #include "stages.h"
 
 namespace loader_dem {
@@ -184,22 +185,13 @@ bool inner_list(const Model& model, const Scratch& sc) {
 // The Verlet rule for the slots: some disc has moved more than half the
 // inner skin since the last slot build. Sleepers do not move while the
 // slots stand (a disc falling asleep or waking rebuilds the active lists),
-// so scanning every disc, branch-free, finds the same answer as scanning
+// so scanning every disc, in vectors, finds the same answer as scanning
 // the awake ones.
 bool moved_past_inner(const State& s, const Scratch& sc) {
   const int n = s.size();
   if (int(sc.slot_x.size()) != n) return true;
   const double lim = 0.25 * sc.tuning.inner_skin * sc.tuning.inner_skin;
-  const double* __restrict x = s.x.data();
-  const double* __restrict y = s.y.data();
-  const double* __restrict x0 = sc.slot_x.data();
-  const double* __restrict y0 = sc.slot_y.data();
-  int moved = 0;
-  for (int k = 0; k < n; ++k) {
-    const double dx = x[k] - x0[k], dy = y[k] - y0[k];
-    moved |= dx * dx + dy * dy > lim;
-  }
-  return moved != 0;
+  return any_moved_past(s.x.data(), s.y.data(), sc.slot_x.data(), sc.slot_y.data(), n, lim);
 }
 
 // A history other than +0.0 in both fields: the pass has yet to clear it

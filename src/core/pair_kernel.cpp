@@ -45,6 +45,51 @@ HWY_INLINE hn::Vec<D> load_at(D d, const double* HWY_RESTRICT base, const int32_
   return hn::Load(d, lanes);
 }
 
+#if HWY_TARGET != HWY_SCALAR
+// The rows (x, y, vx, vy) of four discs as four vectors, one per column: a
+// 4 x 4 transpose in registers (D of four lanes).
+template <class D>
+HWY_INLINE void transpose_rows(D d, const double* HWY_RESTRICT rows, const int32_t* HWY_RESTRICT idx, hn::Vec<D>& x,
+                               hn::Vec<D>& y, hn::Vec<D>& vx, hn::Vec<D>& vy) {
+  const auto a = hn::Load(d, rows + 4 * int64_t(idx[0])), b = hn::Load(d, rows + 4 * int64_t(idx[1]));
+  const auto c = hn::Load(d, rows + 4 * int64_t(idx[2])), e = hn::Load(d, rows + 4 * int64_t(idx[3]));
+  const auto t0 = hn::InterleaveLower(d, a, b), t1 = hn::InterleaveUpper(d, a, b);  // a0 b0 a2 b2, a1 b1 a3 b3
+  const auto t2 = hn::InterleaveLower(d, c, e), t3 = hn::InterleaveUpper(d, c, e);
+  x = hn::ConcatLowerLower(d, t2, t0);
+  y = hn::ConcatLowerLower(d, t3, t1);
+  vx = hn::ConcatUpperUpper(d, t2, t0);
+  vy = hn::ConcatUpperUpper(d, t3, t1);
+}
+#endif
+
+// Lane l gets the row of disc idx[l]: by 4 x 4 transposes where the
+// vector has four or eight lanes, otherwise by load_at.
+template <class D>
+HWY_INLINE void load_rows(D d, const double* HWY_RESTRICT rows, const int32_t* HWY_RESTRICT idx, hn::Vec<D>& x,
+                          hn::Vec<D>& y, hn::Vec<D>& vx, hn::Vec<D>& vy) {
+#if HWY_TARGET != HWY_SCALAR
+  constexpr size_t kLanes = hn::MaxLanes(D());
+  if constexpr (kLanes == 4) {
+    transpose_rows(d, rows, idx, x, y, vx, vy);
+  } else if constexpr (kLanes == 8) {
+    const hn::Half<D> dh;
+    hn::Vec<decltype(dh)> xl, yl, vxl, vyl, xh, yh, vxh, vyh;
+    transpose_rows(dh, rows, idx, xl, yl, vxl, vyl);
+    transpose_rows(dh, rows, idx + 4, xh, yh, vxh, vyh);
+    x = hn::Combine(d, xh, xl);
+    y = hn::Combine(d, yh, yl);
+    vx = hn::Combine(d, vxh, vxl);
+    vy = hn::Combine(d, vyh, vyl);
+  } else
+#endif
+  {
+    x = load_at(d, rows, idx, 4);
+    y = load_at(d, rows + 1, idx, 4);
+    vx = load_at(d, rows + 2, idx, 4);
+    vy = load_at(d, rows + 3, idx, 4);
+  }
+}
+
 // The history of the lanes' pairs back to State::pairs (scalar stores, as
 // load_at): the spring after the step, and separation clears it.
 template <class D>
@@ -106,6 +151,7 @@ void PairKernel(PairKernelArgs& a) {
     return;
   }
   const double* hist = reinterpret_cast<const double*>(a.hist) + 1;
+  const double* rows = a.rows->v;
   V worst = zero;
   int64_t touching = 0;
   int64_t q = 0;
@@ -113,9 +159,11 @@ void PairKernel(PairKernelArgs& a) {
     const int32_t* i = a.pi + q;
     const int32_t* j = a.pj + q;
     const V ri = load_at(d, a.rad, i), rj = load_at(d, a.rad, j);
-    const PairFrameT<L> f = HWY_NAMESPACE::pair_frame<L>(
-        load_at(d, a.x, i), load_at(d, a.y, i), load_at(d, a.vx, i), load_at(d, a.vy, i), load_at(d, a.om, i), ri,
-        load_at(d, a.x, j), load_at(d, a.y, j), load_at(d, a.vx, j), load_at(d, a.vy, j), load_at(d, a.om, j), rj);
+    V xi, yi, vxi, vyi, xj, yj, vxj, vyj;
+    load_rows(d, rows, i, xi, yi, vxi, vyi);
+    load_rows(d, rows, j, xj, yj, vxj, vyj);
+    const PairFrameT<L> f = HWY_NAMESPACE::pair_frame<L>(xi, yi, vxi, vyi, load_at(d, a.om, i), ri, xj, yj, vxj, vyj,
+                                                         load_at(d, a.om, j), rj);
     const V spring = load_at(d, hist, a.act + q, 3);
     const NormalTangentialT<L> law = HWY_NAMESPACE::normal_tangential<L>(par, fn_floor, f.overlap, f.v_n, f.v_t, dt, spring);
     const PairSlotT<L> s = HWY_NAMESPACE::pair_slot<L>(f, ri, rj, law.f_n, law.f_t, zero);
@@ -132,6 +180,38 @@ void PairKernel(PairKernelArgs& a) {
   scalar_slots(a, q, a.n);
 }
 
+void PackDiscRows(const double* HWY_RESTRICT x, const double* HWY_RESTRICT y, const double* HWY_RESTRICT vx,
+                  const double* HWY_RESTRICT vy, int64_t n, DiscRow* HWY_RESTRICT out) {
+  const hn::ScalableTag<double> d;
+  const int64_t lanes = int64_t(hn::Lanes(d));
+  double* rows = out->v;
+  int64_t k = 0;
+  for (; k + lanes <= n; k += lanes)
+    hn::StoreInterleaved4(hn::LoadU(d, x + k), hn::LoadU(d, y + k), hn::LoadU(d, vx + k), hn::LoadU(d, vy + k), d,
+                          rows + 4 * k);
+  for (; k < n; ++k) out[k] = DiscRow{{x[k], y[k], vx[k], vy[k]}};
+}
+
+bool AnyMovedPast(const double* HWY_RESTRICT x, const double* HWY_RESTRICT y, const double* HWY_RESTRICT x0,
+                  const double* HWY_RESTRICT y0, int64_t n, double lim) {
+  const hn::ScalableTag<double> d;
+  const int64_t lanes = int64_t(hn::Lanes(d));
+  const auto l = hn::Set(d, lim);
+  auto moved = hn::Zero(d);
+  int64_t k = 0;
+  for (; k + lanes <= n; k += lanes) {
+    const auto dx = hn::Sub(hn::LoadU(d, x + k), hn::LoadU(d, x0 + k));
+    const auto dy = hn::Sub(hn::LoadU(d, y + k), hn::LoadU(d, y0 + k));
+    moved = hn::Or(moved, hn::VecFromMask(d, hn::Gt(hn::Add(hn::Mul(dx, dx), hn::Mul(dy, dy)), l)));
+  }
+  bool any = !hn::AllFalse(d, hn::MaskFromVec(moved));
+  for (; k < n; ++k) {
+    const double dx = x[k] - x0[k], dy = y[k] - y0[k];
+    any |= dx * dx + dy * dy > lim;
+  }
+  return any;
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace loader_dem
 HWY_AFTER_NAMESPACE();
@@ -142,8 +222,20 @@ HWY_AFTER_NAMESPACE();
 namespace loader_dem {
 
 HWY_EXPORT(PairKernel);
+HWY_EXPORT(PackDiscRows);
+HWY_EXPORT(AnyMovedPast);
 
 void pair_kernel(PairKernelArgs& a) { HWY_DYNAMIC_DISPATCH(PairKernel)(a); }
+
+void pack_disc_rows(const State& s, std::vector<DiscRow>& rows) {
+  rows.resize(s.x.size());
+  HWY_DYNAMIC_DISPATCH(PackDiscRows)(s.x.data(), s.y.data(), s.vx.data(), s.vy.data(), int64_t(s.x.size()),
+                                     rows.data());
+}
+
+bool any_moved_past(const double* x, const double* y, const double* x0, const double* y0, int64_t n, double lim) {
+  return HWY_DYNAMIC_DISPATCH(AnyMovedPast)(x, y, x0, y0, n, lim);
+}
 
 namespace {
 

@@ -16,8 +16,10 @@
 namespace loader_dem {
 
 struct PairKernelArgs {
-  // Per disc: position [m], velocity [m/s], spin [rad/s], radius [m].
+  // Per disc: position [m], velocity [m/s], spin [rad/s], radius [m], and
+  // position and velocity packed in rows (pack_disc_rows).
   const double *x, *y, *vx, *vy, *om, *rad;
+  const DiscRow* rows;
   // Per slot q < n: the discs and the State::pairs entry of the pair.
   const int32_t *pi, *pj, *act;
   PairContact* hist;  // State::pairs: the history, advanced in place (separation clears it)
@@ -35,6 +37,13 @@ struct PairKernelArgs {
 
 // Runs the pair law for slots [0, n) on the chosen instruction set.
 void pair_kernel(PairKernelArgs& a);
+
+// Scratch::disc_rows from the state's positions and velocities.
+void pack_disc_rows(const State& s, std::vector<DiscRow>& rows);
+
+// Whether some k < n has (x[k] - x0[k])^2 + (y[k] - y0[k])^2 > lim [m^2]
+// (the neighbour stage's moved-past test, in vectors).
+bool any_moved_past(const double* x, const double* y, const double* x0, const double* y0, int64_t n, double lim);
 
 // Highway's name of the instruction set pair_kernel runs on now.
 const char* pair_kernel_target();

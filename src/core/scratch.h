@@ -30,6 +30,12 @@ struct Touch {
   double px, py;     // contact point on the wall (wall contacts only) [m]
 };
 
+// One disc's position [m] and velocity [m/s], packed so that the vector
+// pair pass loads a disc with one load and transposes in registers.
+struct alignas(32) DiscRow {
+  double v[4];  // x, y, vx, vy
+};
+
 // Which pair pass runs: the one the rule picks (default), or always one of
 // them (benchmarks and tests measure and compare them).
 enum class PairPass { kRule, kScalar, kVector };
@@ -114,6 +120,7 @@ struct Scratch {
   };
   std::vector<PairForce> pair_force;
   std::vector<double> pair_fn;         // normal force of each slot, -inf when not touching [N]
+  std::vector<DiscRow> disc_rows;      // every disc's row, packed by the vector pair pass each step
   std::vector<Touch> touch_walls, touch_bucket;
   std::vector<WallContact> next_bucket;
   std::vector<int32_t> near_bucket;    // particles near the bucket (sleep stage scan)
