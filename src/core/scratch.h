@@ -61,8 +61,10 @@ struct Tuning {
   // Gap below which an active pair is a slot of the pair pass [m]: the
   // slots are built again from the active pairs once a disc has moved half
   // of it (the Verlet rule), so a pair left out cannot touch before then.
-  // 0, or at least the Verlet skin: every active pair is a slot.
-  double inner_skin = 5e-4;
+  // 0, or at least the Verlet skin: every active pair is a slot. Smaller
+  // skins leave more pairs out but build the slots more often (the sweep
+  // in bench/results/profile.md).
+  double inner_skin = 2e-5;
 };
 
 // The energy budget's view of the step before its laws ran (Model::energy.track):
