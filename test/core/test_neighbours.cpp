@@ -183,7 +183,8 @@ TEST(Neighbours, StepFindsEveryContactInMovingGas) {
   EXPECT_GT(sc.rebuilds, 10);
 }
 
-// The pair slots under a random walk of up to 0.3 inner skin per round:
+// The pair slots under a random walk of up to 0.3 inner skin per round
+// (an inner skin of 0.5 mm, so that the walk brings discs into contact):
 // every touching pair is a slot, every active pair left out is clear of
 // touching and holds a +0.0 history, and some pairs are left out.
 TEST(Neighbours, SlotsHoldEveryTouchingPairAfterRandomMotion) {
@@ -192,6 +193,7 @@ TEST(Neighbours, SlotsHoldEveryTouchingPairAfterRandomMotion) {
   std::mt19937_64 rng(6);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   Scratch sc;
+  sc.tuning.inner_skin = 5e-4;
   const double inner = sc.tuning.inner_skin;
   ASSERT_GT(inner, 0.0);
   ASSERT_LT(inner, model.neighbour.skin);
