@@ -1,4 +1,4 @@
-// Contacts stage: narrow phase over the active candidates and the walls.
+// Contacts stage: narrow phase over the pair slots and the walls.
 // Separation clears a candidate's history. Candidates between two sleepers
 // are not visited, so their contacts stay frozen. Pair contacts run the law
 // where they are found: in the vectorized pass (pair_kernel.h) where the
