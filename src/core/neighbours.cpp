@@ -31,16 +31,19 @@ bool moved_past_skin(const Model& model, const State& s, const Scratch& sc) {
   const int n = s.size();
   if (int(s.anchor_x.size()) != n) return true;
   const double lim = 0.25 * model.neighbour.skin * model.neighbour.skin;
-  auto moved = [&](int k) {
-    const double dx = s.x[k] - s.anchor_x[k], dy = s.y[k] - s.anchor_y[k];
-    return dx * dx + dy * dy > lim;
+  const auto any_disc = [&] {
+    return any_moved_past(s.x.data(), s.y.data(), s.anchor_x.data(), s.anchor_y.data(), n, lim);
   };
-  if (sc.lists_valid) {
-    for (int k : sc.awake)
-      if (moved(k)) return true;
-  } else {
-    for (int k = 0; k < n; ++k)
-      if (moved(k)) return true;
+  if (!sc.lists_valid) return any_disc();
+  // With at least half the discs awake, every disc first, in vectors:
+  // mostly none has moved that far, and then no awake one has either.
+  // Otherwise (and with few awake, where the list is shorter) the awake
+  // ones decide: a sleeper's last step before it fell asleep may have
+  // taken it past the limit (bench/results/profile.md).
+  if (2 * sc.awake.size() >= size_t(n) && !any_disc()) return false;
+  for (int k : sc.awake) {
+    const double dx = s.x[k] - s.anchor_x[k], dy = s.y[k] - s.anchor_y[k];
+    if (dx * dx + dy * dy > lim) return true;
   }
   return false;
 }
