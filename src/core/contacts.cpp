@@ -185,6 +185,9 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
       sc.bucket_at_candidates = bw;
       sc.candidates_grid = sc.grid_builds;
     }
+    std::vector<SegmentBound>& bounds = sc.bucket_bounds;
+    bounds.resize(bw.size() - 1);
+    for (size_t k = 0; k + 1 < bw.size(); ++k) bounds[k] = segment_bound(bw[k], bw[k + 1]);
     const int n_static = model.static_segments();
     size_t o = 0;
     const auto& old = s.bucket_contacts;
@@ -194,7 +197,7 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
       if (ctr.x() + r < bx0 || ctr.x() - r > bx1 || ctr.y() + r < by0 || ctr.y() - r > by1) continue;
       for (int k = 0; k + 1 < int(bw.size()); ++k) {
         Vec2 p;
-        if (!owned_contact_point(bw, k, ctr, &p)) continue;
+        if (!may_touch(bounds[k], ctr.x(), ctr.y(), r) || !owned_contact_point(bw, k, ctr, &p)) continue;
         const double dx = ctr.x() - p.x(), dy = ctr.y() - p.y();
         const double d2 = dx * dx + dy * dy;
         if (d2 >= r * r || d2 == 0.0) continue;

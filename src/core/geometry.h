@@ -49,6 +49,39 @@ inline bool owned_contact_point(const std::vector<Vec2>& pts, int seg, const Vec
   return true;
 }
 
+// What a disc must reach to touch segment a-b: the segment's line (unit
+// normal n, n . p = off on it) and its bounding box [x0, x1] x [y0, y1] [m].
+// A disc farther from either than its radius cannot touch the segment, so
+// the exact contact point need not be computed for it.
+struct SegmentBound {
+  double nx = 0, ny = 0, off = 0;  // unit normal [-] and offset [m]; all 0 for a zero-length segment
+  double x0 = 0, x1 = 0, y0 = 0, y1 = 0;  // [m]
+};
+
+inline SegmentBound segment_bound(const Vec2& a, const Vec2& b) {
+  SegmentBound s;
+  const Vec2 ab = b - a;
+  const double len = ab.norm();
+  if (len > 0.0) {
+    s.nx = -ab.y() / len;
+    s.ny = ab.x() / len;
+    s.off = s.nx * a.x() + s.ny * a.y();
+  }
+  s.x0 = std::min(a.x(), b.x()); s.x1 = std::max(a.x(), b.x());
+  s.y0 = std::min(a.y(), b.y()); s.y1 = std::max(a.y(), b.y());
+  return s;
+}
+
+// False only when a disc of radius r [m] at (x, y) surely does not touch the
+// segment: the reach is padded far beyond the rounding of the exact test
+// (owned_contact_point, then d^2 < r^2), so it never drops a contact that
+// test keeps.
+inline bool may_touch(const SegmentBound& s, double x, double y, double r) {
+  const double reach = r * (1.0 + 1e-9) + 1e-12;
+  return std::abs(s.nx * x + s.ny * y - s.off) <= reach && x + reach >= s.x0 && x - reach <= s.x1 &&
+         y + reach >= s.y0 && y - reach <= s.y1;
+}
+
 // Largest distance any vertex moved from `before` to `after` [m]; infinite
 // when the outlines differ in size (nothing to compare).
 inline double max_vertex_shift(const std::vector<Vec2>& before, const std::vector<Vec2>& after) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "bucket.h"
+#include "geometry.h"
 #include "loader_dem/model.h"
 #include "loader_dem/state.h"
 #include "loader_dem/step.h"
@@ -108,6 +109,7 @@ struct Scratch {
   // while the grid is unchanged and the bucket has not moved that far.
   std::vector<int32_t> bucket_candidates;
   std::vector<Vec2> bucket_at_candidates;   // bucket outline when gathered [m]
+  std::vector<SegmentBound> bucket_bounds;  // reach of each bucket segment this step (contacts stage)
   int64_t grid_builds = 0;                  // cell grids built (candidates follow the grid)
   int64_t candidates_grid = -1;             // grid_builds when gathered
   // Sleep stage wake scan: the bucket outline at the last scan [m]; empty

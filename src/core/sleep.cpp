@@ -12,6 +12,8 @@
 // far from the bucket.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 
 #include "geometry.h"
@@ -29,6 +31,33 @@ double bucket_gap(const std::vector<Vec2>& bw, double x, double y, double r) {
     best = std::min(best, (p - c).norm() - r);
   }
   return best;
+}
+
+// Whether a disc moves too fast to rest: its speed or its rim speed at
+// least sqrt(v2) [m/s] (`|`, not `||`: both are cheap, a branch is not).
+inline bool moving(double vx, double vy, double om, double r, double v2) {
+  const double spin = om * r;
+  return (vx * vx + vy * vy >= v2) | (spin * spin >= v2);
+}
+
+// Between checks only the rest clocks of the awake discs run: a select,
+// not a branch, as moving and resting discs mix at random along the list.
+void run_rest_clocks(State& s, const std::vector<int32_t>& awake, double v2, float dt_rest) {
+  const double* __restrict vx = s.vx.data();
+  const double* __restrict vy = s.vy.data();
+  const double* __restrict om = s.omega.data();
+  const double* __restrict rad = s.radius.data();
+  const uint8_t* __restrict asleep = s.asleep.data();
+  float* __restrict rest = s.rest_time.data();
+  for (int i : awake) {
+    if (asleep[i]) continue;
+    // The new clock, or +0 for a moving disc, by a mask on its bits.
+    uint32_t bits;
+    const float r = rest[i] + dt_rest;
+    std::memcpy(&bits, &r, sizeof bits);
+    bits &= uint32_t(moving(vx[i], vy[i], om[i], rad[i], v2)) - 1u;
+    std::memcpy(&rest[i], &bits, sizeof bits);
+  }
 }
 
 }  // namespace
@@ -59,16 +88,19 @@ void stage_sleep(const Model& model, State& s, Scratch& sc) {
 
   const double v2 = sp.speed * sp.speed;
   const bool check = s.step % sc.tuning.sleep_check == 0;
+  const float dt_rest = float(model.dt);
+  if (!check) {
+    run_rest_clocks(s, sc.awake, v2, dt_rest);
+    return;
+  }
   for (int i : sc.awake) {
     if (s.asleep[i]) continue;
-    const double sp2 = s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i];
-    const double spin = s.omega[i] * s.radius[i];
-    if (sp2 >= v2 || spin * spin >= v2) {
+    if (moving(s.vx[i], s.vy[i], s.omega[i], s.radius[i], v2)) {
       s.rest_time[i] = 0.0f;
       continue;
     }
-    s.rest_time[i] += float(model.dt);
-    if (!check || s.rest_time[i] < sp.time) continue;
+    s.rest_time[i] += dt_rest;
+    if (s.rest_time[i] < sp.time) continue;
     if (bucket && bucket_gap(outline, s.x[i], s.y[i], s.radius[i]) < margin) continue;
     s.asleep[i] = 1;
     if (model.energy.track)  // the kinetic energy a sleeper loses leaves the budget

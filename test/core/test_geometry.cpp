@@ -1,5 +1,6 @@
 // Disc-wall geometry (geometry.h): the foot of the perpendicular, vertex
-// ownership at open and closed corners, and the vertex shift of an outline.
+// ownership at open and closed corners, the segment reach prefilter and the
+// vertex shift of an outline.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -96,6 +97,41 @@ TEST(Geometry, InteriorFootAndOpenStartVertex) {
   ASSERT_EQ(concave.size(), 2u);
   EXPECT_NEAR((concave[0].second - Vec2(0.097, 0.0)).norm(), 0.0, 1e-15);
   EXPECT_NEAR((concave[1].second - Vec2(0.1, 0.003)).norm(), 0.0, 1e-15);
+}
+
+// may_touch never drops a contact the exact test keeps (owned point closer
+// than r), down to discs grazing the segment, and it rejects a disc a
+// radius plus 1e-6 m beyond the line or past an end.
+TEST(Geometry, SegmentReachKeepsEveryContact) {
+  const std::vector<Vec2> pts{Vec2(0, 0), Vec2(-0.1, 0.005), Vec2(-0.1, 0.08), Vec2(-0.075, 0.095),
+                              Vec2(-0.075, 0.095)};  // the last segment has zero length
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-0.12, 0.03), ur(0.001, 0.01), ue(-1e-12, 1e-12);
+  int touching = 0, rejected = 0;
+  for (int n = 0; n < 200000; ++n) {
+    const Vec2 c(u(rng), u(rng) + 0.05);
+    for (int k = 0; k + 1 < int(pts.size()); ++k) {
+      const SegmentBound b = segment_bound(pts[k], pts[k + 1]);
+      Vec2 p;
+      const bool owned = owned_contact_point(pts, k, c, &p);
+      // Radii at random and radii equal to the distance within rounding (grazing).
+      for (double r : {ur(rng), (p - c).norm() * (1.0 + ue(rng))}) {
+        const bool touches = owned && (p - c).squaredNorm() < r * r && (p - c).squaredNorm() > 0.0;
+        touching += touches;
+        const bool may = may_touch(b, c.x(), c.y(), r);
+        rejected += !may;
+        ASSERT_TRUE(may || !touches) << "segment " << k << " centre (" << c.x() << ", " << c.y() << ") r " << r;
+      }
+    }
+  }
+  EXPECT_GT(touching, 1000);
+  EXPECT_GT(rejected, 100000);  // it does skip most far discs
+  const SegmentBound plate = segment_bound(Vec2(0, 0), Vec2(1, 0));
+  EXPECT_FALSE(may_touch(plate, 0.5, 0.005 + 1e-6, 0.005));
+  EXPECT_FALSE(may_touch(plate, 0.5, -0.005 - 1e-6, 0.005));
+  EXPECT_FALSE(may_touch(plate, 1.005 + 1e-6, 0.0, 0.005));
+  EXPECT_FALSE(may_touch(plate, -0.005 - 1e-6, 0.0, 0.005));
+  EXPECT_TRUE(may_touch(plate, 0.5, 0.005 - 1e-6, 0.005));
 }
 
 TEST(Geometry, MaxVertexShift) {
