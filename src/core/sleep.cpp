@@ -10,16 +10,67 @@
 // keep "no sleeper within the margin" true in between, the scan wakes
 // sleepers within margin + that travel and a disc falls asleep only that
 // far from the bucket.
+//
+// Between checks only the rest clocks of the awake discs run. They run over
+// every disc in Highway vectors, the sleepers kept by a select (as
+// integrate does), which costs less than the awake list even when few are
+// awake (bench/results/profile.md); the check steps go through the list.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <limits>
 
-#include "geometry.h"
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "sleep.cpp"
+#include "hwy/foreach_target.h"  // IWYU pragma: keep
+#include "hwy/highway.h"
+
 #include "stages.h"
 
+HWY_BEFORE_NAMESPACE();
 namespace loader_dem {
+namespace HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+// Rest clocks of discs [0, n) (a multiple of the lane count) where
+// awake_flag is 1: +dt_rest [s], or 0 for a disc at least sqrt(v2) [m/s]
+// fast (by its centre or its rim). The float sum is formed in double and
+// rounded once, which gives the float sum's bits.
+void RestClocksAll(State& s, const double* HWY_RESTRICT flag, int64_t n, double v2, float dt_rest) {
+  const hn::ScalableTag<double> d;
+  const hn::Rebind<float, decltype(d)> df;
+  using V = hn::Vec<decltype(d)>;
+  const int64_t lanes = int64_t(hn::Lanes(d));
+  const V limit = hn::Set(d, v2), step = hn::Set(d, double(dt_rest)), zero = hn::Zero(d);
+  const double* HWY_RESTRICT vx = s.vx.data();
+  const double* HWY_RESTRICT vy = s.vy.data();
+  const double* HWY_RESTRICT om = s.omega.data();
+  const double* HWY_RESTRICT rad = s.radius.data();
+  float* HWY_RESTRICT rest = s.rest_time.data();
+  for (int64_t i = 0; i < n; i += lanes) {
+    const V ux = hn::LoadU(d, vx + i), uy = hn::LoadU(d, vy + i);
+    const V spin = hn::Mul(hn::LoadU(d, om + i), hn::LoadU(d, rad + i));
+    const auto fast = hn::Or(hn::Ge(hn::Add(hn::Mul(ux, ux), hn::Mul(uy, uy)), limit), hn::Ge(hn::Mul(spin, spin), limit));
+    const V old = hn::PromoteTo(d, hn::LoadU(df, rest + i));
+    const V ticked = hn::IfThenZeroElse(fast, hn::Add(old, step));
+    const V next = hn::IfThenElse(hn::Ne(hn::LoadU(d, flag + i), zero), ticked, old);
+    hn::StoreU(hn::DemoteTo(df, next), df, rest + i);
+  }
+}
+
+size_t RestClockLanes() { return hn::Lanes(hn::ScalableTag<double>()); }
+
+}  // namespace HWY_NAMESPACE
+}  // namespace loader_dem
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+#include "geometry.h"
+
+namespace loader_dem {
+
+HWY_EXPORT(RestClocksAll);
+HWY_EXPORT(RestClockLanes);
 
 namespace {
 
@@ -38,26 +89,6 @@ double bucket_gap(const std::vector<Vec2>& bw, double x, double y, double r) {
 inline bool moving(double vx, double vy, double om, double r, double v2) {
   const double spin = om * r;
   return (vx * vx + vy * vy >= v2) | (spin * spin >= v2);
-}
-
-// Between checks only the rest clocks of the awake discs run: a select,
-// not a branch, as moving and resting discs mix at random along the list.
-void run_rest_clocks(State& s, const std::vector<int32_t>& awake, double v2, float dt_rest) {
-  const double* __restrict vx = s.vx.data();
-  const double* __restrict vy = s.vy.data();
-  const double* __restrict om = s.omega.data();
-  const double* __restrict rad = s.radius.data();
-  const uint8_t* __restrict asleep = s.asleep.data();
-  float* __restrict rest = s.rest_time.data();
-  for (int i : awake) {
-    if (asleep[i]) continue;
-    // The new clock, or +0 for a moving disc, by a mask on its bits.
-    uint32_t bits;
-    const float r = rest[i] + dt_rest;
-    std::memcpy(&bits, &r, sizeof bits);
-    bits &= uint32_t(moving(vx[i], vy[i], om[i], rad[i], v2)) - 1u;
-    std::memcpy(&rest[i], &bits, sizeof bits);
-  }
 }
 
 }  // namespace
@@ -89,8 +120,14 @@ void stage_sleep(const Model& model, State& s, Scratch& sc) {
   const double v2 = sp.speed * sp.speed;
   const bool check = s.step % sc.tuning.sleep_check == 0;
   const float dt_rest = float(model.dt);
-  if (!check) {
-    run_rest_clocks(s, sc.awake, v2, dt_rest);
+  const int64_t n = s.size();
+  if (!check && int64_t(sc.awake_flag.size()) == n) {  // the flags of this step's lists (neighbours stage)
+    const int64_t lanes = int64_t(HWY_DYNAMIC_DISPATCH(RestClockLanes)());
+    const int64_t v_end = n / lanes * lanes;
+    HWY_DYNAMIC_DISPATCH(RestClocksAll)(s, sc.awake_flag.data(), v_end, v2, dt_rest);
+    for (int64_t i = v_end; i < n; ++i)
+      if (sc.awake_flag[i] != 0.0)
+        s.rest_time[i] = moving(s.vx[i], s.vy[i], s.omega[i], s.radius[i], v2) ? 0.0f : s.rest_time[i] + dt_rest;
     return;
   }
   for (int i : sc.awake) {
@@ -100,7 +137,7 @@ void stage_sleep(const Model& model, State& s, Scratch& sc) {
       continue;
     }
     s.rest_time[i] += dt_rest;
-    if (s.rest_time[i] < sp.time) continue;
+    if (!check || s.rest_time[i] < sp.time) continue;
     if (bucket && bucket_gap(outline, s.x[i], s.y[i], s.radius[i]) < margin) continue;
     s.asleep[i] = 1;
     if (model.energy.track)  // the kinetic energy a sleeper loses leaves the budget
@@ -112,3 +149,4 @@ void stage_sleep(const Model& model, State& s, Scratch& sc) {
 }
 
 }  // namespace loader_dem
+#endif
