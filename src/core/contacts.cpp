@@ -120,6 +120,19 @@ void pair_pass_vector(const Model& model, State& s, Scratch& sc, int chunk, int6
   }
 }
 
+// Touches found as (dx, dy) from the contact point to the centre and the
+// radius r become unit normal and overlap r - |d|. A loop of its own: the
+// square roots and divisions of all touches overlap there instead of
+// stalling the search (the same operations, so the same bits).
+void to_contact_frames(std::vector<Touch>& touches) {
+  for (Touch& t : touches) {
+    const double d = std::sqrt(t.nx * t.nx + t.ny * t.ny);
+    t.nx = t.nx / d;
+    t.ny = t.ny / d;
+    t.overlap = t.overlap - d;
+  }
+}
+
 }  // namespace
 
 void stage_contacts(const Model& model, State& s, Scratch& sc) {
@@ -170,9 +183,9 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
       c.spring_t = c.rolling_m = 0.0;
       continue;
     }
-    const double d = std::sqrt(d2);
-    sc.touch_walls.push_back({k, dx / d, dy / d, r - d, p.x(), p.y()});
+    sc.touch_walls.push_back({k, dx, dy, r, p.x(), p.y()});
   }
+  to_contact_frames(sc.touch_walls);
 
   // Bucket: candidates from the grid, contacts in (particle, segment) order.
   sc.next_bucket.clear();
@@ -208,13 +221,13 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
           c.spring_t = old[o].spring_t;
           c.rolling_m = old[o].rolling_m;
         }
-        const double d = std::sqrt(d2);
-        sc.touch_bucket.push_back({int32_t(sc.next_bucket.size()), dx / d, dy / d, r - d, p.x(), p.y()});
+        sc.touch_bucket.push_back({int32_t(sc.next_bucket.size()), dx, dy, r, p.x(), p.y()});
         sc.next_bucket.push_back(c);
         if (s.asleep[i]) sc.wake.push_back(i);
       }
     }
   }
+  to_contact_frames(sc.touch_bucket);
   s.bucket_contacts.swap(sc.next_bucket);
 }
 
