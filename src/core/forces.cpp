@@ -26,14 +26,19 @@ struct Accumulate {
     const double nx = t.nx, ny = t.ny, tx = -ny, ty = nx, ri = s.radius[i];
     const double w = s.omega[i] * ri;
     const double vrx = s.vx[i] - w * tx - wvx, vry = s.vy[i] - w * ty - wvy;
+    // The mass is read only with rolling resistance: a division saved.
     ContactKinematics k{t.overlap, vrx * nx + vry * ny, vrx * tx + vry * ty, s.omega[i] - womega, ri,
-                        1.0 / s.inv_mass[i]};
+                        par.mu_r > 0.0 ? 1.0 / s.inv_mass[i] : 0.0};
     const ContactForce f = evaluate_contact(par, k, dt, h.spring_t, h.rolling_m);
     const double gx = f.f_n * nx - f.f_t * tx, gy = f.f_n * ny - f.f_t * ty;
     sc.fx[i] += gx;
     sc.fy[i] += gy;
     sc.torque[i] += ri * f.f_t - f.m_roll;
-    rep.max_overlap_ratio = std::max(rep.max_overlap_ratio, t.overlap / ri);
+    // Divides only when the ratio may exceed the maximum: below the
+    // threshold (a margin far beyond rounding) it cannot, so the maximum
+    // is the one every ratio would give.
+    if (!(t.overlap < rep.max_overlap_ratio * ri * (1.0 - 1e-12)))
+      rep.max_overlap_ratio = std::max(rep.max_overlap_ratio, t.overlap / ri);
     if (fx) *fx = gx;
     if (fy) *fy = gy;
   }

@@ -97,13 +97,17 @@ bool integrate_listed(const Model& model, State& s, Scratch& sc, const int32_t* 
   bool outside = false;
   for (int64_t q = b; q < e; ++q) {
     const int i = awake[q];
-    vx[i] += fx[i] * im[i] * dt;
-    vy[i] += fy[i] * im[i] * dt;
-    om[i] += tq[i] * ii[i] * dt;
-    x[i] += vx[i] * dt;
-    y[i] += vy[i] * dt;
-    ang[i] += om[i] * dt;
-    outside |= !((x[i] >= x0) & (x[i] <= x1) & (y[i] >= y0) & (y[i] <= y1));  // NaN: outside
+    // In locals, so that nothing is read back from the arrays just written.
+    const double vxi = vx[i] + fx[i] * im[i] * dt, vyi = vy[i] + fy[i] * im[i] * dt;
+    const double omi = om[i] + tq[i] * ii[i] * dt;
+    const double xi = x[i] + vxi * dt, yi = y[i] + vyi * dt;
+    vx[i] = vxi;
+    vy[i] = vyi;
+    om[i] = omi;
+    x[i] = xi;
+    y[i] = yi;
+    ang[i] += omi * dt;
+    outside |= !((xi >= x0) & (xi <= x1) & (yi >= y0) & (yi <= y1));  // NaN: outside
   }
   return outside;
 }
