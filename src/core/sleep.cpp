@@ -34,8 +34,9 @@ namespace hn = hwy::HWY_NAMESPACE;
 
 // Rest clocks of discs [0, n) (a multiple of the lane count) where
 // awake_flag is 1: +dt_rest [s], or 0 for a disc at least sqrt(v2) [m/s]
-// fast (by its centre or its rim). The float sum is formed in double and
-// rounded once, which gives the float sum's bits.
+// fast (by its centre or its rim), the same tests as `moving` below. The
+// float sum is formed in double and rounded once, which gives the float
+// sum's bits (a double holds more than twice a float's digits).
 void RestClocksAll(State& s, const double* HWY_RESTRICT flag, int64_t n, double v2, float dt_rest) {
   const hn::ScalableTag<double> d;
   const hn::Rebind<float, decltype(d)> df;
@@ -50,7 +51,8 @@ void RestClocksAll(State& s, const double* HWY_RESTRICT flag, int64_t n, double 
   for (int64_t i = 0; i < n; i += lanes) {
     const V ux = hn::LoadU(d, vx + i), uy = hn::LoadU(d, vy + i);
     const V spin = hn::Mul(hn::LoadU(d, om + i), hn::LoadU(d, rad + i));
-    const auto fast = hn::Or(hn::Ge(hn::Add(hn::Mul(ux, ux), hn::Mul(uy, uy)), limit), hn::Ge(hn::Mul(spin, spin), limit));
+    const auto fast =
+        hn::Or(hn::Ge(hn::Add(hn::Mul(ux, ux), hn::Mul(uy, uy)), limit), hn::Ge(hn::Mul(spin, spin), limit));
     const V old = hn::PromoteTo(d, hn::LoadU(df, rest + i));
     const V ticked = hn::IfThenZeroElse(fast, hn::Add(old, step));
     const V next = hn::IfThenElse(hn::Ne(hn::LoadU(d, flag + i), zero), ticked, old);

@@ -1,8 +1,10 @@
 // Sleep stage: resting discs stop being integrated and wake when the bucket
-// comes near or a moving disc presses on them.
+// comes near or a moving disc presses on them; the rest clocks between
+// checks.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 
 #include "stages.h"
 
@@ -123,6 +125,44 @@ TEST(Sleep, DisabledNeverSleeps) {
   for (int n = 0; n < 10000; ++n) r = step(model, s, sc, s.bucket);
   EXPECT_EQ(s.asleep[0], 0);
   EXPECT_EQ(r.awake, 1);
+}
+
+// Between checks each awake disc's rest clock gains float(dt) in float
+// arithmetic (bit for bit) or restarts at +0 when the disc moves at least
+// sleep.speed by its centre or its rim; a sleeper's clock is untouched.
+// 13 discs: not a multiple of any vector width, so the scalar tail runs too.
+TEST(Sleep, RestClocksBetweenChecks) {
+  Model model = sleepy_model();
+  model.bucket.outline.points.clear();
+  State s;
+  const double v = model.sleep.speed;
+  for (int k = 0; k < 13; ++k) s.add_particle(model, 0.1 * k, 0.5, kR);
+  for (int k = 0; k < 13; ++k) s.rest_time[k] = float(0.0137 * k + 1e-7);
+  s.vx[1] = 1.5 * v;                       // moving
+  s.vy[2] = -v;                            // exactly at the limit: moving
+  s.omega[3] = 2.0 * v / kR;               // spinning fast
+  s.vx[4] = 0.5 * v; s.vy[4] = 0.5 * v;    // slow: rests
+  s.vx[12] = 3.0 * v;                      // moving, in the tail
+  s.asleep[5] = s.asleep[9] = 1;           // sleepers (even with a speed)
+  s.vx[9] = 5.0 * v;
+  s.step = 1;  // not a check step
+  Scratch sc;
+  sc.awake_flag.assign(13, 0.0);
+  for (int k = 0; k < 13; ++k)
+    if (!s.asleep[k]) {
+      sc.awake.push_back(k);
+      sc.awake_flag[k] = 1.0;
+    }
+  const std::vector<float> before = s.rest_time;
+  stage_sleep(model, s, sc);
+  for (int k = 0; k < 13; ++k) {
+    const bool moving = k == 1 || k == 2 || k == 3 || k == 12;
+    const float want = s.asleep[k] ? before[k] : moving ? 0.0f : before[k] + float(model.dt);
+    uint32_t got_bits, want_bits;
+    std::memcpy(&got_bits, &s.rest_time[k], 4);
+    std::memcpy(&want_bits, &want, 4);
+    EXPECT_EQ(got_bits, want_bits) << "disc " << k;
+  }
 }
 
 }  // namespace
