@@ -144,6 +144,30 @@ void wall_hit(bool no_tension) {
 TEST(WallCollision, LiteralRuleMatchesDampedOscillator) { wall_hit(false); }
 TEST(WallCollision, NoTensionMatchesSchwagerPoschel) { wall_hit(true); }
 
+// The step's largest overlap ratio over wall contacts is exactly the
+// largest overlap / radius of the touches (it divides only for a possible
+// new maximum), whichever disc holds it: discs of different radii pressed
+// into the floor to different depths, well apart (no pair touches).
+TEST(WallCollision, MaxOverlapRatioIsTheLargestRatio) {
+  const Model model = floor_model(true);
+  for (int hold = 0; hold < 4; ++hold) {
+    State s = empty_state();
+    for (int k = 0; k < 4; ++k) {
+      const double r = kR * (1.0 + 0.13 * k);
+      const double depth = (k == hold ? 0.031 : 0.01 + 0.003 * k) * r;
+      s.add_particle(model, 0.1 * k, r - depth, r);
+    }
+    Scratch sc;
+    const StepReport rep = step(model, s, sc, s.bucket);
+    ASSERT_EQ(sc.touch_walls.size(), 4u);
+    double want = 0.0;
+    for (const Touch& t : sc.touch_walls)
+      want = std::max(want, t.overlap / s.radius[s.wall_pairs[t.k].i]);
+    EXPECT_EQ(rep.max_overlap_ratio, want) << "largest at disc " << hold;
+    EXPECT_NEAR(want, 0.031, 1e-9);
+  }
+}
+
 // A wall at an angle: the same law along the wall normal (1 %).
 TEST(WallCollision, InclinedWallSameLaw) {
   Model model = free_model(true);
