@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "loader_dem/step.h"
 
@@ -17,11 +18,25 @@ Box bounding_box(const std::vector<Vec2>& pts) {
   return b;
 }
 
-void bucket_world(const BucketShape& shape, const BucketPose& pose, std::vector<Vec2>& out) {
-  const double c = std::cos(pose.angle), s = std::sin(pose.angle);
+namespace {
+
+// The outline at `pose`, given cos and sin of its angle.
+void place_outline(const BucketShape& shape, const BucketPose& pose, double c, double s, std::vector<Vec2>& out) {
   out.clear();
   for (const Vec2& q : shape.outline.points)
     out.emplace_back(pose.x + c * q.x() - s * q.y(), pose.y + s * q.x() + c * q.y());
+}
+
+// t for angle a: taken again unless it holds a's bits already.
+void cos_sin(double a, BucketStep::Trig& t) {
+  if (t.valid && std::memcmp(&a, &t.of, sizeof a) == 0) return;
+  t = {true, a, std::cos(a), std::sin(a)};
+}
+
+}  // namespace
+
+void bucket_world(const BucketShape& shape, const BucketPose& pose, std::vector<Vec2>& out) {
+  place_outline(shape, pose, std::cos(pose.angle), std::sin(pose.angle), out);
 }
 
 std::vector<Vec2> bucket_world(const BucketShape& shape, const BucketPose& pose) {
@@ -36,11 +51,13 @@ void update_bucket_step(const Model& model, const State& s, BucketStep& b) {
     b.outline.clear();
     return;
   }
-  bucket_world(model.bucket, s.bucket, b.outline);
+  cos_sin(s.bucket.angle, b.angle_trig);
+  place_outline(model.bucket, s.bucket, b.angle_trig.c, b.angle_trig.s, b.outline);
   b.box = bounding_box(b.outline);
   b.turn = s.bucket.angle - s.bucket_prev.angle;
-  b.cos_back = std::cos(-b.turn);
-  b.sin_back = std::sin(-b.turn);
+  cos_sin(-b.turn, b.back_trig);
+  b.cos_back = b.back_trig.c;
+  b.sin_back = b.back_trig.s;
   b.tip_x = s.bucket.x;
   b.tip_y = s.bucket.y;
   b.prev_x = s.bucket_prev.x;

@@ -22,7 +22,13 @@ struct BucketStep {
   Box box{0, 0, 0, 0};        // bounding box of `outline` [m]
   double turn = 0;            // rotation over the step, bucket.angle - bucket_prev.angle [rad]
   double cos_back = 1, sin_back = 0;  // cos and sin of -turn [-]
-  double tip_x = 0, tip_y = 0;        // tip now [m]
+  // cos and sin of the bucket's angle and of -turn, kept with the angle
+  // they were taken of: a bucket that does not turn needs no new ones.
+  struct Trig {
+    bool valid = false;
+    double of = 0, c = 1, s = 0;  // angle [rad], its cos and sin [-]
+  };
+  Trig angle_trig, back_trig;  double tip_x = 0, tip_y = 0;        // tip now [m]
   double prev_x = 0, prev_y = 0;      // tip one step earlier [m]
 
   // Velocity of the bucket material point now at (px, py) over a step of

@@ -63,6 +63,28 @@ TEST(Bucket, StageFillsTheStepOnce) {
   EXPECT_FALSE(sc.bucket.present);
 }
 
+// One BucketStep over poses that move, turn, stop turning, turn back and
+// cross from +0 to -0: each step's outline equals bucket_world's and
+// cos/sin of -turn equal fresh ones, bit for bit (the stage reuses them
+// while the angle keeps its bits).
+TEST(Bucket, ReusedTrigIsFreshTrig) {
+  const Model m = bucket_model();
+  State s = test_fixtures::empty_state();
+  const std::vector<BucketPose> poses = {{0.0, 0.0, 0.0},   {0.01, 0.0, 0.0}, {0.02, 0.0, 0.1},  {0.03, 0.01, 0.1},
+                                         {0.03, 0.02, 0.1}, {0.03, 0.02, 0.0}, {0.03, 0.02, -0.0}, {0.04, 0.02, -0.0}};
+  s.bucket = poses[0];
+  Scratch sc;
+  for (const BucketPose& next : poses) {
+    stage_bucket(m, s, sc, next);
+    EXPECT_EQ(sc.bucket.outline, bucket_world(m.bucket, next));
+    const double turn = next.angle - s.bucket_prev.angle;
+    EXPECT_EQ(std::signbit(sc.bucket.sin_back), std::signbit(std::sin(-turn)));
+    EXPECT_EQ(sc.bucket.sin_back, std::sin(-turn));
+    EXPECT_EQ(sc.bucket.cos_back, std::cos(-turn));
+    EXPECT_EQ(std::signbit(sc.bucket.angle_trig.s), std::signbit(std::sin(next.angle)));
+  }
+}
+
 // Velocity of a bucket material point: a pure translation moves every point
 // by the tip's displacement; a pure turn by theta about the tip moves a point
 // at distance r along the chord 2 r sin(theta / 2), perpendicular to the
