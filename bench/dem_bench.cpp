@@ -351,6 +351,7 @@ int main(int argc, char** argv) {
       {"dt=1e-5 rebuild every 100", "rebuild policy", {"time.dt=1e-5", "neighbour.rebuild_every=100", "sleep.enabled=false"}},
       {"dt=1e-5 sleep rebuild every 1000", "rebuild policy", {"time.dt=1e-5", "sleep.enabled=true", "neighbour.rebuild_every=1000"}},
       {"dt=1e-5 sleep v<2mm/s (default)", "sleep", {"time.dt=1e-5", "sleep.enabled=true"}},
+      {"dt=1e-5 sleep v<3mm/s", "sleep", {"time.dt=1e-5", "sleep.enabled=true", "sleep.speed=3e-3"}},
       {"dt=1e-5 sleep v<5mm/s", "sleep", {"time.dt=1e-5", "sleep.enabled=true", "sleep.speed=5e-3"}},
       {"dt=1e-5 sleep v<10mm/s", "sleep", {"time.dt=1e-5", "sleep.enabled=true", "sleep.speed=1e-2"}},
       {"dt=1e-5 sleep v<0.5mm/s", "sleep", {"time.dt=1e-5", "sleep.enabled=true", "sleep.speed=5e-4"}},
@@ -362,10 +363,20 @@ int main(int argc, char** argv) {
       {"dt=3e-5 sleep", "combined", {"time.dt=3e-5", "time.allow_unsafe_dt=true", "sleep.enabled=true"}},
       // numerics.profile fast (config/fast.yaml): its own dt, guard and sleep
       // threshold, through the guard as dem_run runs it.
-      {"fast profile", "fast profile", {}, fast_scene, true},
+      {"fast profile (config/fast.yaml)", "fast profile", {}, fast_scene, true},
       {"fast profile sleep off", "fast profile", {"sleep.enabled=false"}, fast_scene, true},
       {"fast profile sleep v<2mm/s", "fast profile", {"sleep.speed=2e-3"}, fast_scene, true},
+      // The threshold at the jitter of half the pile's depth instead of its full depth.
+      {"fast profile sleep v<5.5mm/s (half depth)", "fast profile", {"sleep.speed=5.49e-3"}, fast_scene, true},
+      {"fast profile sleep v<8mm/s", "fast profile", {"sleep.speed=8e-3"}, fast_scene, true},
       {"fast profile sleep v<10mm/s", "fast profile", {"sleep.speed=1e-2"}, fast_scene, true},
+      {"fast profile sleep v<11mm/s (full depth)", "fast profile", {"sleep.speed=1.1e-2"}, fast_scene, true},
+      {"fast profile sleep v<15mm/s", "fast profile", {"sleep.speed=1.5e-2"}, fast_scene, true},
+      // The other knobs, each from the full-depth threshold.
+      {"fast profile dt=0.9 x critical v<11mm/s", "fast profile",
+       {"time.dt=2.24e-5", "time.allow_unsafe_dt=true", "sleep.speed=1.1e-2"}, fast_scene, true},
+      {"fast profile sleep.time=0.02 v<11mm/s", "fast profile", {"sleep.time=0.02", "sleep.speed=1.1e-2"}, fast_scene, true},
+      {"fast profile margin=2cm v<11mm/s", "fast profile", {"sleep.bucket_margin=0.02", "sleep.speed=1.1e-2"}, fast_scene, true},
       {"fast profile skin=4mm", "fast profile", {"neighbour.skin=0.004"}, fast_scene, true},
       {"fast profile unguarded", "fast profile", {}, fast_scene, false},
       {"dt=1e-5 sleep (default) guarded", "fast profile", {"time.dt=1e-5", "sleep.enabled=true"}, "", true},

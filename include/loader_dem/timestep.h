@@ -34,9 +34,10 @@ std::string check_timestep(const Model& model, double min_radius);
 // default's number of steps between checks.
 double fast_check_interval(double dt);
 // The fast profile's sleep threshold [m/s] at model.dt, for a pile `depth`
-// deep [m] of discs `diameter` wide [m]: above the jitter that the
-// friction-capped rotational mode gives a disc at half that depth once dt
-// is past the rotational bound, never below the default threshold.
+// deep [m] of discs `diameter` wide [m]: the jitter that the
+// friction-capped rotational mode gives a disc at the bottom of the pile
+// (carrying all of it) once dt is past the rotational bound, never below
+// the default threshold.
 double fast_sleep_speed(const Model& model, double min_radius, double depth, double diameter);
 
 }  // namespace loader_dem

@@ -62,8 +62,9 @@ double fast_sleep_speed(const Model& model, double min_radius, double depth, dou
   if (!(model.dt > timestep_limits(model, min_radius).rotational)) return SleepParams{}.speed;
   // A disc under n layers carries about n of their weights; past the
   // rotational bound its tangential forces flip by up to mu F_n each step,
-  // which spins its surface by about mu g n dt / beta.
-  const double layers = 0.5 * depth / (diameter * std::sqrt(3.0) / 2.0);
+  // which spins its surface by about mu g n dt / beta. Taken at the pile's
+  // full depth, the most loaded layer, resting discs sleep at every depth.
+  const double layers = depth / (diameter * std::sqrt(3.0) / 2.0);
   const double jitter = model.material.friction_particle * std::abs(model.gravity.y()) * layers * model.dt /
                         model.inertia_factor();
   return std::max(SleepParams{}.speed, jitter);

@@ -109,7 +109,7 @@ TEST(Timestep, SceneRefusesUnsafeDtUnlessOverridden) {
 // The fast profile's values are their formulas (docs/stability.md, "The
 // fast profile"), on the paper's pile: dt = 0.8 x critical, the guard
 // checks every 100 steps as at the paper's dt, and discs sleep below the
-// jitter of the friction-capped rotational mode at half the pile's depth.
+// jitter of the friction-capped rotational mode at the pile's full depth.
 TEST(Timestep, FastProfileValuesAreTheirFormulas) {
   const Scene paper = load_scene_text("{}");
   const Scene fast = load_scene_text("numerics:\n  profile: fast\n");
@@ -122,10 +122,10 @@ TEST(Timestep, FastProfileValuesAreTheirFormulas) {
   EXPECT_DOUBLE_EQ(timestep_limits(fast.model, r_min).safe, kFastFraction * t.critical);
   EXPECT_GT(fast.model.dt, t.rotational);  // past the rotational bound: the jitter branch
   EXPECT_NEAR(fast.guard.check_interval, 100 * fast.model.dt, 1e-15);
-  const double d = fast.pile.diameter, layers = 0.5 * pile_height(fast.pile) / (d * std::sqrt(3.0) / 2.0);
+  const double d = fast.pile.diameter, layers = pile_height(fast.pile) / (d * std::sqrt(3.0) / 2.0);
   const double jitter = 0.93 * 9.81 * layers * fast.model.dt / 0.4;  // mu_p g n dt / (I / m r^2)
   EXPECT_NEAR(fast.model.sleep.speed, jitter, 1e-12);
-  EXPECT_NEAR(fast.model.sleep.speed, 5.5e-3, 0.1e-3);
+  EXPECT_NEAR(fast.model.sleep.speed, 11.0e-3, 0.1e-3);
   // What the profile leaves alone.
   EXPECT_EQ(fast.guard.max_overlap_ratio, paper.guard.max_overlap_ratio);
   EXPECT_EQ(fast.guard.retry_factor, paper.guard.retry_factor);
@@ -146,7 +146,7 @@ TEST(Timestep, FastProfileValuesAreTheirFormulas) {
   const Scene list = load_scene_text(
       "numerics:\n  profile: fast\nparticles:\n  source: list\n"
       "  list: [[0, 0.006, 0.006, 0, 0, 0], [0, 0.3, 0.006, 0, 0, 0]]\nmotion:\n  plan: none\n");
-  const double list_jitter = 0.93 * 9.81 * (0.5 * 0.306 / (0.012 * std::sqrt(3.0) / 2.0)) * list.model.dt / 0.4;
+  const double list_jitter = 0.93 * 9.81 * (0.306 / (0.012 * std::sqrt(3.0) / 2.0)) * list.model.dt / 0.4;
   EXPECT_NEAR(list.model.sleep.speed, list_jitter, 1e-12);
 }
 
