@@ -35,9 +35,10 @@ time:
 numerics:
   profile: paper            # paper | fast, default paper: the values in this file. fast (config/fast.yaml):
                             #   dt = 0.8 x the critical step (2e-5 s here) and the guard's limit there, the
-                            #   guard's energy check every 100 steps, sleep.speed above the rotational jitter
-                            #   at that dt (5.5e-3 m/s for this pile); error within the seed spread at 2.3x the
-                            #   default's speed (bench/results/results.md; docs/stability.md, "The fast profile").
+                            #   guard's energy check every 100 steps, sleep.speed at the rotational jitter of
+                            #   the pile's full depth at that dt (11e-3 m/s for this pile); error within the seed
+                            #   spread at 2.9x the default's speed (bench/results/results.md; docs/stability.md,
+                            #   "The fast profile").
                             #   time.dt and sleep.speed say `profile` here, so --set numerics.profile=fast
                             #   gives config/fast.yaml's run; a number given to either wins over the profile
 particles:
@@ -128,9 +129,9 @@ sleep:
   enabled: true             # stop integrating resting discs far from the bucket [bool], default true
                             #   (bench/results: error within the seed spread at half the integrated discs)
   speed: profile            # a disc slower than this is resting [m/s], default profile = numerics.profile's:
-                            #   2e-3 for paper, above the rotational jitter at its dt for fast. 5e-3 is faster and
-                            #   within the seed spread on the paper scene, but biases a slowly pushed bed
-                            #   (bench/peers: +48 % blade force in the second half against sleep off)
+                            #   2e-3 for paper; for fast the rotational jitter at its dt at the pile's full
+                            #   depth. 5e-3 is faster and within the seed spread on the paper scene, but biases
+                            #   a slowly pushed bed (bench/peers: +48 % blade force in the second half against sleep off)
   time: 0.05                # rest this long before sleeping [s], default 0.05
   bucket_margin: 0.03       # discs nearer the bucket than this stay awake [m], default 0.03. The scan for
                             #   them runs each time the bucket has moved margin/10, so discs fall asleep
