@@ -159,6 +159,7 @@ int main(int argc, char** argv) {
       std::cerr << "batch_bench: grids are paper and tree\n";
       return 2;
     }
+  if (!loader_dem::bench::out_dir_ready(out_dir, "batch_bench")) return 2;
   const std::string paper = LOADER_DEM_SOURCE_DIR "/config/paper.yaml";
   std::vector<std::string> base = {"output.particle_rate=0"};
   if (quick) base.push_back("pile.count=120");
@@ -433,7 +434,14 @@ int main(int argc, char** argv) {
     }
     md << "\n";
   }
-  std::ofstream(out_dir + "/batch.md") << md.str();
+  std::ofstream mdf(out_dir + "/batch.md");
+  mdf << md.str();
   std::cout << md.str();
+  csv.close();
+  mdf.close();
+  if (!csv || !mdf) {
+    std::cerr << "batch_bench: could not write " << out_dir << "/batch.csv or batch.md\n";
+    return 1;
+  }
   return 0;
 }

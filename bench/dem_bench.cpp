@@ -264,7 +264,7 @@ int rest_jitter(const std::string& out_dir, const std::string& cmdline) {
     md << "\n";
     std::cerr << "jitter dt " << dt << ": median " << sorted[n / 2] << " max " << sorted[n - 1] << " m/s\n";
   }
-  std::system(("mkdir -p '" + out_dir + "'").c_str());
+  if (!loader_dem::bench::out_dir_ready(out_dir, "dem_bench")) return 2;
   std::ofstream f(out_dir + "/jitter.md");
   f << "# Speed jitter of the resting paper pile against dt\n\n"
     << "- command: `" << cmdline << "`\n"
@@ -327,6 +327,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  if (!loader_dem::bench::out_dir_ready(out_dir, "dem_bench")) return 2;
   const bool smoke = mode == "smoke", quick = mode == "quick";
   if (smoke) seeds = 2;
   if (quick) seeds = std::min(seeds, 3);
@@ -533,7 +534,7 @@ int main(int argc, char** argv) {
   }
 
   // Outputs.
-  std::system(("mkdir -p '" + out_dir + "'").c_str());
+  if (!loader_dem::bench::out_dir_ready(out_dir, "dem_bench")) return 2;
   const std::string commit = shell("git -C " LOADER_DEM_SOURCE_DIR " rev-parse --short HEAD 2>/dev/null");
   const std::string cpu = shell("grep -m1 'model name' /proc/cpuinfo | cut -d: -f2");
   const std::string load = shell("cut -d' ' -f1-3 /proc/loadavg");
