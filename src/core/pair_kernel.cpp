@@ -183,6 +183,7 @@ void PairKernel(PairKernelArgs& a) {
 void PackDiscRows(const double* HWY_RESTRICT x, const double* HWY_RESTRICT y, const double* HWY_RESTRICT vx,
                   const double* HWY_RESTRICT vy, int64_t n, DiscRow* HWY_RESTRICT out) {
   const hn::ScalableTag<double> d;
+  if (n <= 0) return;  // no discs: no rows (and no member access through a null one)
   const int64_t lanes = int64_t(hn::Lanes(d));
   double* rows = out->v;
   int64_t k = 0;

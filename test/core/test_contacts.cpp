@@ -198,6 +198,25 @@ TEST(Contacts, PairSlotsEqualTheContactLawVectorPassOnEveryTarget) {
   EXPECT_FALSE(force_pair_kernel_target("no such target"));
 }
 
+// A state with no discs (a checkpoint may hold none) steps on every
+// target: nothing is packed or read, and time advances by dt.
+TEST(Contacts, NoDiscsStepOnEveryTarget) {
+  const Model m = quiet_model();
+  for (const std::string& t : pair_kernel_targets()) {
+    SCOPED_TRACE(t);
+    ASSERT_TRUE(force_pair_kernel_target(t));
+    State s = empty_state();
+    Scratch sc;
+    sc.tuning.pair_pass = PairPass::kVector;
+    for (int k = 0; k < 3; ++k) step(m, s, sc, s.bucket);
+    EXPECT_EQ(s.size(), 0);
+    EXPECT_EQ(s.step, 3);
+    EXPECT_NEAR(s.time, 3 * m.dt, 1e-18);
+    EXPECT_TRUE(sc.disc_rows.empty());
+  }
+  ASSERT_TRUE(force_pair_kernel_target(""));
+}
+
 // Wall contact point is the foot of the perpendicular on an inclined
 // segment, normal from the wall towards the disc (1e-15).
 TEST(Contacts, WallContactAtFootOfPerpendicular) {
