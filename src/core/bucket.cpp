@@ -56,8 +56,6 @@ void update_bucket_step(const Model& model, const State& s, BucketStep& b) {
   b.box = bounding_box(b.outline);
   b.turn = s.bucket.angle - s.bucket_prev.angle;
   cos_sin(-b.turn, b.back_trig);
-  b.cos_back = b.back_trig.c;
-  b.sin_back = b.back_trig.s;
   b.tip_x = s.bucket.x;
   b.tip_y = s.bucket.y;
   b.prev_x = s.bucket_prev.x;

@@ -21,23 +21,25 @@ struct BucketStep {
   std::vector<Vec2> outline;  // outline at State::bucket, world frame [m]; empty when absent
   Box box{0, 0, 0, 0};        // bounding box of `outline` [m]
   double turn = 0;            // rotation over the step, bucket.angle - bucket_prev.angle [rad]
-  double cos_back = 1, sin_back = 0;  // cos and sin of -turn [-]
-  // cos and sin of the bucket's angle and of -turn, kept with the angle
-  // they were taken of: a bucket that does not turn needs no new ones.
+  // cos and sin of an angle, kept with the angle they were taken of: a
+  // bucket that does not turn needs no new ones.
   struct Trig {
     bool valid = false;
     double of = 0, c = 1, s = 0;  // angle [rad], its cos and sin [-]
   };
-  Trig angle_trig, back_trig;  double tip_x = 0, tip_y = 0;        // tip now [m]
-  double prev_x = 0, prev_y = 0;      // tip one step earlier [m]
+  Trig angle_trig;  // of the bucket's angle
+  Trig back_trig;   // of -turn
+  double tip_x = 0, tip_y = 0;    // tip now [m]
+  double prev_x = 0, prev_y = 0;  // tip one step earlier [m]
 
   // Velocity of the bucket material point now at (px, py) over a step of
   // dt [s], from the discrete rigid displacement
   // p - (tip_prev + R(-turn) (p - tip)) [m/s].
   void velocity_at(double px, double py, double dt, double* vx, double* vy) const {
     const double qx = px - tip_x, qy = py - tip_y;
-    *vx = (px - (prev_x + cos_back * qx - sin_back * qy)) / dt;
-    *vy = (py - (prev_y + sin_back * qx + cos_back * qy)) / dt;
+    const double c = back_trig.c, s = back_trig.s;
+    *vx = (px - (prev_x + c * qx - s * qy)) / dt;
+    *vy = (py - (prev_y + s * qx + c * qy)) / dt;
   }
 };
 

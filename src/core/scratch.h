@@ -24,6 +24,9 @@ const char* stage_name(int stage);
 
 // A touching wall or bucket contact found by the contacts stage, in its
 // contact frame (pairs go straight to their slots in Scratch::pair_force).
+// The search stores the centre's offset from the contact point in (nx, ny)
+// and the radius in overlap; to_contact_frames (contacts.cpp) turns them
+// into the fields below before anything reads them.
 struct Touch {
   int32_t k;         // index into State::wall_pairs or State::bucket_contacts
   double nx, ny;     // unit normal, from j (or the wall) towards i

@@ -78,9 +78,9 @@ TEST(Bucket, ReusedTrigIsFreshTrig) {
     stage_bucket(m, s, sc, next);
     EXPECT_EQ(sc.bucket.outline, bucket_world(m.bucket, next));
     const double turn = next.angle - s.bucket_prev.angle;
-    EXPECT_EQ(std::signbit(sc.bucket.sin_back), std::signbit(std::sin(-turn)));
-    EXPECT_EQ(sc.bucket.sin_back, std::sin(-turn));
-    EXPECT_EQ(sc.bucket.cos_back, std::cos(-turn));
+    EXPECT_EQ(std::signbit(sc.bucket.back_trig.s), std::signbit(std::sin(-turn)));
+    EXPECT_EQ(sc.bucket.back_trig.s, std::sin(-turn));
+    EXPECT_EQ(sc.bucket.back_trig.c, std::cos(-turn));
     EXPECT_EQ(std::signbit(sc.bucket.angle_trig.s), std::signbit(std::sin(next.angle)));
   }
 }
