@@ -9,6 +9,7 @@
 //   --target NAME                    the vectorized pass's instruction set (Highway's name: AVX3, AVX2, SSE4, ...)
 //   --profile 1                      also prints the stage clocks (one more, untimed run)
 //   --bucket-reuse M --wake-scan-travel F --sleep-check N --integrate-all-awake F --inner-skin M
+//   --pack-awake-below F
 //
 //   step_probe --targets             lists the instruction sets of --target, best first
 //   step_probe [--scene FILE] [--at SECONDS] [--steps N] [--repeats N] [--set KEY=VALUE ...] [OPTIONS]
@@ -63,6 +64,7 @@ int main(int argc, char** argv) {
     else if (a == "--profile") profile = v == "1";
     else if (a == "--integrate-all-awake") tune.integrate_all_awake = std::atof(v.c_str());
     else if (a == "--inner-skin") tune.inner_skin = std::atof(v.c_str());
+    else if (a == "--pack-awake-below") tune.pack_awake_below = std::atof(v.c_str());
     else if (a == "--sleep-check") tune.sleep_check = std::max(1, std::atoi(v.c_str()));
     else if (a == "--at") at = std::atof(v.c_str());
     else if (a == "--steps") steps = std::atoi(v.c_str());

@@ -74,8 +74,11 @@ void pair_pass(const Model& model, State& s, Scratch& sc, Scratch::PairForce* __
       const int woken = woken_by_pair(model, s, i, j, law.f_n);
       if (woken >= 0) wake.push_back(woken);
     }
+    // Divides only when the ratio may exceed the maximum: below the
+    // threshold (a margin far beyond rounding) it cannot, so the maximum
+    // has the bits every ratio would give.
     const double r_min = std::min(rad[i], rad[j]);
-    if (f.overlap > worst * r_min) worst = f.overlap / r_min;  // divides only on a new maximum
+    if (!(f.overlap < worst * r_min * (1.0 - 1e-12))) worst = std::max(worst, f.overlap / r_min);
   }
   sc.chunk_overlap[chunk] = worst;
   sc.chunk_touching[chunk] = touching;
@@ -157,7 +160,17 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
   } else {
     sc.pair_force.resize(n_pairs);
     sc.pair_fn.resize(n_pairs);
-    pack_disc_rows(s, sc.disc_rows);
+    // The sleepers' rows stand while the awake list is the one they were
+    // packed with and no other state came between (a gap in the steps);
+    // with many awake, packing every row in vectors costs less.
+    const bool few = double(sc.awake.size()) < tune.pack_awake_below * double(s.x.size());
+    if (few && sc.rows_step + 1 == s.step && sc.disc_rows.size() == s.x.size() && sc.rows_awake == sc.awake) {
+      pack_listed_rows(s, sc.awake, sc.disc_rows);
+    } else {
+      pack_disc_rows(s, sc.disc_rows);
+      sc.rows_awake = sc.awake;
+    }
+    sc.rows_step = s.step;
     sc.pair_chunks = for_chunks(model, sc, n_pairs, [&](int c, int64_t b, int64_t e) {
       pair_pass_vector(model, s, sc, c, b, e);
     });

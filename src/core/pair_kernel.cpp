@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstring>
 
 HWY_BEFORE_NAMESPACE();
 namespace loader_dem {
@@ -94,54 +95,80 @@ HWY_INLINE void load_rows(D d, const double* HWY_RESTRICT rows, const int32_t* H
 // load_at): the spring after the step, and separation clears it.
 template <class D>
 HWY_INLINE void store_history(D d, hn::Vec<D> spring, hn::Mask<D> touching, PairContact* HWY_RESTRICT hist,
-                              const int32_t* HWY_RESTRICT act) {
+                              const int32_t* HWY_RESTRICT act, size_t count) {
+  const hn::RebindToUnsigned<D> du;
   HWY_ALIGN double s[hn::MaxLanes(d)];
-  HWY_ALIGN double keep[hn::MaxLanes(d)];
+  HWY_ALIGN uint64_t keep[hn::MaxLanes(d)];
   hn::Store(hn::IfThenElseZero(touching, spring), d, s);
-  hn::Store(hn::IfThenElseZero(touching, hn::Set(d, 1.0)), d, keep);
-  for (size_t l = 0; l < hn::Lanes(d); ++l) {
+  hn::Store(hn::BitCast(du, hn::VecFromMask(d, touching)), du, keep);
+  for (size_t l = 0; l < count; ++l) {
     PairContact& c = hist[act[l]];
     c.spring_t = s[l];
-    c.rolling_m = keep[l] != 0.0 ? c.rolling_m : 0.0;
+    // The rolling moment's bits and all ones or zero: kept or +0.0 without
+    // a branch on the lane's touching (which the CPU cannot predict).
+    uint64_t r;
+    std::memcpy(&r, &c.rolling_m, sizeof r);
+    r &= keep[l];
+    std::memcpy(&c.rolling_m, &r, sizeof r);
   }
 }
 
-// Slots [b, e) one at a time, with the same law on plain doubles (the tail
-// that fills no whole vector).
-void scalar_slots(PairKernelArgs& a, int64_t b, int64_t e) {
-  using L = ScalarLanes;
-  for (int64_t q = b; q < e; ++q) {
-    const int i = a.pi[q], j = a.pj[q];
-    const double ri = a.rad[i], rj = a.rad[j];
-    const PairFrameT<L> f = HWY_NAMESPACE::pair_frame<L>(a.x[i], a.y[i], a.vx[i], a.vy[i], a.om[i], ri, a.x[j], a.y[j], a.vx[j],
-                                          a.vy[j], a.om[j], rj);
-    const bool t = f.touching;
-    const NormalTangentialT<L> law =
-        HWY_NAMESPACE::normal_tangential<L>(a.par, a.fn_floor, f.overlap, f.v_n, f.v_t, a.dt, a.hist[a.act[q]].spring_t);
-    const PairSlotT<L> s = HWY_NAMESPACE::pair_slot<L>(f, ri, rj, law.f_n, law.f_t, 0.0);
-    a.out[q] = t ? Scratch::PairForce{s.fx, s.fy, s.ti, s.tj} : Scratch::PairForce{0.0, 0.0, 0.0, 0.0};
-    PairContact& h = a.hist[a.act[q]];
-    h.spring_t = t ? law.spring : 0.0;
-    h.rolling_m = t ? h.rolling_m : 0.0;
-    a.fn[q] = t ? law.f_n : -HUGE_VAL;
-    const double ratio = t ? f.overlap / (ri < rj ? ri : rj) : 0.0;
-    a.worst = ratio > a.worst ? ratio : a.worst;
-    a.touching += t;
-  }
+// The constants of the law in vectors.
+template <class D>
+struct KernelConstants {
+  using V = hn::Vec<D>;
+  ContactParamsT<V> par;
+  V fn_floor, dt, zero, not_touching, below;
+};
+
+// One vector of slots: lane l is the pair (i[l], j[l]), history act[l];
+// the first `count` lanes' results go to out, fn and the history. The
+// lanes past count hold a disc paired with itself (never touching), so
+// they add nothing to worst or the touching count.
+template <class D>
+HWY_INLINE void slot_vector(D d, const PairKernelArgs& a, const KernelConstants<D>& k, const int32_t* HWY_RESTRICT i,
+                            const int32_t* HWY_RESTRICT j, const int32_t* HWY_RESTRICT act, size_t count,
+                            Scratch::PairForce* HWY_RESTRICT out, double* HWY_RESTRICT fn, hn::Vec<D>& worst,
+                            int64_t& touching) {
+  using L = HwyLanes<D>;
+  using V = hn::Vec<D>;
+  // The spring of pair k is the double at index 3 k + 1 from the array's
+  // start (PairContact is two int32 and two doubles).
+  const double* hist = reinterpret_cast<const double*>(a.hist) + 1;
+  const V ri = load_at(d, a.rad, i), rj = load_at(d, a.rad, j);
+  V xi, yi, vxi, vyi, xj, yj, vxj, vyj;
+  load_rows(d, a.rows->v, i, xi, yi, vxi, vyi);
+  load_rows(d, a.rows->v, j, xj, yj, vxj, vyj);
+  const PairFrameT<L> f = HWY_NAMESPACE::pair_frame<L>(xi, yi, vxi, vyi, load_at(d, a.om, i), ri, xj, yj, vxj, vyj,
+                                                       load_at(d, a.om, j), rj);
+  const V spring = load_at(d, hist, act, 3);
+  const NormalTangentialT<L> law =
+      HWY_NAMESPACE::normal_tangential<L>(k.par, k.fn_floor, f.overlap, f.v_n, f.v_t, k.dt, spring);
+  const PairSlotT<L> s = HWY_NAMESPACE::pair_slot<L>(f, ri, rj, law.f_n, law.f_t, k.zero);
+  const auto t = f.touching;
+  hn::StoreInterleaved4(hn::IfThenElseZero(t, s.fx), hn::IfThenElseZero(t, s.fy), hn::IfThenElseZero(t, s.ti),
+                        hn::IfThenElseZero(t, s.tj), d, reinterpret_cast<double*>(out));
+  store_history(d, law.spring, t, a.hist, act, count);
+  hn::StoreU(hn::IfThenElse(t, law.f_n, k.not_touching), d, fn);
+  // Divides only the vectors where some touching lane's ratio may exceed
+  // that lane's maximum: below the threshold (a margin far beyond
+  // rounding) it cannot, so the maximum has the bits every ratio would give.
+  const V rmin = hn::Min(ri, rj);
+  if (!hn::AllFalse(d, hn::AndNot(hn::Lt(f.overlap, hn::Mul(hn::Mul(worst, rmin), k.below)), t)))
+    worst = hn::Max(worst, hn::IfThenElseZero(t, hn::Div(f.overlap, rmin)));
+  touching += int64_t(hn::CountTrue(d, t));
 }
 
 void PairKernel(PairKernelArgs& a) {
-  const hn::ScalableTag<double> d;
-  using L = HwyLanes<decltype(d)>;
-  using V = L::V;
+  using D = hn::ScalableTag<double>;
+  const D d;
+  using V = hn::Vec<D>;
+  constexpr size_t kMaxLanes = hn::MaxLanes(d);
   const size_t lanes = hn::Lanes(d);
-  const ContactParamsT<V> par{hn::Set(d, a.par.k_n), hn::Set(d, a.par.k_s), hn::Set(d, a.par.eta_n),
-                              hn::Set(d, a.par.eta_s), hn::Set(d, a.par.mu), a.par.no_tension,
-                              hn::Set(d, a.par.mu_r), hn::Set(d, a.par.rolling_damping_ratio)};
-  const V fn_floor = hn::Set(d, a.fn_floor), dt = hn::Set(d, a.dt), zero = hn::Zero(d);
-  const V not_touching = hn::Set(d, -HUGE_VAL);
-  // The spring of pair k is the double at index 3 k + 1 from the array's
-  // start (PairContact is two int32 and two doubles).
+  const KernelConstants<D> k{
+      {hn::Set(d, a.par.k_n), hn::Set(d, a.par.k_s), hn::Set(d, a.par.eta_n), hn::Set(d, a.par.eta_s),
+       hn::Set(d, a.par.mu), a.par.no_tension, hn::Set(d, a.par.mu_r), hn::Set(d, a.par.rolling_damping_ratio)},
+      hn::Set(d, a.fn_floor), hn::Set(d, a.dt), hn::Zero(d), hn::Set(d, -HUGE_VAL), hn::Set(d, 1.0 - 1e-12)};
   static_assert(sizeof(PairContact) == 3 * sizeof(double) && offsetof(PairContact, spring_t) == sizeof(double),
                 "PairContact layout");
   // No pairs: no history array (and no pointer arithmetic on a null one).
@@ -150,34 +177,32 @@ void PairKernel(PairKernelArgs& a) {
     a.touching = 0;
     return;
   }
-  const double* hist = reinterpret_cast<const double*>(a.hist) + 1;
-  const double* rows = a.rows->v;
-  V worst = zero;
+  V worst = k.zero;
   int64_t touching = 0;
   int64_t q = 0;
-  for (; q + int64_t(lanes) <= a.n; q += int64_t(lanes)) {
-    const int32_t* i = a.pi + q;
-    const int32_t* j = a.pj + q;
-    const V ri = load_at(d, a.rad, i), rj = load_at(d, a.rad, j);
-    V xi, yi, vxi, vyi, xj, yj, vxj, vyj;
-    load_rows(d, rows, i, xi, yi, vxi, vyi);
-    load_rows(d, rows, j, xj, yj, vxj, vyj);
-    const PairFrameT<L> f = HWY_NAMESPACE::pair_frame<L>(xi, yi, vxi, vyi, load_at(d, a.om, i), ri, xj, yj, vxj, vyj,
-                                                         load_at(d, a.om, j), rj);
-    const V spring = load_at(d, hist, a.act + q, 3);
-    const NormalTangentialT<L> law = HWY_NAMESPACE::normal_tangential<L>(par, fn_floor, f.overlap, f.v_n, f.v_t, dt, spring);
-    const PairSlotT<L> s = HWY_NAMESPACE::pair_slot<L>(f, ri, rj, law.f_n, law.f_t, zero);
-    const auto t = f.touching;
-    hn::StoreInterleaved4(hn::IfThenElseZero(t, s.fx), hn::IfThenElseZero(t, s.fy), hn::IfThenElseZero(t, s.ti),
-                          hn::IfThenElseZero(t, s.tj), d, reinterpret_cast<double*>(a.out + q));
-    store_history(d, law.spring, t, a.hist, a.act + q);
-    hn::StoreU(hn::IfThenElse(t, law.f_n, not_touching), d, a.fn + q);
-    worst = hn::Max(worst, hn::IfThenElseZero(t, hn::Div(f.overlap, hn::Min(ri, rj))));
-    touching += int64_t(hn::CountTrue(d, t));
+  for (; q + int64_t(lanes) <= a.n; q += int64_t(lanes))
+    slot_vector(d, a, k, a.pi + q, a.pj + q, a.act + q, lanes, a.out + q, a.fn + q, worst, touching);
+  // The last slots that fill no whole vector: the same law on one more
+  // vector, padded with slot q's first disc paired with itself.
+  const size_t rest = size_t(a.n - q);
+  if (rest > 0) {
+    int32_t i[kMaxLanes], j[kMaxLanes], act[kMaxLanes];
+    HWY_ALIGN Scratch::PairForce out[kMaxLanes];
+    HWY_ALIGN double fn[kMaxLanes];
+    for (size_t l = 0; l < lanes; ++l) {
+      const bool real = l < rest;
+      i[l] = a.pi[real ? q + int64_t(l) : q];
+      j[l] = real ? a.pj[q + int64_t(l)] : i[l];
+      act[l] = a.act[real ? q + int64_t(l) : q];
+    }
+    slot_vector(d, a, k, i, j, act, rest, out, fn, worst, touching);
+    for (size_t l = 0; l < rest; ++l) {
+      a.out[q + int64_t(l)] = out[l];
+      a.fn[q + int64_t(l)] = fn[l];
+    }
   }
   a.worst = hn::GetLane(hn::MaxOfLanes(d, worst));
   a.touching = touching;
-  scalar_slots(a, q, a.n);
 }
 
 void PackDiscRows(const double* HWY_RESTRICT x, const double* HWY_RESTRICT y, const double* HWY_RESTRICT vx,
@@ -232,6 +257,15 @@ void pack_disc_rows(const State& s, std::vector<DiscRow>& rows) {
   rows.resize(s.x.size());
   HWY_DYNAMIC_DISPATCH(PackDiscRows)(s.x.data(), s.y.data(), s.vx.data(), s.vy.data(), int64_t(s.x.size()),
                                      rows.data());
+}
+
+void pack_listed_rows(const State& s, const std::vector<int32_t>& list, std::vector<DiscRow>& rows) {
+  const double* x = s.x.data();
+  const double* y = s.y.data();
+  const double* vx = s.vx.data();
+  const double* vy = s.vy.data();
+  DiscRow* out = rows.data();
+  for (const int32_t i : list) out[i] = DiscRow{{x[i], y[i], vx[i], vy[i]}};
 }
 
 bool any_moved_past(const double* x, const double* y, const double* x0, const double* y0, int64_t n, double lim) {

@@ -41,6 +41,9 @@ void pair_kernel(PairKernelArgs& a);
 // Scratch::disc_rows from the state's positions and velocities.
 void pack_disc_rows(const State& s, std::vector<DiscRow>& rows);
 
+// The rows of the listed discs only (rows holds every disc already).
+void pack_listed_rows(const State& s, const std::vector<int32_t>& list, std::vector<DiscRow>& rows);
+
 // Whether some k < n has (x[k] - x0[k])^2 + (y[k] - y0[k])^2 > lim [m^2]
 // (the neighbour stage's moved-past test, in vectors).
 bool any_moved_past(const double* x, const double* y, const double* x0, const double* y0, int64_t n, double lim);

@@ -62,6 +62,10 @@ struct Tuning {
   // (sleepers kept by a select) instead of through the awake list [-];
   // above 1: always the list.
   double integrate_all_awake = 0.5;
+  // Awake fraction below which the vector pair pass packs only the awake
+  // discs' rows while the awake list stands (the sleepers' rows keep)
+  // [-]; 0: every row every step.
+  double pack_awake_below = 0.5;
   // Gap below which an active pair is a slot of the pair pass [m]: the
   // slots are built again from the active pairs once a disc has moved half
   // of it (the Verlet rule), so a pair left out cannot touch before then.
@@ -126,7 +130,13 @@ struct Scratch {
   };
   std::vector<PairForce> pair_force;
   std::vector<double> pair_fn;         // normal force of each slot, -inf when not touching [N]
-  std::vector<DiscRow> disc_rows;      // every disc's row, packed by the vector pair pass each step
+  // Every disc's row for the vector pair pass. A sleeper's row does not
+  // change while it sleeps, so a step whose awake list equals the one of
+  // the last full packing, on the next step of the same state, packs only
+  // the awake discs' rows.
+  std::vector<DiscRow> disc_rows;
+  std::vector<int32_t> rows_awake;     // `awake` when every row was last packed
+  int64_t rows_step = -1;              // State::step when the rows were last packed (fully or not)
   std::vector<Touch> touch_walls, touch_bucket;
   std::vector<WallContact> next_bucket;
   std::vector<int32_t> near_bucket;    // particles near the bucket (sleep stage scan)

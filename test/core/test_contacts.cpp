@@ -167,11 +167,13 @@ void check_slots_against_law(bool no_tension, PairPass pass) {
   EXPECT_GT(touching, 100);
   EXPECT_GT(sliding, 10);
   EXPECT_GT(separated, 100);
-  // The pass's count and largest overlap ratio (the guard's input; the
-  // scalar pass divides only on a new maximum, hence 1e-12 relative).
+  // The pass's count and largest overlap ratio (the guard's input): both
+  // passes divide only where a ratio may be a new maximum, with a margin
+  // that keeps the maximum exact.
   EXPECT_EQ(sc.pair_touching, touching);
   ASSERT_EQ(sc.pair_chunks, 1);
-  EXPECT_NEAR(sc.chunk_overlap[0], worst, 1e-12 * worst);
+  EXPECT_GT(worst, 0.0);
+  EXPECT_EQ(sc.chunk_overlap[0], worst);
 }
 
 TEST(Contacts, PairSlotsEqualTheContactLaw) { check_slots_against_law(true, PairPass::kRule); }
