@@ -5,6 +5,7 @@
 // the contact as the paper's incremental law implies in 2D.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "contact_law.h"
 #include "stages.h"
@@ -44,6 +45,10 @@ struct Accumulate {
   }
 };
 
+// (fx, fy) as one value of two lanes: each lane's sum is the scalar one,
+// operation for operation (x - v is x + (-1) v for every number v).
+typedef double Pair __attribute__((vector_size(16)));
+
 // Sums for awake discs [b, e) of `awake`: gravity, air drag and the pair
 // slots in the disc's fixed entry order.
 void gather(const Model& model, State& s, Scratch& sc, const Scratch::PairForce* __restrict slot, int64_t b,
@@ -61,18 +66,24 @@ void gather(const Model& model, State& s, Scratch& sc, const Scratch::PairForce*
   for (int64_t a = b; a < e; ++a) {
     const int i = awake[a];
     const double m = mass[a];
-    double fx = m * gx - cd * vx[i], fy = m * gy - cd * vy[i], tq = 0.0;
+    Pair f2 = {m * gx - cd * vx[i], m * gy - cd * vy[i]};
+    double tq = 0.0;
     const int32_t q1 = start_of[a + 1];
     for (int32_t q = start_of[a]; q < q1; ++q) {
       const int32_t en = entry[q];
       const Scratch::PairForce& f = slot[en >> 1];
-      const double sign = (en & 1) ? -1.0 : 1.0;
-      fx += sign * f.fx;
-      fy += sign * f.fy;
-      tq += (en & 1) ? f.tj : f.ti;
+      Pair g;
+      std::memcpy(&g, &f.fx, sizeof g);
+      if (en & 1) {
+        f2 -= g;
+        tq += f.tj;
+      } else {
+        f2 += g;
+        tq += f.ti;
+      }
     }
-    fxs[i] = fx;
-    fys[i] = fy;
+    fxs[i] = f2[0];
+    fys[i] = f2[1];
     tqs[i] = tq;
   }
 }
