@@ -169,6 +169,7 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
     } else {
       pack_disc_rows(s, sc.disc_rows);
       sc.rows_awake = sc.awake;
+      ++sc.rows_full_packs;
     }
     sc.rows_step = s.step;
     sc.pair_chunks = for_chunks(model, sc, n_pairs, [&](int c, int64_t b, int64_t e) {

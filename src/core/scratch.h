@@ -137,6 +137,7 @@ struct Scratch {
   std::vector<DiscRow> disc_rows;
   std::vector<int32_t> rows_awake;     // `awake` when every row was last packed
   int64_t rows_step = -1;              // State::step when the rows were last packed (fully or not)
+  int64_t rows_full_packs = 0;         // steps that packed every row
   std::vector<Touch> touch_walls, touch_bucket;
   std::vector<WallContact> next_bucket;
   std::vector<int32_t> near_bucket;    // particles near the bucket (sleep stage scan)

@@ -11,6 +11,7 @@
 
 #include "contact_law.h"
 #include "geometry.h"
+#include "loader_dem/scene_file.h"
 #include "pair_kernel.h"
 #include "stages.h"
 
@@ -198,6 +199,131 @@ TEST(Contacts, PairSlotsEqualTheContactLawVectorPassOnEveryTarget) {
   ASSERT_TRUE(force_pair_kernel_target(""));
   EXPECT_EQ(std::string(pair_kernel_target()), targets.front());
   EXPECT_FALSE(force_pair_kernel_target("no such target"));
+}
+
+// pair_kernel over the first n slots, for every n up to three vectors and
+// on every target, gives each slot the bits the pass over all slots gave
+// it: a tail that fills no whole vector (padded with a disc paired with
+// itself) runs the same law, and the padding writes nothing.
+TEST(Contacts, PairKernelTailsEqualWholeVectors) {
+  Model model = quiet_model();
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  State s0 = empty_state();
+  for (int k = 0; k < 64; ++k)
+    s0.add_particle(model, (k % 8) * 1.9 * kR + 0.2 * kR * u(rng), (k / 8) * 1.9 * kR + 0.2 * kR * u(rng),
+                    kR * (1.0 + 0.05 * u(rng)), 0.3 * u(rng), 0.3 * u(rng), 50.0 * u(rng));
+  for (const std::string& t : pair_kernel_targets()) {
+    SCOPED_TRACE(t);
+    ASSERT_TRUE(force_pair_kernel_target(t));
+    State s = s0;
+    Scratch sc;
+    stage_neighbours(model, s, sc);
+    for (PairContact& c : s.pairs) c.spring_t = 1e-3 * u(rng), c.rolling_m = 1.0;
+    pack_disc_rows(s, sc.disc_rows);
+    const int64_t n_all = int64_t(sc.slot_pairs.size());
+    ASSERT_GT(n_all, 24);
+    const std::vector<PairContact> before = s.pairs;
+    auto run = [&](int64_t n, std::vector<Scratch::PairForce>& out, std::vector<double>& fn) {
+      s.pairs = before;
+      out.assign(n_all, Scratch::PairForce{7.0, 7.0, 7.0, 7.0});  // 7: not written
+      fn.assign(n_all, 7.0);
+      PairKernelArgs a;
+      a.x = s.x.data(); a.y = s.y.data(); a.vx = s.vx.data(); a.vy = s.vy.data();
+      a.om = s.omega.data(); a.rad = s.radius.data();
+      a.rows = sc.disc_rows.data();
+      a.pi = sc.slot_i.data(); a.pj = sc.slot_j.data(); a.act = sc.slot_pairs.data();
+      a.hist = s.pairs.data();
+      a.par = contact_params(model.material, model.material.friction_particle);
+      a.dt = model.dt;
+      a.fn_floor = normal_force_floor(a.par);
+      a.n = n;
+      a.out = out.data();
+      a.fn = fn.data();
+      a.worst = 0.0;
+      a.touching = 0;
+      pair_kernel(a);
+      return a;
+    };
+    std::vector<Scratch::PairForce> all_out, out;
+    std::vector<double> all_fn, fn;
+    const PairKernelArgs all = run(n_all, all_out, all_fn);
+    const std::vector<PairContact> all_hist = s.pairs;
+    EXPECT_GT(all.touching, 8);
+    for (int64_t n = 0; n <= 24; ++n) {
+      SCOPED_TRACE(n);
+      const PairKernelArgs a = run(n, out, fn);
+      int64_t touching = 0;
+      double worst = 0.0;
+      for (int64_t q = 0; q < n_all; ++q) {
+        const int k = sc.slot_pairs[q];
+        if (q < n) {
+          EXPECT_EQ(out[q].fx, all_out[q].fx); EXPECT_EQ(out[q].fy, all_out[q].fy);
+          EXPECT_EQ(out[q].ti, all_out[q].ti); EXPECT_EQ(out[q].tj, all_out[q].tj);
+          EXPECT_EQ(fn[q], all_fn[q]);
+          EXPECT_EQ(s.pairs[k].spring_t, all_hist[k].spring_t);
+          EXPECT_EQ(s.pairs[k].rolling_m, all_hist[k].rolling_m);
+          if (all_fn[q] > -INFINITY) {
+            ++touching;
+            const int i = s.pairs[k].i, j = s.pairs[k].j;
+            const double dx = s.x[i] - s.x[j], dy = s.y[i] - s.y[j];
+            const double overlap = (s.radius[i] + s.radius[j]) - std::sqrt(dx * dx + dy * dy);
+            worst = std::max(worst, overlap / std::min(s.radius[i], s.radius[j]));
+          }
+        } else {
+          EXPECT_EQ(out[q].fx, 7.0);
+          EXPECT_EQ(fn[q], 7.0);
+          EXPECT_EQ(s.pairs[k].spring_t, before[k].spring_t);
+          EXPECT_EQ(s.pairs[k].rolling_m, before[k].rolling_m);
+        }
+      }
+      EXPECT_EQ(a.touching, touching);
+      EXPECT_EQ(a.worst, worst);  // the exact maximum (it divides only where one may be new)
+    }
+  }
+  ASSERT_TRUE(force_pair_kernel_target(""));
+}
+
+// The vector pass keeps a sleeper's packed row while the awake list stands
+// and packs only the awake discs then: on a small pile whose discs fall
+// asleep and wake (short rest time, weak wake force), after every step
+// each disc's row is its position and velocity at the step's start, and
+// the state has the bits of packing every row every step.
+TEST(Contacts, KeptRowsEqualPackingEveryRow) {
+  const PreparedScene p = prepare_scene(load_scene_file(std::string(LOADER_DEM_SOURCE_DIR) + "/config/paper.yaml",
+      {"pile.count=60", "pile.settle_time=0.05", "sleep.time=0.001", "sleep.wake_force=0.05"}));
+  constexpr int kSteps = 5000;
+  auto run = [&](double pack_awake_below, int64_t* full_packs, int* changes) {
+    State s = p.state;
+    Scratch sc;
+    sc.tuning.pair_pass = PairPass::kVector;
+    sc.tuning.pack_awake_below = pack_awake_below;
+    std::vector<int32_t> awake_before;
+    int wrong = 0;
+    for (int k = 0; k < kSteps; ++k) {
+      const State start = s;
+      step(p.model, s, sc, p.trajectory.pose_at(s.time + p.model.dt));
+      *changes += k > 0 && sc.awake != awake_before;
+      awake_before = sc.awake;
+      EXPECT_EQ(sc.disc_rows.size(), size_t(s.size()));
+      for (int i = 0; i < s.size() && i < int(sc.disc_rows.size()); ++i) {
+        const DiscRow& r = sc.disc_rows[i];
+        wrong += !(r.v[0] == start.x[i] && r.v[1] == start.y[i] && r.v[2] == start.vx[i] && r.v[3] == start.vy[i]);
+      }
+    }
+    EXPECT_EQ(wrong, 0);
+    *full_packs = sc.rows_full_packs;
+    return s.hash();
+  };
+  int64_t full_kept = 0, full_every = 0;
+  int changes = 0, changes_every = 0;
+  const uint64_t h_kept = run(2.0, &full_kept, &changes);
+  const uint64_t h_every = run(0.0, &full_every, &changes_every);
+  EXPECT_EQ(h_kept, h_every);
+  EXPECT_GT(changes, 20);                 // discs fell asleep and woke
+  EXPECT_LE(full_kept, 1 + changes);      // a full packing only where the list changed
+  EXPECT_LT(full_kept, kSteps / 10);      // the others kept the sleepers' rows
+  EXPECT_EQ(full_every, kSteps);
 }
 
 // A state with no discs (a checkpoint may hold none) steps on every
