@@ -118,7 +118,7 @@ template <class D>
 struct KernelConstants {
   using V = hn::Vec<D>;
   ContactParamsT<V> par;
-  V fn_floor, dt, zero, not_touching, below;
+  V fn_floor, dt, zero, not_touching;
 };
 
 // One vector of slots: lane l is the pair (i[l], j[l]), history act[l];
@@ -150,12 +150,9 @@ HWY_INLINE void slot_vector(D d, const PairKernelArgs& a, const KernelConstants<
                         hn::IfThenElseZero(t, s.tj), d, reinterpret_cast<double*>(out));
   store_history(d, law.spring, t, a.hist, act, count);
   hn::StoreU(hn::IfThenElse(t, law.f_n, k.not_touching), d, fn);
-  // Divides only the vectors where some touching lane's ratio may exceed
-  // that lane's maximum: below the threshold (a margin far beyond
-  // rounding) it cannot, so the maximum has the bits every ratio would give.
-  const V rmin = hn::Min(ri, rj);
-  if (!hn::AllFalse(d, hn::AndNot(hn::Lt(f.overlap, hn::Mul(hn::Mul(worst, rmin), k.below)), t)))
-    worst = hn::Max(worst, hn::IfThenElseZero(t, hn::Div(f.overlap, rmin)));
+  // Every lane's ratio: dividing only the vectors where one may be a new
+  // maximum was slower (bench/results/profile.md).
+  worst = hn::Max(worst, hn::IfThenElseZero(t, hn::Div(f.overlap, hn::Min(ri, rj))));
   touching += int64_t(hn::CountTrue(d, t));
 }
 
@@ -168,7 +165,7 @@ void PairKernel(PairKernelArgs& a) {
   const KernelConstants<D> k{
       {hn::Set(d, a.par.k_n), hn::Set(d, a.par.k_s), hn::Set(d, a.par.eta_n), hn::Set(d, a.par.eta_s),
        hn::Set(d, a.par.mu), a.par.no_tension, hn::Set(d, a.par.mu_r), hn::Set(d, a.par.rolling_damping_ratio)},
-      hn::Set(d, a.fn_floor), hn::Set(d, a.dt), hn::Zero(d), hn::Set(d, -HUGE_VAL), hn::Set(d, 1.0 - 1e-12)};
+      hn::Set(d, a.fn_floor), hn::Set(d, a.dt), hn::Zero(d), hn::Set(d, -HUGE_VAL)};
   static_assert(sizeof(PairContact) == 3 * sizeof(double) && offsetof(PairContact, spring_t) == sizeof(double),
                 "PairContact layout");
   // No pairs: no history array (and no pointer arithmetic on a null one).

@@ -64,7 +64,8 @@ struct Tuning {
   double integrate_all_awake = 0.5;
   // Awake fraction below which the vector pair pass packs only the awake
   // discs' rows while the awake list stands (the sleepers' rows keep)
-  // [-]; 0: every row every step.
+  // [-]; 0: every row every step (bench/results/profile.md, the pair law
+  // and the gather).
   double pack_awake_below = 0.5;
   // Gap below which an active pair is a slot of the pair pass [m]: the
   // slots are built again from the active pairs once a disc has moved half

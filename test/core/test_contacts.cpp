@@ -168,9 +168,9 @@ void check_slots_against_law(bool no_tension, PairPass pass) {
   EXPECT_GT(touching, 100);
   EXPECT_GT(sliding, 10);
   EXPECT_GT(separated, 100);
-  // The pass's count and largest overlap ratio (the guard's input): both
-  // passes divide only where a ratio may be a new maximum, with a margin
-  // that keeps the maximum exact.
+  // The pass's count and largest overlap ratio (the guard's input), exact:
+  // the vector pass divides every lane, the scalar pass only where a ratio
+  // may be a new maximum, with a margin that keeps the maximum's bits.
   EXPECT_EQ(sc.pair_touching, touching);
   ASSERT_EQ(sc.pair_chunks, 1);
   EXPECT_GT(worst, 0.0);
@@ -278,7 +278,7 @@ TEST(Contacts, PairKernelTailsEqualWholeVectors) {
         }
       }
       EXPECT_EQ(a.touching, touching);
-      EXPECT_EQ(a.worst, worst);  // the exact maximum (it divides only where one may be new)
+      EXPECT_EQ(a.worst, worst);
     }
   }
   ASSERT_TRUE(force_pair_kernel_target(""));
