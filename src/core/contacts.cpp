@@ -90,10 +90,6 @@ void pair_pass_vector(const Model& model, State& s, Scratch& sc, int chunk, int6
   const int32_t* __restrict act = sc.slot_pairs.data();
   const double* __restrict fn = sc.pair_fn.data();
   PairKernelArgs a;
-  a.x = s.x.data();
-  a.y = s.y.data();
-  a.vx = s.vx.data();
-  a.vy = s.vy.data();
   a.om = s.omega.data();
   a.rad = s.radius.data();
   a.rows = sc.disc_rows.data();

@@ -16,9 +16,9 @@
 namespace loader_dem {
 
 struct PairKernelArgs {
-  // Per disc: position [m], velocity [m/s], spin [rad/s], radius [m], and
-  // position and velocity packed in rows (pack_disc_rows).
-  const double *x, *y, *vx, *vy, *om, *rad;
+  // Per disc: spin [rad/s], radius [m], and position [m] and velocity
+  // [m/s] packed in rows (pack_disc_rows).
+  const double *om, *rad;
   const DiscRow* rows;
   // Per slot q < n: the discs and the State::pairs entry of the pair.
   const int32_t *pi, *pj, *act;

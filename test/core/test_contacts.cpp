@@ -229,8 +229,8 @@ TEST(Contacts, PairKernelTailsEqualWholeVectors) {
       out.assign(n_all, Scratch::PairForce{7.0, 7.0, 7.0, 7.0});  // 7: not written
       fn.assign(n_all, 7.0);
       PairKernelArgs a;
-      a.x = s.x.data(); a.y = s.y.data(); a.vx = s.vx.data(); a.vy = s.vy.data();
-      a.om = s.omega.data(); a.rad = s.radius.data();
+      a.om = s.omega.data();
+      a.rad = s.radius.data();
       a.rows = sc.disc_rows.data();
       a.pi = sc.slot_i.data(); a.pj = sc.slot_j.data(); a.act = sc.slot_pairs.data();
       a.hist = s.pairs.data();
