@@ -43,6 +43,7 @@ bool IntegrateAll(const Model& model, State& s, Scratch& sc, int64_t b, int64_t 
   auto outside = hn::FirstN(d, 0);
   for (int64_t i = b; i < e; i += lanes) {
     const auto m = hn::Ne(hn::LoadU(d, flag + i), zero);
+    if (hn::AllFalse(d, m)) continue;  // a vector of sleepers
     const V im_i = hn::LoadU(d, im + i);
     // The same operations as the indexed loop: v += (f * inv_mass) * dt, then x += v * dt.
     const V vxn = hn::Add(hn::LoadU(d, vx + i), hn::Mul(hn::Mul(hn::LoadU(d, fx + i), im_i), dt));

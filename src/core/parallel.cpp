@@ -103,21 +103,16 @@ WorkerPool* pool_for(const Model& model, Scratch& sc, size_t work) {
   return sc.pool.get();
 }
 
-int for_chunks(const Model& model, Scratch& sc, int64_t n,
-               const std::function<void(int, int64_t, int64_t)>& fn) {
+WorkerPool* chunk_pool(const Model& model, Scratch& sc, int64_t n, int* chunks) {
   WorkerPool* pool = pool_for(model, sc, size_t(n));
-  const int chunks = pool ? pool->threads() : 1;
-  if (int(sc.chunk_overlap.size()) < chunks) {
-    sc.chunk_overlap.resize(chunks);
-    sc.chunk_touching.resize(chunks);
-    sc.chunk_wake.resize(chunks);
-    sc.chunk_outside.resize(chunks);
+  *chunks = pool ? pool->threads() : 1;
+  if (int(sc.chunk_overlap.size()) < *chunks) {
+    sc.chunk_overlap.resize(*chunks);
+    sc.chunk_touching.resize(*chunks);
+    sc.chunk_wake.resize(*chunks);
+    sc.chunk_outside.resize(*chunks);
   }
-  if (pool)
-    pool->run(n, fn);
-  else
-    fn(0, 0, n);
-  return chunks;
+  return pool;
 }
 
 }  // namespace loader_dem

@@ -67,10 +67,24 @@ struct PoolSlot : std::unique_ptr<WorkerPool> {
 // them, else nullptr (run serially).
 WorkerPool* pool_for(const Model& model, Scratch& scratch, size_t work);
 
+// pool_for over n items, with the scratch's per-chunk vectors sized for its
+// chunk count (*chunks: the pool's threads, or 1 without a pool).
+WorkerPool* chunk_pool(const Model& model, Scratch& scratch, int64_t n, int* chunks);
+
 // Runs fn(chunk, begin, end) over [0, n): in parallel chunks on the pool
 // when pool_for gives one, else as chunk 0 alone. Returns the chunk count;
 // the per-chunk vectors of the scratch hold at least that many entries.
-int for_chunks(const Model& model, Scratch& scratch, int64_t n,
-               const std::function<void(int, int64_t, int64_t)>& fn);
+// A template so that the serial case calls fn directly: a std::function
+// around a lambda with several captures costs an allocation per call.
+template <class Fn>
+int for_chunks(const Model& model, Scratch& scratch, int64_t n, Fn&& fn) {
+  int chunks = 1;
+  WorkerPool* pool = chunk_pool(model, scratch, n, &chunks);
+  if (pool)
+    pool->run(n, std::function<void(int, int64_t, int64_t)>(std::ref(fn)));
+  else
+    fn(0, int64_t(0), n);
+  return chunks;
+}
 
 }  // namespace loader_dem

@@ -61,7 +61,7 @@ struct Tuning {
   // Awake fraction from which integrate runs over every disc in vectors
   // (sleepers kept by a select) instead of through the awake list [-];
   // above 1: always the list.
-  double integrate_all_awake = 0.5;
+  double integrate_all_awake = 0.1;
   // Gap below which an active pair is a slot of the pair pass [m]: the
   // slots are built again from the active pairs once a disc has moved half
   // of it (the Verlet rule), so a pair left out cannot touch before then.

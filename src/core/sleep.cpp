@@ -49,13 +49,15 @@ void RestClocksAll(State& s, const double* HWY_RESTRICT flag, int64_t n, double 
   const double* HWY_RESTRICT rad = s.radius.data();
   float* HWY_RESTRICT rest = s.rest_time.data();
   for (int64_t i = 0; i < n; i += lanes) {
+    const auto awake = hn::Ne(hn::LoadU(d, flag + i), zero);
+    if (hn::AllFalse(d, awake)) continue;  // a vector of sleepers
     const V ux = hn::LoadU(d, vx + i), uy = hn::LoadU(d, vy + i);
     const V spin = hn::Mul(hn::LoadU(d, om + i), hn::LoadU(d, rad + i));
     const auto fast =
         hn::Or(hn::Ge(hn::Add(hn::Mul(ux, ux), hn::Mul(uy, uy)), limit), hn::Ge(hn::Mul(spin, spin), limit));
     const V old = hn::PromoteTo(d, hn::LoadU(df, rest + i));
     const V ticked = hn::IfThenZeroElse(fast, hn::Add(old, step));
-    const V next = hn::IfThenElse(hn::Ne(hn::LoadU(d, flag + i), zero), ticked, old);
+    const V next = hn::IfThenElse(awake, ticked, old);
     hn::StoreU(hn::DemoteTo(df, next), df, rest + i);
   }
 }

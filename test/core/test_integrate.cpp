@@ -35,7 +35,8 @@ Model no_bucket_model() {
 // has) and the loop over the awake list give the same bits; sleepers keep
 // theirs; Scratch::left_domain is set exactly when an awake disc ends
 // outside the domain or non-finite. 203 discs (not a multiple of any lane
-// count), a third asleep, random velocities and forces.
+// count), a third asleep and a run of 32 sleepers (whole vectors that the
+// vector loop skips), random velocities and forces.
 TEST(Integrate, VectorLoopEqualsAwakeListBitForBit) {
   const Model model = no_bucket_model();
   std::mt19937_64 rng(3);
@@ -43,7 +44,8 @@ TEST(Integrate, VectorLoopEqualsAwakeListBitForBit) {
   State s0 = empty_state();
   for (int k = 0; k < 203; ++k)
     s0.add_particle(model, 0.5 + 0.4 * u(rng), 0.5 + 0.4 * u(rng), kR, u(rng), u(rng), 30.0 * u(rng));
-  for (int k = 0; k < s0.size(); k += 3) {
+  for (int k = 0; k < s0.size(); ++k) {
+    if (k % 3 != 0 && (k < 40 || k >= 72)) continue;
     s0.asleep[k] = 1;
     s0.vx[k] = s0.vy[k] = s0.omega[k] = 0.0;
   }

@@ -5,7 +5,9 @@
 
 #include <cmath>
 #include <cstring>
+#include <string>
 
+#include "pair_kernel.h"
 #include "stages.h"
 
 namespace loader_dem {
@@ -130,39 +132,49 @@ TEST(Sleep, DisabledNeverSleeps) {
 // Between checks each awake disc's rest clock gains float(dt) in float
 // arithmetic (bit for bit) or restarts at +0 when the disc moves at least
 // sleep.speed by its centre or its rim; a sleeper's clock is untouched.
-// 13 discs: not a multiple of any vector width, so the scalar tail runs too.
+// 51 discs on every instruction set this CPU has: not a multiple of any
+// vector width, so the scalar tail runs too, and a run of 32 sleepers from
+// disc 13 (whole vectors that the loop skips; some with a speed).
 TEST(Sleep, RestClocksBetweenChecks) {
   Model model = sleepy_model();
   model.bucket.outline.points.clear();
-  State s;
   const double v = model.sleep.speed;
-  for (int k = 0; k < 13; ++k) s.add_particle(model, 0.1 * k, 0.5, kR);
-  for (int k = 0; k < 13; ++k) s.rest_time[k] = float(0.0137 * k + 1e-7);
-  s.vx[1] = 1.5 * v;                       // moving
-  s.vy[2] = -v;                            // exactly at the limit: moving
-  s.omega[3] = 2.0 * v / kR;               // spinning fast
-  s.vx[4] = 0.5 * v; s.vy[4] = 0.5 * v;    // slow: rests
-  s.vx[12] = 3.0 * v;                      // moving, in the tail
-  s.asleep[5] = s.asleep[9] = 1;           // sleepers (even with a speed)
-  s.vx[9] = 5.0 * v;
-  s.step = 1;  // not a check step
-  Scratch sc;
-  sc.awake_flag.assign(13, 0.0);
-  for (int k = 0; k < 13; ++k)
-    if (!s.asleep[k]) {
-      sc.awake.push_back(k);
-      sc.awake_flag[k] = 1.0;
+  const int n = 51;
+  State s0;
+  for (int k = 0; k < n; ++k) s0.add_particle(model, 0.1 * k, 0.5, kR);
+  for (int k = 0; k < n; ++k) s0.rest_time[k] = float(0.0137 * k + 1e-7);
+  s0.vx[1] = 1.5 * v;                        // moving
+  s0.vy[2] = -v;                             // exactly at the limit: moving
+  s0.omega[3] = 2.0 * v / kR;                // spinning fast
+  s0.vx[4] = 0.5 * v; s0.vy[4] = 0.5 * v;    // slow: rests
+  s0.vx[50] = 3.0 * v;                       // moving, in the tail
+  s0.asleep[5] = s0.asleep[9] = 1;           // sleepers (even with a speed)
+  s0.vx[9] = 5.0 * v;
+  for (int k = 13; k < 45; ++k) s0.asleep[k] = 1;
+  s0.vx[20] = s0.omega[30] = 5.0 * v;
+  s0.step = 1;  // not a check step
+  for (const std::string& t : pair_kernel_targets()) {  // Highway's dispatch, shared
+    SCOPED_TRACE(t);
+    ASSERT_TRUE(force_pair_kernel_target(t));
+    State s = s0;
+    Scratch sc;
+    sc.awake_flag.assign(n, 0.0);
+    for (int k = 0; k < n; ++k)
+      if (!s.asleep[k]) {
+        sc.awake.push_back(k);
+        sc.awake_flag[k] = 1.0;
+      }
+    stage_sleep(model, s, sc);
+    for (int k = 0; k < n; ++k) {
+      const bool moving = k == 1 || k == 2 || k == 3 || k == 50;
+      const float want = s.asleep[k] ? s0.rest_time[k] : moving ? 0.0f : s0.rest_time[k] + float(model.dt);
+      uint32_t got_bits, want_bits;
+      std::memcpy(&got_bits, &s.rest_time[k], 4);
+      std::memcpy(&want_bits, &want, 4);
+      EXPECT_EQ(got_bits, want_bits) << "disc " << k;
     }
-  const std::vector<float> before = s.rest_time;
-  stage_sleep(model, s, sc);
-  for (int k = 0; k < 13; ++k) {
-    const bool moving = k == 1 || k == 2 || k == 3 || k == 12;
-    const float want = s.asleep[k] ? before[k] : moving ? 0.0f : before[k] + float(model.dt);
-    uint32_t got_bits, want_bits;
-    std::memcpy(&got_bits, &s.rest_time[k], 4);
-    std::memcpy(&want_bits, &want, 4);
-    EXPECT_EQ(got_bits, want_bits) << "disc " << k;
   }
+  ASSERT_TRUE(force_pair_kernel_target(""));
 }
 
 }  // namespace
