@@ -4,8 +4,9 @@
 //
 // Two loops give the same bits: one over the awake list (indexed), and
 // one over every disc in Highway vectors that keeps the sleepers' values
-// by a select (contiguous, no indexing). The second runs when at least
-// Tuning::integrate_all_awake of the discs are awake
+// by a select (contiguous, no indexing) and skips vectors of sleepers
+// (the awake discs lie in runs of indices, around the bucket). The second
+// runs when at least Tuning::integrate_all_awake of the discs are awake
 // (bench/results/profile.md).
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "integrate.cpp"

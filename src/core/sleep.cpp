@@ -12,9 +12,10 @@
 // far from the bucket.
 //
 // Between checks only the rest clocks of the awake discs run. They run over
-// every disc in Highway vectors, the sleepers kept by a select (as
-// integrate does), which costs less than the awake list even when few are
-// awake (bench/results/profile.md); the check steps go through the list.
+// every disc in Highway vectors, the sleepers kept by a select and vectors
+// of sleepers skipped (as integrate does), which costs less than the awake
+// list even when few are awake (bench/results/profile.md); the check steps
+// go through the list.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
