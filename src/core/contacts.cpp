@@ -134,6 +134,26 @@ void to_contact_frames(std::vector<Touch>& touches) {
   }
 }
 
+// Keeps the bucket candidates that may touch a segment (`bounds`, the
+// outline now) before they are gathered again. Until then, under the
+// Verlet rule, each disc stays within half the skin of its list anchor
+// (a sleeper that wakes farther away rebuilds the lists, and so the
+// candidates), so it moves at most the skin from here, and each point of
+// the outline moves less than Tuning::bucket_reuse: a disc farther than
+// r + slack from every segment (slack = skin + reuse [m]) cannot touch one
+// before then. may_touch's padding keeps the test conservative.
+void keep_reachable(const State& s, const std::vector<SegmentBound>& bounds, double slack,
+                    std::vector<int32_t>& candidates) {
+  size_t kept = 0;
+  for (const int32_t i : candidates) {
+    const double x = s.x[i], y = s.y[i], reach = s.radius[i] + slack;
+    bool near = false;
+    for (const SegmentBound& b : bounds) near |= may_touch(b, x, y, reach);
+    if (near) candidates[kept++] = i;
+  }
+  candidates.resize(kept);
+}
+
 }  // namespace
 
 void stage_contacts(const Model& model, State& s, Scratch& sc) {
@@ -193,16 +213,20 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
   sc.next_bucket.clear();
   if (sc.bucket.present) {
     const auto& bw = sc.bucket.outline;
+    const int n_seg = int(bw.size()) - 1;
     const Box& box = sc.bucket.box;
     const double bx0 = box.x0, bx1 = box.x1, by0 = box.y0, by1 = box.y1;
+    std::vector<SegmentBound>& bounds = sc.bucket_bounds;
+    bounds.resize(n_seg);
+    for (int k = 0; k < n_seg; ++k) bounds[k] = segment_bound(bw[k], bw[k + 1]);
     if (sc.candidates_grid != sc.grid_builds || !(max_vertex_shift(sc.bucket_at_candidates, bw) < tune.bucket_reuse)) {
       particles_near(model, s, sc, bx0, bx1, by0, by1, tune.bucket_reuse, sc.bucket_candidates);
       sc.bucket_at_candidates = bw;
       sc.candidates_grid = sc.grid_builds;
+      if (model.neighbour.rebuild_every == 0)
+        keep_reachable(s, bounds, model.neighbour.skin + tune.bucket_reuse, sc.bucket_candidates);
     }
-    std::vector<SegmentBound>& bounds = sc.bucket_bounds;
-    bounds.resize(bw.size() - 1);
-    for (size_t k = 0; k + 1 < bw.size(); ++k) bounds[k] = segment_bound(bw[k], bw[k + 1]);
+    const SegmentBound* __restrict bnd = bounds.data();
     const int n_static = model.static_segments();
     size_t o = 0;
     const auto& old = s.bucket_contacts;
@@ -210,9 +234,9 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
       const Vec2 ctr(s.x[i], s.y[i]);
       const double r = s.radius[i];
       if (ctr.x() + r < bx0 || ctr.x() - r > bx1 || ctr.y() + r < by0 || ctr.y() - r > by1) continue;
-      for (int k = 0; k + 1 < int(bw.size()); ++k) {
+      for (int k = 0; k < n_seg; ++k) {
         Vec2 p;
-        if (!may_touch(bounds[k], ctr.x(), ctr.y(), r) || !owned_contact_point(bw, k, ctr, &p)) continue;
+        if (!may_touch(bnd[k], ctr.x(), ctr.y(), r) || !owned_contact_point(bw, k, ctr, &p)) continue;
         const double dx = ctr.x() - p.x(), dy = ctr.y() - p.y();
         const double d2 = dx * dx + dy * dy;
         if (d2 >= r * r || d2 == 0.0) continue;

@@ -131,8 +131,10 @@ struct Scratch {
   std::vector<WallContact> next_bucket;
   std::vector<int32_t> near_bucket;    // particles near the bucket (sleep stage scan)
   // Bucket contact candidates: particles_near the bucket's box, padded by
-  // the travel after which they are gathered again (contacts.cpp), reused
-  // while the grid is unchanged and the bucket has not moved that far.
+  // the travel after which they are gathered again (contacts.cpp), less
+  // those too far from every segment to touch one before then (under the
+  // Verlet rule); reused while the grid is unchanged and the bucket has not
+  // moved that far.
   std::vector<int32_t> bucket_candidates;
   std::vector<Vec2> bucket_at_candidates;   // bucket outline when gathered [m]
   std::vector<SegmentBound> bucket_bounds;  // reach of each bucket segment this step (contacts stage)

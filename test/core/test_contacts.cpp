@@ -4,12 +4,15 @@
 #include "fixtures.h"
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "contact_law.h"
+#include "loader_dem/scene_file.h"
 #include "geometry.h"
 #include "pair_kernel.h"
 #include "stages.h"
@@ -322,6 +325,72 @@ TEST(Contacts, StaticSegmentsNumberedWallAfterWall) {
   EXPECT_NEAR(t.px, 0.62, 1e-15);
   EXPECT_NEAR(t.py, 0.6, 1e-15);
   EXPECT_NEAR(t.overlap, 1e-5, 1e-12);
+}
+
+// The wall and bucket contacts that the stage finds from its candidates
+// (the neighbour lists' wall pairs; the bucket's gathered, reused and
+// pruned candidates) are every touching (disc, segment) of an exhaustive
+// search over every awake disc and static segment and over every disc and
+// bucket segment, in the same order, at every step of the paper's scoop
+// (fast profile, t = 0 to 2.5 s: penetration and lift, discs falling
+// asleep and waking), and with the Verlet rule replaced by a fixed
+// rebuild interval (no pruning then).
+TEST(Contacts, WallAndBucketContactsAreTheExhaustiveSearchs) {
+  using Found = std::vector<std::pair<int, int>>;  // (disc, segment)
+  const auto touching = [](const std::vector<Vec2>& pts, int k, const State& s, int i) {
+    Vec2 p;
+    const Vec2 c(s.x[i], s.y[i]);
+    if (!owned_contact_point(pts, k, c, &p)) return false;
+    const double d2 = (c - p).squaredNorm(), r = s.radius[i];
+    return d2 < r * r && d2 > 0.0;
+  };
+  for (const char* every : {"neighbour.rebuild_every=0", "neighbour.rebuild_every=50"}) {
+    SCOPED_TRACE(every);
+    const PreparedScene p = prepare_scene(load_scene_file(
+        std::string(LOADER_DEM_SOURCE_DIR) + "/config/fast.yaml", {"pile.seed=1", "output.particle_rate=0", every}));
+    const Model& model = p.model;
+    State s = p.state;
+    Scratch sc;
+    int64_t bucket_touches = 0, wall_touches = 0, woken = 0, slept = 0;
+    while (s.time < 2.5) {
+      StepReport rep;
+      stage_bucket(model, s, sc, p.trajectory.pose_at(s.time + model.dt));
+      stage_neighbours(model, s, sc);
+      stage_contacts(model, s, sc);
+      Found walls, want_walls, bucket, want_bucket;
+      for (const Touch& t : sc.touch_walls) walls.emplace_back(s.wall_pairs[t.k].i, s.wall_pairs[t.k].segment);
+      std::sort(walls.begin(), walls.end());
+      for (const WallContact& c : s.bucket_contacts) bucket.emplace_back(c.i, c.segment);
+      const int n_static = model.static_segments();
+      for (int i = 0; i < s.size(); ++i) {
+        for (int g = 0; g < n_static && !s.asleep[i]; ++g) {
+          const std::pair<int, int> ws = model.static_segment(g);
+          if (touching(model.walls[ws.first].points, ws.second, s, i)) want_walls.emplace_back(i, g);
+        }
+        for (int k = 0; k + 1 < int(sc.bucket.outline.size()); ++k)
+          if (touching(sc.bucket.outline, k, s, i)) want_bucket.emplace_back(i, n_static + k);
+      }
+      ASSERT_EQ(walls, want_walls) << "t = " << s.time;
+      ASSERT_EQ(bucket, want_bucket) << "t = " << s.time;
+      bucket_touches += int64_t(bucket.size());
+      wall_touches += int64_t(walls.size());
+      stage_forces(model, s, sc, rep);
+      stage_integrate(model, s, sc);
+      const std::vector<uint8_t> asleep = s.asleep;
+      stage_sleep(model, s, sc);
+      for (int i = 0; i < s.size(); ++i) {
+        woken += asleep[i] && !s.asleep[i];
+        slept += !asleep[i] && s.asleep[i];
+      }
+      s.time += model.dt;
+      ++s.step;
+      sc.last_step = s.step;
+    }
+    EXPECT_GT(bucket_touches, 10000);  // the bucket did dig
+    EXPECT_GT(wall_touches, 10000);
+    EXPECT_GT(woken, 0);
+    EXPECT_GT(slept, 0);
+  }
 }
 
 }  // namespace
