@@ -223,7 +223,7 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
       particles_near(model, s, sc, bx0, bx1, by0, by1, tune.bucket_reuse, sc.bucket_candidates);
       sc.bucket_at_candidates = bw;
       sc.candidates_grid = sc.grid_builds;
-      if (model.neighbour.rebuild_every == 0)
+      if (model.neighbour.rebuild_every <= 0)  // the Verlet rule (stage_neighbours)
         keep_reachable(s, bounds, model.neighbour.skin + tune.bucket_reuse, sc.bucket_candidates);
     }
     const SegmentBound* __restrict bnd = bounds.data();
