@@ -59,8 +59,10 @@ struct Tuning {
   // Steps between checks for discs falling asleep.
   int sleep_check = 100;
   // Awake fraction from which integrate runs over every disc in vectors
-  // (sleepers kept by a select) instead of through the awake list [-];
-  // above 1: always the list.
+  // (sleepers kept by a select, vectors of sleepers skipped) instead of
+  // through the awake list [-]; above 1: always the list. Measured at the
+  // fast and the default profile in bench/results/profile.md ("The
+  // vector-over-all rule's threshold").
   double integrate_all_awake = 0.1;
   // Gap below which an active pair is a slot of the pair pass [m]: the
   // slots are built again from the active pairs once a disc has moved half
