@@ -4,8 +4,9 @@
 //
 // Two loops give the same bits: one over the awake list (indexed), and
 // one over every disc in Highway vectors that keeps the sleepers' values
-// by a select (contiguous, no indexing). The second runs when at least
-// Tuning::integrate_all_awake of the discs are awake
+// by a select (contiguous, no indexing) and skips vectors of sleepers
+// (the awake discs lie in runs of indices, around the bucket). The second
+// runs when at least Tuning::integrate_all_awake of the discs are awake
 // (bench/results/profile.md).
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "integrate.cpp"
@@ -43,6 +44,7 @@ bool IntegrateAll(const Model& model, State& s, Scratch& sc, int64_t b, int64_t 
   auto outside = hn::FirstN(d, 0);
   for (int64_t i = b; i < e; i += lanes) {
     const auto m = hn::Ne(hn::LoadU(d, flag + i), zero);
+    if (hn::AllFalse(d, m)) continue;  // a vector of sleepers
     const V im_i = hn::LoadU(d, im + i);
     // The same operations as the indexed loop: v += (f * inv_mass) * dt, then x += v * dt.
     const V vxn = hn::Add(hn::LoadU(d, vx + i), hn::Mul(hn::Mul(hn::LoadU(d, fx + i), im_i), dt));

@@ -59,9 +59,11 @@ struct Tuning {
   // Steps between checks for discs falling asleep.
   int sleep_check = 100;
   // Awake fraction from which integrate runs over every disc in vectors
-  // (sleepers kept by a select) instead of through the awake list [-];
-  // above 1: always the list.
-  double integrate_all_awake = 0.5;
+  // (sleepers kept by a select, vectors of sleepers skipped) instead of
+  // through the awake list [-]; above 1: always the list. Measured at the
+  // fast and the default profile in bench/results/profile.md ("The
+  // vector-over-all rule's threshold").
+  double integrate_all_awake = 0.1;
   // Awake fraction below which the vector pair pass packs only the awake
   // discs' rows while the awake list stands (the sleepers' rows keep)
   // [-]; 0: every row every step (bench/results/profile.md, the pair law
@@ -143,8 +145,10 @@ struct Scratch {
   std::vector<WallContact> next_bucket;
   std::vector<int32_t> near_bucket;    // particles near the bucket (sleep stage scan)
   // Bucket contact candidates: particles_near the bucket's box, padded by
-  // the travel after which they are gathered again (contacts.cpp), reused
-  // while the grid is unchanged and the bucket has not moved that far.
+  // the travel after which they are gathered again (contacts.cpp), less
+  // those too far from every segment to touch one before then (under the
+  // Verlet rule); reused while the grid is unchanged and the bucket has not
+  // moved that far.
   std::vector<int32_t> bucket_candidates;
   std::vector<Vec2> bucket_at_candidates;   // bucket outline when gathered [m]
   std::vector<SegmentBound> bucket_bounds;  // reach of each bucket segment this step (contacts stage)
