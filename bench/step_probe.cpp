@@ -77,7 +77,7 @@ int main(int argc, char** argv) {
     while (start.time < at) step(p.model, start, sc, p.trajectory.pose_at(start.time + p.model.dt));
   }
   double best = 1e9, best_cpu = 1e9;
-  int64_t awake = 0, contacts = 0, pairs = 0, slots = 0, slot_builds = 0;
+  int64_t awake = 0, contacts = 0, pairs = 0, slots = 0, slot_builds = 0, active_builds = 0, list_builds = 0;
   uint64_t hash = 0;
   for (int r = 0; r < repeats; ++r) {
     State st = start;
@@ -85,7 +85,7 @@ int main(int argc, char** argv) {
     sc.tuning = tune;
     step(p.model, st, sc, p.trajectory.pose_at(st.time + p.model.dt));  // lists built outside the timing
     awake = contacts = pairs = slots = 0;
-    const int64_t builds0 = sc.slot_builds;
+    const int64_t builds0 = sc.slot_builds, active0 = sc.active_builds, lists0 = sc.rebuilds;
     const auto t0 = std::chrono::steady_clock::now();
     const double c0 = thread_cpu_seconds();
     for (int k = 0; k < steps; ++k) {
@@ -96,6 +96,8 @@ int main(int argc, char** argv) {
       slots += int64_t(sc.slot_pairs.size());
     }
     slot_builds = sc.slot_builds - builds0;
+    active_builds = sc.active_builds - active0;
+    list_builds = sc.rebuilds - lists0;
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     best = std::min(best, 1e6 * s / steps);
     best_cpu = std::min(best_cpu, 1e6 * (thread_cpu_seconds() - c0) / steps);
@@ -118,9 +120,10 @@ int main(int argc, char** argv) {
     std::printf("\n");
   }
   std::printf(
-      "us/step %.3f  cpu_us/step %.3f  awake %.1f  active pairs %.1f  slots %.1f  slot builds %lld  contacts %.1f  "
-      "hash %016llx  target %s\n",
+      "us/step %.3f  cpu_us/step %.3f  awake %.1f  active pairs %.1f  slots %.1f  slot builds %lld (awake set %lld, "
+      "lists %lld)  contacts %.1f  hash %016llx  target %s\n",
       best, best_cpu, double(awake) / steps, double(pairs) / steps, double(slots) / steps, (long long)slot_builds,
+      (long long)active_builds, (long long)list_builds,
       double(contacts) / steps, (unsigned long long)hash, pair_kernel_target());
   return 0;
 }

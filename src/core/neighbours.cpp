@@ -158,6 +158,7 @@ void rebuild_lists(const Model& model, State& s, Scratch& sc) {
 
 void rebuild_active(const State& s, Scratch& sc) {
   const int n = s.size();
+  ++sc.active_builds;
   sc.awake.clear();
   for (int k = 0; k < n; ++k)
     if (!s.asleep[k]) sc.awake.push_back(k);
@@ -206,51 +207,68 @@ bool has_history(const PairContact& c) {
   return (a | b) != 0;
 }
 
-// The pair slots from the active pairs, and each awake disc's slots.
+// The pair slots from the active pairs, and each awake disc's slots. One
+// pass over the active pairs keeps the slots, their discs, the mixed ones
+// and each awake disc's count; a second one over the slots places the
+// entries (a counting sort, so each disc's entries stay in slot order).
+// Sleepers count into start[0], which is cleared before the prefix sum.
 void build_slots(const Model& model, const State& s, Scratch& sc) {
   ++sc.slot_builds;
-  sc.slot_pairs.clear();
-  if (!inner_list(model, sc)) {
-    sc.slot_pairs = sc.active_pairs;
-  } else {
-    const double inner = sc.tuning.inner_skin;
-    for (int k : sc.active_pairs) {
-      const PairContact& c = s.pairs[k];
-      const double dx = s.x[c.j] - s.x[c.i], dy = s.y[c.j] - s.y[c.i];
-      const double reach = s.radius[c.i] + s.radius[c.j] + inner;
-      if (dx * dx + dy * dy < reach * reach || has_history(c)) sc.slot_pairs.push_back(k);
+  const size_t n_active = sc.active_pairs.size(), n_awake = sc.awake.size();
+  const bool inner = inner_list(model, sc);
+  sc.slot_pairs.resize(n_active);
+  sc.slot_i.resize(n_active);
+  sc.slot_j.resize(n_active);
+  sc.awake_pair_start.assign(n_awake + 1, 0);
+  sc.mixed_slots.clear();
+  const int32_t* __restrict act = sc.active_pairs.data();
+  const PairContact* __restrict pairs = s.pairs.data();
+  const double* __restrict x = s.x.data();
+  const double* __restrict y = s.y.data();
+  const double* __restrict r = s.radius.data();
+  const int32_t* __restrict pos = sc.awake_index.data();
+  int32_t* __restrict slot = sc.slot_pairs.data();
+  int32_t* __restrict si = sc.slot_i.data();
+  int32_t* __restrict sj = sc.slot_j.data();
+  int32_t* __restrict start = sc.awake_pair_start.data();
+  const double gap = sc.tuning.inner_skin;
+  int32_t q = 0;
+  for (size_t a = 0; a < n_active; ++a) {
+    const int32_t k = act[a];
+    const PairContact& c = pairs[k];
+    const int32_t i = c.i, j = c.j;
+    if (inner) {
+      const double dx = x[j] - x[i], dy = y[j] - y[i];
+      const double reach = r[i] + r[j] + gap;
+      if (!(dx * dx + dy * dy < reach * reach) && !has_history(c)) continue;
     }
+    slot[q] = k;
+    si[q] = i;
+    sj[q] = j;
+    const int32_t pi = pos[i], pj = pos[j];
+    ++start[pi + 1];
+    ++start[pj + 1];
+    if ((pi ^ pj) < 0) sc.mixed_slots.push_back(q);  // exactly one is asleep (-1)
+    ++q;
+  }
+  sc.slot_pairs.resize(q);
+  sc.slot_i.resize(q);
+  sc.slot_j.resize(q);
+  if (inner) {
     sc.slot_x = s.x;
     sc.slot_y = s.y;
   }
-  const size_t n_slots = sc.slot_pairs.size();
-  sc.slot_i.resize(n_slots);
-  sc.slot_j.resize(n_slots);
-  sc.mixed_slots.clear();
-  for (size_t q = 0; q < n_slots; ++q) {
-    const PairContact& c = s.pairs[sc.slot_pairs[q]];
-    sc.slot_i[q] = c.i;
-    sc.slot_j[q] = c.j;
-    if (s.asleep[c.i] != s.asleep[c.j]) sc.mixed_slots.push_back(int32_t(q));
-  }
+  start[0] = 0;
+  for (size_t a = 0; a < n_awake; ++a) start[a + 1] += start[a];
 
-  // Each awake disc's pair slots, in slot order (a counting sort).
-  const std::vector<int32_t>& pos = sc.awake_index;
-  std::vector<int32_t>& start = sc.awake_pair_start;
-  start.assign(sc.awake.size() + 1, 0);
-  for (int k : sc.slot_pairs) {
-    const PairContact& c = s.pairs[k];
-    if (pos[c.i] >= 0) ++start[pos[c.i] + 1];
-    if (pos[c.j] >= 0) ++start[pos[c.j] + 1];
-  }
-  for (size_t a = 0; a < sc.awake.size(); ++a) start[a + 1] += start[a];
-  sc.awake_pair_entry.resize(start.back());
-  std::vector<int32_t>& fill = sc.slot_fill;
-  fill.assign(start.begin(), start.end() - 1);
-  for (int q = 0; q < int(sc.slot_pairs.size()); ++q) {
-    const PairContact& c = s.pairs[sc.slot_pairs[q]];
-    if (pos[c.i] >= 0) sc.awake_pair_entry[fill[pos[c.i]]++] = 2 * q;
-    if (pos[c.j] >= 0) sc.awake_pair_entry[fill[pos[c.j]]++] = 2 * q + 1;
+  sc.awake_pair_entry.resize(start[n_awake]);
+  sc.slot_fill.assign(start, start + n_awake);
+  int32_t* __restrict fill = sc.slot_fill.data();
+  int32_t* __restrict entry = sc.awake_pair_entry.data();
+  for (int32_t b = 0; b < q; ++b) {
+    const int32_t pi = pos[si[b]], pj = pos[sj[b]];
+    if (pi >= 0) entry[fill[pi]++] = 2 * b;
+    if (pj >= 0) entry[fill[pj]++] = 2 * b + 1;
   }
 }
 

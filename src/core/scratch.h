@@ -108,6 +108,7 @@ struct Scratch {
   std::vector<int32_t> mixed_slots;     // slots with exactly one sleeper, ascending
   std::vector<double> slot_x, slot_y;   // every disc's position at the last slot build [m]
   int64_t slot_builds = 0;
+  int64_t active_builds = 0;            // active lists rebuilt (each also builds the slots)
   // For each awake disc (in `awake` order) its pair slots: entries
   // 2 q + (disc is the pair's j) for slot q, from awake_pair_start[a] to
   // awake_pair_start[a + 1]. The forces stage sums a disc's slots in this
