@@ -9,6 +9,7 @@
 //   --target NAME                    the vectorized pass's instruction set (Highway's name: AVX3, AVX2, SSE4, ...)
 //   --profile 1                      also prints the stage clocks (one more, untimed run)
 //   --bucket-reuse M --wake-scan-travel F --sleep-check N --integrate-all-awake F --inner-skin M
+//   --verlet-bound 0|1
 //
 //   step_probe --targets             lists the instruction sets of --target, best first
 //   step_probe [--scene FILE] [--at SECONDS] [--steps N] [--repeats N] [--set KEY=VALUE ...] [OPTIONS]
@@ -63,6 +64,7 @@ int main(int argc, char** argv) {
     else if (a == "--profile") profile = v == "1";
     else if (a == "--integrate-all-awake") tune.integrate_all_awake = std::atof(v.c_str());
     else if (a == "--inner-skin") tune.inner_skin = std::atof(v.c_str());
+    else if (a == "--verlet-bound") tune.verlet_bound = v == "1";
     else if (a == "--sleep-check") tune.sleep_check = std::max(1, std::atoi(v.c_str()));
     else if (a == "--at") at = std::atof(v.c_str());
     else if (a == "--steps") steps = std::atoi(v.c_str());
@@ -77,7 +79,7 @@ int main(int argc, char** argv) {
     while (start.time < at) step(p.model, start, sc, p.trajectory.pose_at(start.time + p.model.dt));
   }
   double best = 1e9, best_cpu = 1e9;
-  int64_t awake = 0, contacts = 0, pairs = 0, slots = 0, slot_builds = 0, active_builds = 0, list_builds = 0;
+  int64_t awake = 0, contacts = 0, pairs = 0, slots = 0, slot_builds = 0, active_builds = 0, list_builds = 0, skin_tests = 0;
   uint64_t hash = 0;
   for (int r = 0; r < repeats; ++r) {
     State st = start;
@@ -85,7 +87,7 @@ int main(int argc, char** argv) {
     sc.tuning = tune;
     step(p.model, st, sc, p.trajectory.pose_at(st.time + p.model.dt));  // lists built outside the timing
     awake = contacts = pairs = slots = 0;
-    const int64_t builds0 = sc.slot_builds, active0 = sc.active_builds, lists0 = sc.rebuilds;
+    const int64_t builds0 = sc.slot_builds, active0 = sc.active_builds, lists0 = sc.rebuilds, tests0 = sc.skin_tests;
     const auto t0 = std::chrono::steady_clock::now();
     const double c0 = thread_cpu_seconds();
     for (int k = 0; k < steps; ++k) {
@@ -98,6 +100,7 @@ int main(int argc, char** argv) {
     slot_builds = sc.slot_builds - builds0;
     active_builds = sc.active_builds - active0;
     list_builds = sc.rebuilds - lists0;
+    skin_tests = sc.skin_tests - tests0;
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     best = std::min(best, 1e6 * s / steps);
     best_cpu = std::min(best_cpu, 1e6 * (thread_cpu_seconds() - c0) / steps);
@@ -121,9 +124,9 @@ int main(int argc, char** argv) {
   }
   std::printf(
       "us/step %.3f  cpu_us/step %.3f  awake %.1f  active pairs %.1f  slots %.1f  slot builds %lld (awake set %lld, "
-      "lists %lld)  contacts %.1f  hash %016llx  target %s\n",
+      "lists %lld)  skin tests %lld  contacts %.1f  hash %016llx  target %s\n",
       best, best_cpu, double(awake) / steps, double(pairs) / steps, double(slots) / steps, (long long)slot_builds,
-      (long long)active_builds, (long long)list_builds,
+      (long long)active_builds, (long long)list_builds, (long long)skin_tests,
       double(contacts) / steps, (unsigned long long)hash, pair_kernel_target());
   return 0;
 }

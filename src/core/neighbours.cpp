@@ -27,7 +27,8 @@ int cell_of(double v, double cell, int n) {
   return int(c);
 }
 
-bool moved_past_skin(const Model& model, const State& s, const Scratch& sc) {
+bool moved_past_skin(const Model& model, const State& s, Scratch& sc) {
+  ++sc.skin_tests;
   const int n = s.size();
   if (int(s.anchor_x.size()) != n) return true;
   const double lim = 0.25 * model.neighbour.skin * model.neighbour.skin;
@@ -190,12 +191,25 @@ bool inner_list(const Model& model, const Scratch& sc) {
 // inner skin since the last slot build. Sleepers do not move while the
 // slots stand (a disc falling asleep or waking rebuilds the active lists),
 // so scanning every disc, in vectors, finds the same answer as scanning
-// the awake ones.
-bool moved_past_inner(const State& s, const Scratch& sc) {
+// the awake ones. `travel2` is max_moved_sq from the slot build's
+// positions, or NaN where it has not been taken (or some travel is NaN,
+// which the rule skips).
+bool moved_past_inner(const State& s, const Scratch& sc, double travel2 = NAN) {
   const int n = s.size();
   if (int(sc.slot_x.size()) != n) return true;
   const double lim = 0.25 * sc.tuning.inner_skin * sc.tuning.inner_skin;
+  if (!std::isnan(travel2)) return travel2 > lim;
   return any_moved_past(s.x.data(), s.y.data(), sc.slot_x.data(), sc.slot_y.data(), n, lim);
+}
+
+// Whether no disc can have moved half the Verlet skin from its list anchor:
+// each is within sqrt(travel2) of where it was at the last slot build,
+// which was within slot_anchor_gap of its anchor. The margin covers the
+// rounding of both distances, so whenever this holds, moved_past_skin
+// (any set of discs) finds none, and it need not run.
+bool within_skin_by_slots(const Model& model, const State& s, const Scratch& sc, double travel2) {
+  if (int(s.anchor_x.size()) != s.size()) return false;
+  return std::sqrt(travel2) + sc.slot_anchor_gap < 0.5 * model.neighbour.skin * (1.0 - 1e-9);
 }
 
 // A history other than +0.0 in both fields: the pass has yet to clear it
@@ -257,6 +271,10 @@ void build_slots(const Model& model, const State& s, Scratch& sc) {
   if (inner) {
     sc.slot_x = s.x;
     sc.slot_y = s.y;
+    const int n = s.size();
+    sc.slot_anchor_gap = INFINITY;
+    if (sc.tuning.verlet_bound && int(s.anchor_x.size()) == n)
+      sc.slot_anchor_gap = std::sqrt(max_moved_sq(s.x.data(), s.y.data(), s.anchor_x.data(), s.anchor_y.data(), n));
   }
   start[0] = 0;
   for (size_t a = 0; a < n_awake; ++a) start[a + 1] += start[a];
@@ -297,8 +315,17 @@ void particles_near(const Model& model, const State& s, const Scratch& sc, doubl
 
 void stage_neighbours(const Model& model, State& s, Scratch& sc) {
   const int every = model.neighbour.rebuild_every;
-  const bool rebuild = every > 0 ? (int(s.anchor_x.size()) != s.size() || s.step % every == 0)
-                                 : moved_past_skin(model, s, sc);
+  const bool inner = inner_list(model, sc);
+  // The slots' travel first where it may spare the Verlet list's test
+  // (Tuning::verlet_bound): it is needed for the slots' rule anyway.
+  double travel2 = NAN;
+  if (every <= 0 && inner && sc.lists_valid && sc.tuning.verlet_bound && int(sc.slot_x.size()) == s.size())
+    travel2 = max_moved_sq(s.x.data(), s.y.data(), sc.slot_x.data(), sc.slot_y.data(), s.size());
+  bool rebuild;
+  if (every > 0)
+    rebuild = int(s.anchor_x.size()) != s.size() || s.step % every == 0;
+  else
+    rebuild = !within_skin_by_slots(model, s, sc, travel2) && moved_past_skin(model, s, sc);
   if (rebuild) {
     rebuild_lists(model, s, sc);
   } else if (!sc.grid_valid) {
@@ -307,7 +334,7 @@ void stage_neighbours(const Model& model, State& s, Scratch& sc) {
   if (!sc.lists_valid) {
     rebuild_active(s, sc);
     build_slots(model, s, sc);
-  } else if (inner_list(model, sc) && moved_past_inner(s, sc)) {
+  } else if (inner && moved_past_inner(s, sc, travel2)) {
     build_slots(model, s, sc);
   }
 }

@@ -213,6 +213,40 @@ bool AnyMovedPast(const double* HWY_RESTRICT x, const double* HWY_RESTRICT y, co
   return any;
 }
 
+double MaxMovedSq(const double* HWY_RESTRICT x, const double* HWY_RESTRICT y, const double* HWY_RESTRICT x0,
+                  const double* HWY_RESTRICT y0, int64_t n) {
+  const hn::ScalableTag<double> d;
+  const int64_t lanes = int64_t(hn::Lanes(d));
+  // Two running maxima (a NaN distance enters as 0 and is flagged), so
+  // that consecutive Max do not wait on each other.
+  auto most0 = hn::Zero(d), most1 = hn::Zero(d), nan = hn::Zero(d);
+  const auto dist2 = [&](int64_t k) {
+    const auto dx = hn::Sub(hn::LoadU(d, x + k), hn::LoadU(d, x0 + k));
+    const auto dy = hn::Sub(hn::LoadU(d, y + k), hn::LoadU(d, y0 + k));
+    const auto d2 = hn::Add(hn::Mul(dx, dx), hn::Mul(dy, dy));
+    const auto ok = hn::Eq(d2, d2);
+    nan = hn::Or(nan, hn::VecFromMask(d, hn::Not(ok)));
+    return hn::IfThenElseZero(ok, d2);
+  };
+  int64_t k = 0;
+  for (; k + 2 * lanes <= n; k += 2 * lanes) {
+    most0 = hn::Max(most0, dist2(k));
+    most1 = hn::Max(most1, dist2(k + lanes));
+  }
+  for (; k + lanes <= n; k += lanes) most0 = hn::Max(most0, dist2(k));
+  HWY_ALIGN double lane[hn::MaxLanes(d)];
+  hn::Store(hn::Max(most0, most1), d, lane);
+  double out = 0.0;
+  for (int64_t l = 0; l < lanes; ++l) out = lane[l] > out ? lane[l] : out;
+  bool any_nan = !hn::AllFalse(d, hn::MaskFromVec(nan));
+  for (; k < n; ++k) {
+    const double dx = x[k] - x0[k], dy = y[k] - y0[k], d2 = dx * dx + dy * dy;
+    out = d2 > out ? d2 : out;
+    any_nan |= std::isnan(d2);
+  }
+  return any_nan ? NAN : out;
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace loader_dem
 HWY_AFTER_NAMESPACE();
@@ -225,6 +259,7 @@ namespace loader_dem {
 HWY_EXPORT(PairKernel);
 HWY_EXPORT(PackDiscRows);
 HWY_EXPORT(AnyMovedPast);
+HWY_EXPORT(MaxMovedSq);
 
 void pair_kernel(PairKernelArgs& a) { HWY_DYNAMIC_DISPATCH(PairKernel)(a); }
 
@@ -236,6 +271,10 @@ void pack_disc_rows(const State& s, std::vector<DiscRow>& rows) {
 
 bool any_moved_past(const double* x, const double* y, const double* x0, const double* y0, int64_t n, double lim) {
   return HWY_DYNAMIC_DISPATCH(AnyMovedPast)(x, y, x0, y0, n, lim);
+}
+
+double max_moved_sq(const double* x, const double* y, const double* x0, const double* y0, int64_t n) {
+  return HWY_DYNAMIC_DISPATCH(MaxMovedSq)(x, y, x0, y0, n);
 }
 
 namespace {

@@ -45,6 +45,10 @@ void pack_disc_rows(const State& s, std::vector<DiscRow>& rows);
 // (the neighbour stage's moved-past test, in vectors).
 bool any_moved_past(const double* x, const double* y, const double* x0, const double* y0, int64_t n, double lim);
 
+// The largest (x[k] - x0[k])^2 + (y[k] - y0[k])^2 over k < n [m^2] (0 for
+// n = 0), or NaN if any of them is NaN.
+double max_moved_sq(const double* x, const double* y, const double* x0, const double* y0, int64_t n);
+
 // Highway's name of the instruction set pair_kernel runs on now.
 const char* pair_kernel_target();
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <utility>
@@ -69,6 +70,11 @@ struct Tuning {
   // skins leave more pairs out but build the slots more often (the sweep
   // in bench/results/profile.md).
   double inner_skin = 2e-5;
+  // Skip the Verlet list's moved-past test while every disc's travel since
+  // the last slot build plus its distance then from its list anchor stays
+  // under half the skin (the slots' test measures that travel anyway); the
+  // list is rebuilt at the same steps either way. false: the test every step.
+  bool verlet_bound = true;
 };
 
 // The energy budget's view of the step before its laws ran (Model::energy.track):
@@ -107,6 +113,10 @@ struct Scratch {
   std::vector<int32_t> slot_i, slot_j;  // the discs of each slot (hot-loop copy)
   std::vector<int32_t> mixed_slots;     // slots with exactly one sleeper, ascending
   std::vector<double> slot_x, slot_y;   // every disc's position at the last slot build [m]
+  // The largest distance of a disc at the last slot build from its list
+  // anchor [m]; inf or NaN when unknown (Tuning::verlet_bound).
+  double slot_anchor_gap = INFINITY;
+  int64_t skin_tests = 0;               // moved_past_skin evaluations (the rest the bound spared)
   int64_t slot_builds = 0;
   int64_t active_builds = 0;            // active lists rebuilt (each also builds the slots)
   // For each awake disc (in `awake` order) its pair slots: entries
