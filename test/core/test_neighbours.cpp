@@ -292,6 +292,137 @@ void check_inner_list_equals_full_list(bool sleep) {
     EXPECT_GT(contacts, 20000 * 50);  // a pile, not a gas
 }
 
+// A random walk of the awake discs by up to 0.3 inner skin per round (an
+// inner skin of 0.5 mm), with random discs falling asleep and waking (as
+// the sleep stage does, which invalidates the active lists), stepped
+// through the neighbour stage by `visit(round)` after each round.
+template <class Visit>
+void walk_with_sleep(const Model& model, State& s, Scratch& sc, int rounds, Visit visit) {
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::uniform_int_distribution<int> disc(0, s.size() - 1);
+  const double step_len = 0.3 * sc.tuning.inner_skin;
+  for (int round = 0; round < rounds; ++round) {
+    for (int k = 0; k < s.size(); ++k) {
+      const double ux = u(rng), uy = u(rng);
+      if (s.asleep[k]) continue;
+      s.x[k] = std::clamp(s.x[k] + step_len * ux, 0.0, kBox);
+      s.y[k] = std::clamp(s.y[k] + step_len * uy, 0.0, kBox);
+    }
+    if (round % 7 == 3) {
+      for (int f = 0; f < 6; ++f) s.asleep[disc(rng)] ^= 1;
+      sc.lists_valid = false;
+    }
+    stage_neighbours(model, s, sc);
+    visit(round);
+  }
+}
+
+// With the Verlet test spared by the slots' travel (Tuning::verlet_bound)
+// the lists are rebuilt at the same rounds and come out the same as with
+// the test every round, under random motion and random sleep; and the
+// bound spared most of the tests.
+TEST(Neighbours, VerletBoundRebuildsAtTheSameRounds) {
+  const Model model = box_model();
+  State a = random_discs(model, 3, 0.0), b = a;
+  Scratch sa, sb;
+  sa.tuning.inner_skin = sb.tuning.inner_skin = 5e-4;
+  sb.tuning.verlet_bound = false;
+  std::vector<int64_t> rebuilt_a, rebuilt_b;
+  walk_with_sleep(model, a, sa, 600, [&](int) { rebuilt_a.push_back(sa.rebuilds); });
+  walk_with_sleep(model, b, sb, 600, [&](int) { rebuilt_b.push_back(sb.rebuilds); });
+  EXPECT_EQ(rebuilt_a, rebuilt_b);
+  ASSERT_EQ(a.pairs.size(), b.pairs.size());
+  for (size_t k = 0; k < a.pairs.size(); ++k) {
+    EXPECT_EQ(a.pairs[k].i, b.pairs[k].i);
+    EXPECT_EQ(a.pairs[k].j, b.pairs[k].j);
+  }
+  EXPECT_EQ(a.hash(), b.hash());
+  EXPECT_EQ(sa.slot_pairs, sb.slot_pairs);
+  EXPECT_GT(sa.rebuilds, 15);                  // the walk crossed half the skin often
+  EXPECT_EQ(sb.skin_tests, 600);               // the test ran every round without the bound
+  EXPECT_LT(sa.skin_tests, sb.skin_tests / 2);  // and mostly not with it
+}
+
+// The bound never spares a test a disc's travel would have failed: a disc
+// put 0.49 skin from its anchor in steps of 0.2 inner skin (each below the
+// slots' half inner skin, most building no slots), then past 0.5 skin,
+// rebuilds the list exactly when it crosses.
+TEST(Neighbours, VerletBoundRebuildsWhenADiscCrossesHalfTheSkin) {
+  const Model model = box_model();
+  State s = random_discs(model, 5, 0.0);
+  Scratch sc;
+  stage_neighbours(model, s, sc);
+  const int64_t r0 = sc.rebuilds;
+  const double skin = model.neighbour.skin, inner = sc.tuning.inner_skin, x0 = s.anchor_x[7];
+  while (s.x[7] + 0.2 * inner < x0 + 0.49 * skin) {
+    s.x[7] += 0.2 * inner;
+    stage_neighbours(model, s, sc);
+    ASSERT_EQ(sc.rebuilds, r0);
+  }
+  s.x[7] = x0 + 0.5 * skin * (1.0 + 1e-12);
+  stage_neighbours(model, s, sc);
+  EXPECT_EQ(sc.rebuilds, r0 + 1);
+}
+
+// The slots and the per-disc entries against their definitions, after
+// every round of a random walk with random sleep: slot q is the q-th
+// active pair within the inner skin at the last slot build or with a
+// history, slot_i / slot_j are its discs, mixed_slots the slots with one
+// sleeper in ascending order, and each awake disc's entries are 2 q (its
+// slots as i) and 2 q + 1 (as j) in ascending q.
+TEST(Neighbours, SlotsAndEntriesFollowTheirDefinition) {
+  const Model model = box_model();
+  State s = random_discs(model, 3, 0.0);
+  Scratch sc;
+  sc.tuning.inner_skin = 5e-4;
+  std::vector<int32_t> expect_slots;
+  int64_t last_build = -1, mixed_seen = 0, entries_seen = 0;
+  walk_with_sleep(model, s, sc, 300, [&](int round) {
+    if (sc.slot_builds != last_build) {  // built this round: from the positions now
+      last_build = sc.slot_builds;
+      expect_slots.clear();
+      for (int k : sc.active_pairs) {
+        const PairContact& c = s.pairs[k];
+        const double dx = s.x[c.j] - s.x[c.i], dy = s.y[c.j] - s.y[c.i];
+        const double reach = s.radius[c.i] + s.radius[c.j] + sc.tuning.inner_skin;
+        uint64_t h0, h1;
+        std::memcpy(&h0, &c.spring_t, sizeof h0);
+        std::memcpy(&h1, &c.rolling_m, sizeof h1);
+        if (dx * dx + dy * dy < reach * reach || (h0 | h1) != 0) expect_slots.push_back(k);
+      }
+    }
+    ASSERT_EQ(sc.slot_pairs, expect_slots) << "round " << round;
+    std::vector<int32_t> mixed;
+    for (size_t q = 0; q < sc.slot_pairs.size(); ++q) {
+      const PairContact& c = s.pairs[sc.slot_pairs[q]];
+      ASSERT_EQ(sc.slot_i[q], c.i);
+      ASSERT_EQ(sc.slot_j[q], c.j);
+      if (s.asleep[c.i] != s.asleep[c.j]) mixed.push_back(int32_t(q));
+    }
+    ASSERT_EQ(sc.mixed_slots, mixed) << "round " << round;
+    mixed_seen += int64_t(mixed.size());
+    ASSERT_EQ(sc.awake_pair_start.size(), sc.awake.size() + 1);
+    ASSERT_EQ(sc.awake_pair_start[0], 0);
+    for (size_t a = 0; a < sc.awake.size(); ++a) {
+      const int disc = sc.awake[a];
+      std::vector<int32_t> want;
+      for (size_t q = 0; q < sc.slot_pairs.size(); ++q) {
+        if (sc.slot_i[q] == disc) want.push_back(int32_t(2 * q));
+        if (sc.slot_j[q] == disc) want.push_back(int32_t(2 * q + 1));
+      }
+      const std::vector<int32_t> got(sc.awake_pair_entry.begin() + sc.awake_pair_start[a],
+                                     sc.awake_pair_entry.begin() + sc.awake_pair_start[a + 1]);
+      ASSERT_EQ(got, want) << "round " << round << " disc " << disc;
+      entries_seen += int64_t(want.size());
+    }
+    ASSERT_EQ(size_t(sc.awake_pair_start.back()), sc.awake_pair_entry.size());
+  });
+  EXPECT_GT(sc.slot_builds, 50);
+  EXPECT_GT(mixed_seen, 100);
+  EXPECT_GT(entries_seen, 10000);
+}
+
 TEST(Neighbours, InnerListRunEqualsFullListRun) { check_inner_list_equals_full_list(false); }
 TEST(Neighbours, InnerListRunEqualsFullListRunWithSleep) { check_inner_list_equals_full_list(true); }
 
