@@ -8,8 +8,8 @@
 //   --pair-pass rule|scalar|vector   which pair pass runs (default rule)
 //   --target NAME                    the vectorized pass's instruction set (Highway's name: AVX3, AVX2, SSE4, ...)
 //   --profile 1                      also prints the stage clocks (one more, untimed run)
-//   --bucket-reuse M --wake-scan-travel F --sleep-check N --integrate-all-awake F --inner-skin M
-//   --verlet-bound 0|1
+//   --bucket-reuse M --wake-scan-travel F --sleep-check N --integrate-all-awake F
+//   --inner-skin M (the slots' inner skin at the scene's dt) or --inner-skin-speed M/S, --verlet-bound 0|1
 //
 //   step_probe --targets             lists the instruction sets of --target, best first
 //   step_probe [--scene FILE] [--at SECONDS] [--steps N] [--repeats N] [--set KEY=VALUE ...] [OPTIONS]
@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
   int steps = 20000, repeats = 5;
   std::vector<std::string> sets = {"pile.seed=1", "output.particle_rate=0"};
   Tuning tune;
+  double inner_skin = -1.0;  // --inner-skin [m], set as a speed once dt is known
   bool profile = false;
   if (argc == 2 && std::string(argv[1]) == "--targets") {  // the vectorized pass's instruction sets here
     for (const std::string& t : pair_kernel_targets()) std::printf("%s\n", t.c_str());
@@ -63,7 +64,8 @@ int main(int argc, char** argv) {
     else if (a == "--wake-scan-travel") tune.wake_scan_travel = std::atof(v.c_str());
     else if (a == "--profile") profile = v == "1";
     else if (a == "--integrate-all-awake") tune.integrate_all_awake = std::atof(v.c_str());
-    else if (a == "--inner-skin") tune.inner_skin = std::atof(v.c_str());
+    else if (a == "--inner-skin") inner_skin = std::atof(v.c_str());
+    else if (a == "--inner-skin-speed") tune.inner_skin_speed = std::atof(v.c_str());
     else if (a == "--verlet-bound") tune.verlet_bound = v == "1";
     else if (a == "--sleep-check") tune.sleep_check = std::max(1, std::atoi(v.c_str()));
     else if (a == "--at") at = std::atof(v.c_str());
@@ -73,6 +75,7 @@ int main(int argc, char** argv) {
     else { std::fprintf(stderr, "step_probe: unknown option %s\n", a.c_str()); return 2; }
   }
   PreparedScene p = prepare_scene(load_scene_file(scene_path, sets));
+  if (inner_skin >= 0.0) tune.inner_skin_speed = inner_skin / p.model.dt;
   State start = p.state;
   {
     Scratch sc;

@@ -181,9 +181,12 @@ void rebuild_active(const State& s, Scratch& sc) {
   sc.lists_valid = true;
 }
 
+// The slots' inner skin [m]: Tuning::inner_skin_speed times the step.
+double inner_skin(const Model& model, const Scratch& sc) { return sc.tuning.inner_skin_speed * model.dt; }
+
 // Whether the slots use the inner skin (otherwise every active pair is one).
 bool inner_list(const Model& model, const Scratch& sc) {
-  const double inner = sc.tuning.inner_skin;
+  const double inner = inner_skin(model, sc);
   return inner > 0.0 && inner < model.neighbour.skin;
 }
 
@@ -194,10 +197,10 @@ bool inner_list(const Model& model, const Scratch& sc) {
 // the awake ones. `travel2` is max_moved_sq from the slot build's
 // positions, or NaN where it has not been taken (or some travel is NaN,
 // which the rule skips).
-bool moved_past_inner(const State& s, const Scratch& sc, double travel2 = NAN) {
+bool moved_past_inner(const Model& model, const State& s, const Scratch& sc, double travel2) {
   const int n = s.size();
   if (int(sc.slot_x.size()) != n) return true;
-  const double lim = 0.25 * sc.tuning.inner_skin * sc.tuning.inner_skin;
+  const double inner = inner_skin(model, sc), lim = 0.25 * inner * inner;
   if (!std::isnan(travel2)) return travel2 > lim;
   return any_moved_past(s.x.data(), s.y.data(), sc.slot_x.data(), sc.slot_y.data(), n, lim);
 }
@@ -245,7 +248,7 @@ void build_slots(const Model& model, const State& s, Scratch& sc) {
   int32_t* __restrict si = sc.slot_i.data();
   int32_t* __restrict sj = sc.slot_j.data();
   int32_t* __restrict start = sc.awake_pair_start.data();
-  const double gap = sc.tuning.inner_skin;
+  const double gap = inner_skin(model, sc);
   int32_t q = 0;
   for (size_t a = 0; a < n_active; ++a) {
     const int32_t k = act[a];
@@ -334,7 +337,7 @@ void stage_neighbours(const Model& model, State& s, Scratch& sc) {
   if (!sc.lists_valid) {
     rebuild_active(s, sc);
     build_slots(model, s, sc);
-  } else if (inner && moved_past_inner(s, sc, travel2)) {
+  } else if (inner && moved_past_inner(model, s, sc, travel2)) {
     build_slots(model, s, sc);
   }
 }

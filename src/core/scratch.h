@@ -63,13 +63,15 @@ struct Tuning {
   // (sleepers kept by a select) instead of through the awake list [-];
   // above 1: always the list.
   double integrate_all_awake = 0.5;
-  // Gap below which an active pair is a slot of the pair pass [m]: the
-  // slots are built again from the active pairs once a disc has moved half
-  // of it (the Verlet rule), so a pair left out cannot touch before then.
-  // 0, or at least the Verlet skin: every active pair is a slot. Smaller
-  // skins leave more pairs out but build the slots more often (the sweep
-  // in bench/results/profile.md).
-  double inner_skin = 2e-5;
+  // Speed whose travel in one step is the gap below which an active pair
+  // is a slot of the pair pass, the inner skin [m/s]: the slots are built
+  // again from the active pairs once a disc has moved half of it (the
+  // Verlet rule), so a pair left out cannot touch before then. Smaller
+  // skins leave more pairs out but build the slots more often; how often
+  // follows a disc's travel per step, so the skin scales with dt (the
+  // sweeps at both profiles' dt in bench/results/profile.md). 0, or a skin
+  // of at least the Verlet skin: every active pair is a slot.
+  double inner_skin_speed = 2.5;
   // Skip the Verlet list's moved-past test while every disc's travel since
   // the last slot build plus its distance then from its list anchor stays
   // under half the skin (the slots' test measures that travel anyway); the
@@ -105,8 +107,8 @@ struct Scratch {
   std::vector<int32_t> active_pairs;   // State::pairs with an awake member
   std::vector<int32_t> active_walls;   // State::wall_pairs with an awake particle
   // Pair slots: what the pair pass visits. Slot q is State::pairs[slot_pairs[q]],
-  // an active pair whose gap was below Tuning::inner_skin at the last slot
-  // build or whose history was not yet cleared; the active pairs left out
+  // an active pair whose gap was below the inner skin (Tuning::inner_skin_speed)
+  // at the last slot build or whose history was not yet cleared; the active pairs left out
   // cannot touch before the next build and hold no history, so the pass
   // would only have zeroed them.
   std::vector<int32_t> slot_pairs;

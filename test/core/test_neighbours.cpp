@@ -193,8 +193,8 @@ TEST(Neighbours, SlotsHoldEveryTouchingPairAfterRandomMotion) {
   std::mt19937_64 rng(6);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   Scratch sc;
-  sc.tuning.inner_skin = 5e-4;
-  const double inner = sc.tuning.inner_skin;
+  sc.tuning.inner_skin_speed = 5e-4 / model.dt;
+  const double inner = sc.tuning.inner_skin_speed * model.dt;
   ASSERT_GT(inner, 0.0);
   ASSERT_LT(inner, model.neighbour.skin);
   const double step_len = 0.3 * inner;
@@ -237,7 +237,7 @@ TEST(Neighbours, SlotsRebuildOnlyPastHalfInnerSkin) {
   const Model model = box_model();
   State s = random_discs(model, 5, 0.0);
   Scratch sc;
-  const double inner = sc.tuning.inner_skin;
+  const double inner = sc.tuning.inner_skin_speed * model.dt;
   stage_neighbours(model, s, sc);
   const int64_t b0 = sc.slot_builds, r0 = sc.rebuilds;
   s.x[7] += 0.45 * inner;
@@ -250,6 +250,28 @@ TEST(Neighbours, SlotsRebuildOnlyPastHalfInnerSkin) {
   sc.lists_valid = false;      // the awake set changed
   stage_neighbours(model, s, sc);
   EXPECT_EQ(sc.slot_builds, b0 + 2);
+}
+
+// The inner skin is Tuning::inner_skin_speed times dt: two discs 1.5 of
+// its dt-skins apart are no slot at dt and a slot at twice dt.
+TEST(Neighbours, InnerSkinScalesWithTheStep) {
+  Model model = box_model();
+  State s;
+  s.bucket = s.bucket_prev = BucketPose{-10, -10, 0};
+  const double r = 0.005;
+  Scratch probe;
+  const double gap = 1.5 * probe.tuning.inner_skin_speed * model.dt;
+  s.add_particle(model, 0.05, 0.05, r, 0.0, 0.0);
+  s.add_particle(model, 0.05 + 2 * r + gap, 0.05, r, 0.0, 0.0);
+  for (const double scale : {1.0, 2.0}) {
+    Model m = model;
+    m.dt = scale * model.dt;
+    State t = s;
+    Scratch sc;
+    stage_neighbours(m, t, sc);
+    ASSERT_EQ(sc.active_pairs.size(), 1u);
+    EXPECT_EQ(sc.slot_pairs.size(), scale == 1.0 ? 0u : 1u) << "dt x " << scale;
+  }
 }
 
 // A pile falling and settling in the box (friction, damping, and with
@@ -268,7 +290,7 @@ void check_inner_list_equals_full_list(bool sleep) {
   two.parallel.min_contacts = 1;
   State full = start, inner = start, inner2 = start;
   Scratch sc_full, sc_inner, sc_inner2;
-  sc_full.tuning.inner_skin = 0.0;
+  sc_full.tuning.inner_skin_speed = 0.0;
   int64_t slots = 0, active = 0, contacts = 0, asleep_steps = 0;
   for (int n = 1; n <= 20000; ++n) {
     step(model, full, sc_full, full.bucket);
@@ -301,7 +323,7 @@ void walk_with_sleep(const Model& model, State& s, Scratch& sc, int rounds, Visi
   std::mt19937_64 rng(21);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   std::uniform_int_distribution<int> disc(0, s.size() - 1);
-  const double step_len = 0.3 * sc.tuning.inner_skin;
+  const double step_len = 0.3 * sc.tuning.inner_skin_speed * model.dt;
   for (int round = 0; round < rounds; ++round) {
     for (int k = 0; k < s.size(); ++k) {
       const double ux = u(rng), uy = u(rng);
@@ -326,7 +348,7 @@ TEST(Neighbours, VerletBoundRebuildsAtTheSameRounds) {
   const Model model = box_model();
   State a = random_discs(model, 3, 0.0), b = a;
   Scratch sa, sb;
-  sa.tuning.inner_skin = sb.tuning.inner_skin = 5e-4;
+  sa.tuning.inner_skin_speed = sb.tuning.inner_skin_speed = 5e-4 / model.dt;
   sb.tuning.verlet_bound = false;
   std::vector<int64_t> rebuilt_a, rebuilt_b;
   walk_with_sleep(model, a, sa, 600, [&](int) { rebuilt_a.push_back(sa.rebuilds); });
@@ -354,7 +376,7 @@ TEST(Neighbours, VerletBoundRebuildsWhenADiscCrossesHalfTheSkin) {
   Scratch sc;
   stage_neighbours(model, s, sc);
   const int64_t r0 = sc.rebuilds;
-  const double skin = model.neighbour.skin, inner = sc.tuning.inner_skin, x0 = s.anchor_x[7];
+  const double skin = model.neighbour.skin, inner = sc.tuning.inner_skin_speed * model.dt, x0 = s.anchor_x[7];
   while (s.x[7] + 0.2 * inner < x0 + 0.49 * skin) {
     s.x[7] += 0.2 * inner;
     stage_neighbours(model, s, sc);
@@ -375,7 +397,7 @@ TEST(Neighbours, SlotsAndEntriesFollowTheirDefinition) {
   const Model model = box_model();
   State s = random_discs(model, 3, 0.0);
   Scratch sc;
-  sc.tuning.inner_skin = 5e-4;
+  sc.tuning.inner_skin_speed = 5e-4 / model.dt;
   std::vector<int32_t> expect_slots;
   int64_t last_build = -1, mixed_seen = 0, entries_seen = 0;
   walk_with_sleep(model, s, sc, 300, [&](int round) {
@@ -385,7 +407,7 @@ TEST(Neighbours, SlotsAndEntriesFollowTheirDefinition) {
       for (int k : sc.active_pairs) {
         const PairContact& c = s.pairs[k];
         const double dx = s.x[c.j] - s.x[c.i], dy = s.y[c.j] - s.y[c.i];
-        const double reach = s.radius[c.i] + s.radius[c.j] + sc.tuning.inner_skin;
+        const double reach = s.radius[c.i] + s.radius[c.j] + sc.tuning.inner_skin_speed * model.dt;
         uint64_t h0, h1;
         std::memcpy(&h0, &c.spring_t, sizeof h0);
         std::memcpy(&h1, &c.rolling_m, sizeof h1);
