@@ -217,28 +217,38 @@ double MaxMovedSq(const double* HWY_RESTRICT x, const double* HWY_RESTRICT y, co
                   const double* HWY_RESTRICT y0, int64_t n) {
   const hn::ScalableTag<double> d;
   const int64_t lanes = int64_t(hn::Lanes(d));
-  // Two running maxima (a NaN distance enters as 0 and is flagged), so
-  // that consecutive Max do not wait on each other.
-  auto most0 = hn::Zero(d), most1 = hn::Zero(d), nan = hn::Zero(d);
+  // Two running maxima, so that consecutive Max do not wait on each other,
+  // and two sums: each distance is >= 0 or NaN, so a sum is NaN exactly
+  // when one of its terms is (where Max may have dropped it).
+  auto most0 = hn::Zero(d), most1 = hn::Zero(d), sum0 = hn::Zero(d), sum1 = hn::Zero(d);
   const auto dist2 = [&](int64_t k) {
     const auto dx = hn::Sub(hn::LoadU(d, x + k), hn::LoadU(d, x0 + k));
     const auto dy = hn::Sub(hn::LoadU(d, y + k), hn::LoadU(d, y0 + k));
-    const auto d2 = hn::Add(hn::Mul(dx, dx), hn::Mul(dy, dy));
-    const auto ok = hn::Eq(d2, d2);
-    nan = hn::Or(nan, hn::VecFromMask(d, hn::Not(ok)));
-    return hn::IfThenElseZero(ok, d2);
+    return hn::Add(hn::Mul(dx, dx), hn::Mul(dy, dy));
   };
   int64_t k = 0;
   for (; k + 2 * lanes <= n; k += 2 * lanes) {
-    most0 = hn::Max(most0, dist2(k));
-    most1 = hn::Max(most1, dist2(k + lanes));
+    const auto a = dist2(k), b = dist2(k + lanes);
+    most0 = hn::Max(most0, a);
+    most1 = hn::Max(most1, b);
+    sum0 = hn::Add(sum0, a);
+    sum1 = hn::Add(sum1, b);
   }
-  for (; k + lanes <= n; k += lanes) most0 = hn::Max(most0, dist2(k));
+  for (; k + lanes <= n; k += lanes) {
+    const auto a = dist2(k);
+    most0 = hn::Max(most0, a);
+    sum0 = hn::Add(sum0, a);
+  }
   HWY_ALIGN double lane[hn::MaxLanes(d)];
+  HWY_ALIGN double total[hn::MaxLanes(d)];
   hn::Store(hn::Max(most0, most1), d, lane);
+  hn::Store(hn::Add(sum0, sum1), d, total);
   double out = 0.0;
-  for (int64_t l = 0; l < lanes; ++l) out = lane[l] > out ? lane[l] : out;
-  bool any_nan = !hn::AllFalse(d, hn::MaskFromVec(nan));
+  bool any_nan = false;
+  for (int64_t l = 0; l < lanes; ++l) {
+    out = lane[l] > out ? lane[l] : out;
+    any_nan |= std::isnan(total[l]);
+  }
   for (; k < n; ++k) {
     const double dx = x[k] - x0[k], dy = y[k] - y0[k], d2 = dx * dx + dy * dy;
     out = d2 > out ? d2 : out;

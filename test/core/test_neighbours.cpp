@@ -366,6 +366,30 @@ TEST(Neighbours, VerletBoundRebuildsAtTheSameRounds) {
   EXPECT_LT(sa.skin_tests, sb.skin_tests / 2);  // and mostly not with it
 }
 
+// A disc at a non-finite place (hostile input; the guard stops such a
+// run) makes the bound stand aside rather than decide wrongly: with one
+// disc at NaN and another at infinity part of the way, the lists are
+// rebuilt at the same rounds with and without the bound.
+TEST(Neighbours, VerletBoundWithNonFiniteDiscsDecidesAsTheTest) {
+  const Model model = box_model();
+  for (const double bad : {double(NAN), double(INFINITY)}) {
+    State a = random_discs(model, 3, 0.0), b = a;
+    Scratch sa, sb;
+    sa.tuning.inner_skin_speed = sb.tuning.inner_skin_speed = 5e-4 / model.dt;
+    sb.tuning.verlet_bound = false;
+    std::vector<int64_t> rebuilt_a, rebuilt_b;
+    const auto poison = [&](State& s, int round) {
+      if (round == 100) s.x[5] = bad;
+      if (round == 200) s.y[9] = bad;
+    };
+    walk_with_sleep(model, a, sa, 300, [&](int round) { rebuilt_a.push_back(sa.rebuilds); poison(a, round); });
+    walk_with_sleep(model, b, sb, 300, [&](int round) { rebuilt_b.push_back(sb.rebuilds); poison(b, round); });
+    EXPECT_EQ(rebuilt_a, rebuilt_b) << bad;
+    EXPECT_EQ(sa.slot_pairs, sb.slot_pairs) << bad;
+    EXPECT_GT(sa.rebuilds, 3) << bad;
+  }
+}
+
 // The bound never spares a test a disc's travel would have failed: a disc
 // put 0.49 skin from its anchor in steps of 0.2 inner skin (each below the
 // slots' half inner skin, most building no slots), then past 0.5 skin,
