@@ -68,14 +68,16 @@ struct Tuning {
   // again from the active pairs once a disc has moved half of it (the
   // Verlet rule), so a pair left out cannot touch before then. Smaller
   // skins leave more pairs out but build the slots more often; how often
-  // follows a disc's travel per step, so the skin scales with dt (the
-  // sweeps at both profiles' dt in bench/results/profile.md). 0, or a skin
-  // of at least the Verlet skin: every active pair is a slot.
-  double inner_skin_speed = 2.5;
+  // follows a disc's travel per step, so the skin scales with dt: 20 um at
+  // dt 1e-5 s, 40 um at the fast profile's 2e-5 s (the sweeps at both dt in
+  // bench/results/profile.md, "The neighbour stage"). 0, or a skin of at
+  // least the Verlet skin: every active pair is a slot.
+  double inner_skin_speed = 2.0;
   // Skip the Verlet list's moved-past test while every disc's travel since
   // the last slot build plus its distance then from its list anchor stays
   // under half the skin (the slots' test measures that travel anyway); the
-  // list is rebuilt at the same steps either way. false: the test every step.
+  // list is rebuilt at the same steps either way (bench/results/profile.md,
+  // "The neighbour stage"). false: the test every step.
   bool verlet_bound = true;
 };
 
