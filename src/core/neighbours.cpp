@@ -118,8 +118,10 @@ void rebuild_lists(const Model& model, State& s, Scratch& sc) {
   build_grid(model, s, sc);
   ++sc.rebuilds;
 
-  std::vector<PairContact> pairs;
-  pairs.reserve(s.pairs.size() + 16);
+  // The new lists are built in Scratch's buffers, which then hold the old
+  // ones: no allocation per rebuild once the capacity is there.
+  std::vector<PairContact>& pairs = sc.new_pairs;
+  pairs.clear();
   for (int i = 0; i < n; ++i) {
     const int cx = cell_of(s.x[i] - sc.grid_x0, sc.cell, sc.grid_nx);
     const int cy = cell_of(s.y[i] - sc.grid_y0, sc.cell, sc.grid_ny);
@@ -138,7 +140,8 @@ void rebuild_lists(const Model& model, State& s, Scratch& sc) {
   carry_history(s.pairs, pairs, [](const PairContact& c) { return std::make_pair(c.i, c.j); });
   s.pairs.swap(pairs);
 
-  std::vector<WallContact> walls;
+  std::vector<WallContact>& walls = sc.new_walls;
+  walls.clear();
   for (int i = 0; i < n; ++i) {
     const Vec2 c(s.x[i], s.y[i]);
     int seg = 0;

@@ -104,6 +104,8 @@ struct Scratch {
   int grid_nx = 0, grid_ny = 0;
   double r_max = 0;                            // [m]
   std::vector<int32_t> cell_head, cell_next;
+  std::vector<PairContact> new_pairs;   // rebuild_lists' buffers (after a rebuild: the lists before it)
+  std::vector<WallContact> new_walls;
   // Active lists: what the hot loops iterate.
   std::vector<int32_t> awake;          // awake particles
   std::vector<int32_t> active_pairs;   // State::pairs with an awake member
