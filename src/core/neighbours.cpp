@@ -5,7 +5,9 @@
 // the new list by a sorted merge. Then the active lists are rebuilt when
 // the awake set has changed, and from them the pair slots (what the pair
 // pass visits): the active pairs within a smaller inner skin, rebuilt by
-// the same rule when a disc has moved half of it.
+// the same rule when a disc has moved half of it. That travel, measured
+// each step, also bounds every disc's distance from its list anchor, and
+// while the bound is under half the skin the list's own test is spared.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
