@@ -5,7 +5,9 @@
 // the new list by a sorted merge. Then the active lists are rebuilt when
 // the awake set has changed, and from them the pair slots (what the pair
 // pass visits): the active pairs within a smaller inner skin, rebuilt by
-// the same rule when a disc has moved half of it.
+// the same rule when a disc has moved half of it. That travel, measured
+// each step, also bounds every disc's distance from its list anchor, and
+// while the bound is under half the skin the list's own test is spared.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -27,7 +29,8 @@ int cell_of(double v, double cell, int n) {
   return int(c);
 }
 
-bool moved_past_skin(const Model& model, const State& s, const Scratch& sc) {
+bool moved_past_skin(const Model& model, const State& s, Scratch& sc) {
+  ++sc.skin_tests;
   const int n = s.size();
   if (int(s.anchor_x.size()) != n) return true;
   const double lim = 0.25 * model.neighbour.skin * model.neighbour.skin;
@@ -117,8 +120,10 @@ void rebuild_lists(const Model& model, State& s, Scratch& sc) {
   build_grid(model, s, sc);
   ++sc.rebuilds;
 
-  std::vector<PairContact> pairs;
-  pairs.reserve(s.pairs.size() + 16);
+  // The new lists are built in Scratch's buffers, which then hold the old
+  // ones: no allocation per rebuild once the capacity is there.
+  std::vector<PairContact>& pairs = sc.new_pairs;
+  pairs.clear();
   for (int i = 0; i < n; ++i) {
     const int cx = cell_of(s.x[i] - sc.grid_x0, sc.cell, sc.grid_nx);
     const int cy = cell_of(s.y[i] - sc.grid_y0, sc.cell, sc.grid_ny);
@@ -137,7 +142,8 @@ void rebuild_lists(const Model& model, State& s, Scratch& sc) {
   carry_history(s.pairs, pairs, [](const PairContact& c) { return std::make_pair(c.i, c.j); });
   s.pairs.swap(pairs);
 
-  std::vector<WallContact> walls;
+  std::vector<WallContact>& walls = sc.new_walls;
+  walls.clear();
   for (int i = 0; i < n; ++i) {
     const Vec2 c(s.x[i], s.y[i]);
     int seg = 0;
@@ -158,6 +164,7 @@ void rebuild_lists(const Model& model, State& s, Scratch& sc) {
 
 void rebuild_active(const State& s, Scratch& sc) {
   const int n = s.size();
+  ++sc.active_builds;
   sc.awake.clear();
   for (int k = 0; k < n; ++k)
     if (!s.asleep[k]) sc.awake.push_back(k);
@@ -179,9 +186,12 @@ void rebuild_active(const State& s, Scratch& sc) {
   sc.lists_valid = true;
 }
 
+// The slots' inner skin [m]: Tuning::inner_skin_speed times the step.
+double inner_skin(const Model& model, const Scratch& sc) { return sc.tuning.inner_skin_speed * model.dt; }
+
 // Whether the slots use the inner skin (otherwise every active pair is one).
 bool inner_list(const Model& model, const Scratch& sc) {
-  const double inner = sc.tuning.inner_skin;
+  const double inner = inner_skin(model, sc);
   return inner > 0.0 && inner < model.neighbour.skin;
 }
 
@@ -189,12 +199,25 @@ bool inner_list(const Model& model, const Scratch& sc) {
 // inner skin since the last slot build. Sleepers do not move while the
 // slots stand (a disc falling asleep or waking rebuilds the active lists),
 // so scanning every disc, in vectors, finds the same answer as scanning
-// the awake ones.
-bool moved_past_inner(const State& s, const Scratch& sc) {
+// the awake ones. `travel2` is max_moved_sq from the slot build's
+// positions, or NaN where it has not been taken (or some travel is NaN,
+// which the rule skips).
+bool moved_past_inner(const Model& model, const State& s, const Scratch& sc, double travel2) {
   const int n = s.size();
   if (int(sc.slot_x.size()) != n) return true;
-  const double lim = 0.25 * sc.tuning.inner_skin * sc.tuning.inner_skin;
+  const double inner = inner_skin(model, sc), lim = 0.25 * inner * inner;
+  if (!std::isnan(travel2)) return travel2 > lim;
   return any_moved_past(s.x.data(), s.y.data(), sc.slot_x.data(), sc.slot_y.data(), n, lim);
+}
+
+// Whether no disc can have moved half the Verlet skin from its list anchor:
+// each is within sqrt(travel2) of where it was at the last slot build,
+// which was within slot_anchor_gap of its anchor. The margin covers the
+// rounding of both distances, so whenever this holds, moved_past_skin
+// (any set of discs) finds none, and it need not run.
+bool within_skin_by_slots(const Model& model, const State& s, const Scratch& sc, double travel2) {
+  if (int(s.anchor_x.size()) != s.size()) return false;
+  return std::sqrt(travel2) + sc.slot_anchor_gap < 0.5 * model.neighbour.skin * (1.0 - 1e-9);
 }
 
 // A history other than +0.0 in both fields: the pass has yet to clear it
@@ -206,51 +229,72 @@ bool has_history(const PairContact& c) {
   return (a | b) != 0;
 }
 
-// The pair slots from the active pairs, and each awake disc's slots.
+// The pair slots from the active pairs, and each awake disc's slots. One
+// pass over the active pairs keeps the slots, their discs, the mixed ones
+// and each awake disc's count; a second one over the slots places the
+// entries (a counting sort, so each disc's entries stay in slot order).
+// Sleepers count into start[0], which is cleared before the prefix sum.
 void build_slots(const Model& model, const State& s, Scratch& sc) {
   ++sc.slot_builds;
-  sc.slot_pairs.clear();
-  if (!inner_list(model, sc)) {
-    sc.slot_pairs = sc.active_pairs;
-  } else {
-    const double inner = sc.tuning.inner_skin;
-    for (int k : sc.active_pairs) {
-      const PairContact& c = s.pairs[k];
-      const double dx = s.x[c.j] - s.x[c.i], dy = s.y[c.j] - s.y[c.i];
-      const double reach = s.radius[c.i] + s.radius[c.j] + inner;
-      if (dx * dx + dy * dy < reach * reach || has_history(c)) sc.slot_pairs.push_back(k);
+  const size_t n_active = sc.active_pairs.size(), n_awake = sc.awake.size();
+  const bool inner = inner_list(model, sc);
+  sc.slot_pairs.resize(n_active);
+  sc.slot_i.resize(n_active);
+  sc.slot_j.resize(n_active);
+  sc.awake_pair_start.assign(n_awake + 1, 0);
+  sc.mixed_slots.clear();
+  const int32_t* __restrict act = sc.active_pairs.data();
+  const PairContact* __restrict pairs = s.pairs.data();
+  const double* __restrict x = s.x.data();
+  const double* __restrict y = s.y.data();
+  const double* __restrict r = s.radius.data();
+  const int32_t* __restrict pos = sc.awake_index.data();
+  int32_t* __restrict slot = sc.slot_pairs.data();
+  int32_t* __restrict si = sc.slot_i.data();
+  int32_t* __restrict sj = sc.slot_j.data();
+  int32_t* __restrict start = sc.awake_pair_start.data();
+  const double gap = inner_skin(model, sc);
+  int32_t q = 0;
+  for (size_t a = 0; a < n_active; ++a) {
+    const int32_t k = act[a];
+    const PairContact& c = pairs[k];
+    const int32_t i = c.i, j = c.j;
+    if (inner) {
+      const double dx = x[j] - x[i], dy = y[j] - y[i];
+      const double reach = r[i] + r[j] + gap;
+      if (!(dx * dx + dy * dy < reach * reach) && !has_history(c)) continue;
     }
+    slot[q] = k;
+    si[q] = i;
+    sj[q] = j;
+    const int32_t pi = pos[i], pj = pos[j];
+    ++start[pi + 1];
+    ++start[pj + 1];
+    if ((pi ^ pj) < 0) sc.mixed_slots.push_back(q);  // exactly one is asleep (-1)
+    ++q;
+  }
+  sc.slot_pairs.resize(q);
+  sc.slot_i.resize(q);
+  sc.slot_j.resize(q);
+  if (inner) {
     sc.slot_x = s.x;
     sc.slot_y = s.y;
+    const int n = s.size();
+    sc.slot_anchor_gap = INFINITY;
+    if (sc.tuning.verlet_bound && int(s.anchor_x.size()) == n)
+      sc.slot_anchor_gap = std::sqrt(max_moved_sq(s.x.data(), s.y.data(), s.anchor_x.data(), s.anchor_y.data(), n));
   }
-  const size_t n_slots = sc.slot_pairs.size();
-  sc.slot_i.resize(n_slots);
-  sc.slot_j.resize(n_slots);
-  sc.mixed_slots.clear();
-  for (size_t q = 0; q < n_slots; ++q) {
-    const PairContact& c = s.pairs[sc.slot_pairs[q]];
-    sc.slot_i[q] = c.i;
-    sc.slot_j[q] = c.j;
-    if (s.asleep[c.i] != s.asleep[c.j]) sc.mixed_slots.push_back(int32_t(q));
-  }
+  start[0] = 0;
+  for (size_t a = 0; a < n_awake; ++a) start[a + 1] += start[a];
 
-  // Each awake disc's pair slots, in slot order (a counting sort).
-  const std::vector<int32_t>& pos = sc.awake_index;
-  std::vector<int32_t>& start = sc.awake_pair_start;
-  start.assign(sc.awake.size() + 1, 0);
-  for (int k : sc.slot_pairs) {
-    const PairContact& c = s.pairs[k];
-    if (pos[c.i] >= 0) ++start[pos[c.i] + 1];
-    if (pos[c.j] >= 0) ++start[pos[c.j] + 1];
-  }
-  for (size_t a = 0; a < sc.awake.size(); ++a) start[a + 1] += start[a];
-  sc.awake_pair_entry.resize(start.back());
-  std::vector<int32_t>& fill = sc.slot_fill;
-  fill.assign(start.begin(), start.end() - 1);
-  for (int q = 0; q < int(sc.slot_pairs.size()); ++q) {
-    const PairContact& c = s.pairs[sc.slot_pairs[q]];
-    if (pos[c.i] >= 0) sc.awake_pair_entry[fill[pos[c.i]]++] = 2 * q;
-    if (pos[c.j] >= 0) sc.awake_pair_entry[fill[pos[c.j]]++] = 2 * q + 1;
+  sc.awake_pair_entry.resize(start[n_awake]);
+  sc.slot_fill.assign(start, start + n_awake);
+  int32_t* __restrict fill = sc.slot_fill.data();
+  int32_t* __restrict entry = sc.awake_pair_entry.data();
+  for (int32_t b = 0; b < q; ++b) {
+    const int32_t pi = pos[si[b]], pj = pos[sj[b]];
+    if (pi >= 0) entry[fill[pi]++] = 2 * b;
+    if (pj >= 0) entry[fill[pj]++] = 2 * b + 1;
   }
 }
 
@@ -279,8 +323,17 @@ void particles_near(const Model& model, const State& s, const Scratch& sc, doubl
 
 void stage_neighbours(const Model& model, State& s, Scratch& sc) {
   const int every = model.neighbour.rebuild_every;
-  const bool rebuild = every > 0 ? (int(s.anchor_x.size()) != s.size() || s.step % every == 0)
-                                 : moved_past_skin(model, s, sc);
+  const bool inner = inner_list(model, sc);
+  // The slots' travel first where it may spare the Verlet list's test
+  // (Tuning::verlet_bound): it is needed for the slots' rule anyway.
+  double travel2 = NAN;
+  if (every <= 0 && inner && sc.lists_valid && sc.tuning.verlet_bound && int(sc.slot_x.size()) == s.size())
+    travel2 = max_moved_sq(s.x.data(), s.y.data(), sc.slot_x.data(), sc.slot_y.data(), s.size());
+  bool rebuild;
+  if (every > 0)
+    rebuild = int(s.anchor_x.size()) != s.size() || s.step % every == 0;
+  else
+    rebuild = !within_skin_by_slots(model, s, sc, travel2) && moved_past_skin(model, s, sc);
   if (rebuild) {
     rebuild_lists(model, s, sc);
   } else if (!sc.grid_valid) {
@@ -289,7 +342,7 @@ void stage_neighbours(const Model& model, State& s, Scratch& sc) {
   if (!sc.lists_valid) {
     rebuild_active(s, sc);
     build_slots(model, s, sc);
-  } else if (inner_list(model, sc) && moved_past_inner(s, sc)) {
+  } else if (inner && moved_past_inner(model, s, sc, travel2)) {
     build_slots(model, s, sc);
   }
 }

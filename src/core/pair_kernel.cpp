@@ -235,6 +235,50 @@ bool AnyMovedPast(const double* HWY_RESTRICT x, const double* HWY_RESTRICT y, co
   return any;
 }
 
+double MaxMovedSq(const double* HWY_RESTRICT x, const double* HWY_RESTRICT y, const double* HWY_RESTRICT x0,
+                  const double* HWY_RESTRICT y0, int64_t n) {
+  const hn::ScalableTag<double> d;
+  const int64_t lanes = int64_t(hn::Lanes(d));
+  // Two running maxima, so that consecutive Max do not wait on each other,
+  // and two sums: each distance is >= 0 or NaN, so a sum is NaN exactly
+  // when one of its terms is (where Max may have dropped it).
+  auto most0 = hn::Zero(d), most1 = hn::Zero(d), sum0 = hn::Zero(d), sum1 = hn::Zero(d);
+  const auto dist2 = [&](int64_t k) {
+    const auto dx = hn::Sub(hn::LoadU(d, x + k), hn::LoadU(d, x0 + k));
+    const auto dy = hn::Sub(hn::LoadU(d, y + k), hn::LoadU(d, y0 + k));
+    return hn::Add(hn::Mul(dx, dx), hn::Mul(dy, dy));
+  };
+  int64_t k = 0;
+  for (; k + 2 * lanes <= n; k += 2 * lanes) {
+    const auto a = dist2(k), b = dist2(k + lanes);
+    most0 = hn::Max(most0, a);
+    most1 = hn::Max(most1, b);
+    sum0 = hn::Add(sum0, a);
+    sum1 = hn::Add(sum1, b);
+  }
+  for (; k + lanes <= n; k += lanes) {
+    const auto a = dist2(k);
+    most0 = hn::Max(most0, a);
+    sum0 = hn::Add(sum0, a);
+  }
+  HWY_ALIGN double lane[hn::MaxLanes(d)];
+  HWY_ALIGN double total[hn::MaxLanes(d)];
+  hn::Store(hn::Max(most0, most1), d, lane);
+  hn::Store(hn::Add(sum0, sum1), d, total);
+  double out = 0.0;
+  bool any_nan = false;
+  for (int64_t l = 0; l < lanes; ++l) {
+    out = lane[l] > out ? lane[l] : out;
+    any_nan |= std::isnan(total[l]);
+  }
+  for (; k < n; ++k) {
+    const double dx = x[k] - x0[k], dy = y[k] - y0[k], d2 = dx * dx + dy * dy;
+    out = d2 > out ? d2 : out;
+    any_nan |= std::isnan(d2);
+  }
+  return any_nan ? NAN : out;
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace loader_dem
 HWY_AFTER_NAMESPACE();
@@ -247,6 +291,7 @@ namespace loader_dem {
 HWY_EXPORT(PairKernel);
 HWY_EXPORT(PackDiscRows);
 HWY_EXPORT(AnyMovedPast);
+HWY_EXPORT(MaxMovedSq);
 
 void pair_kernel(PairKernelArgs& a) { HWY_DYNAMIC_DISPATCH(PairKernel)(a); }
 
@@ -267,6 +312,10 @@ void pack_listed_rows(const State& s, const std::vector<int32_t>& list, std::vec
 
 bool any_moved_past(const double* x, const double* y, const double* x0, const double* y0, int64_t n, double lim) {
   return HWY_DYNAMIC_DISPATCH(AnyMovedPast)(x, y, x0, y0, n, lim);
+}
+
+double max_moved_sq(const double* x, const double* y, const double* x0, const double* y0, int64_t n) {
+  return HWY_DYNAMIC_DISPATCH(MaxMovedSq)(x, y, x0, y0, n);
 }
 
 namespace {

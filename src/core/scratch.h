@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <utility>
@@ -69,13 +70,22 @@ struct Tuning {
   // [-]; 0: every row every step (bench/results/profile.md, the pair law
   // and the gather).
   double pack_awake_below = 0.5;
-  // Gap below which an active pair is a slot of the pair pass [m]: the
-  // slots are built again from the active pairs once a disc has moved half
-  // of it (the Verlet rule), so a pair left out cannot touch before then.
-  // 0, or at least the Verlet skin: every active pair is a slot. Smaller
-  // skins leave more pairs out but build the slots more often (the sweep
-  // in bench/results/profile.md).
-  double inner_skin = 2e-5;
+  // Speed whose travel in one step is the gap below which an active pair
+  // is a slot of the pair pass, the inner skin [m/s]: the slots are built
+  // again from the active pairs once a disc has moved half of it (the
+  // Verlet rule), so a pair left out cannot touch before then. Smaller
+  // skins leave more pairs out but build the slots more often; how often
+  // follows a disc's travel per step, so the skin scales with dt: 20 um at
+  // dt 1e-5 s, 40 um at the fast profile's 2e-5 s (the sweeps at both dt in
+  // bench/results/profile.md, "The neighbour stage"). 0, or a skin of at
+  // least the Verlet skin: every active pair is a slot.
+  double inner_skin_speed = 2.0;
+  // Skip the Verlet list's moved-past test while every disc's travel since
+  // the last slot build plus its distance then from its list anchor stays
+  // under half the skin (the slots' test measures that travel anyway); the
+  // list is rebuilt at the same steps either way (bench/results/profile.md,
+  // "The neighbour stage"). false: the test every step.
+  bool verlet_bound = true;
 };
 
 // The energy budget's view of the step before its laws ran (Model::energy.track):
@@ -101,20 +111,27 @@ struct Scratch {
   int grid_nx = 0, grid_ny = 0;
   double r_max = 0;                            // [m]
   std::vector<int32_t> cell_head, cell_next;
+  std::vector<PairContact> new_pairs;   // rebuild_lists' buffers (after a rebuild: the lists before it)
+  std::vector<WallContact> new_walls;
   // Active lists: what the hot loops iterate.
   std::vector<int32_t> awake;          // awake particles
   std::vector<int32_t> active_pairs;   // State::pairs with an awake member
   std::vector<int32_t> active_walls;   // State::wall_pairs with an awake particle
   // Pair slots: what the pair pass visits. Slot q is State::pairs[slot_pairs[q]],
-  // an active pair whose gap was below Tuning::inner_skin at the last slot
-  // build or whose history was not yet cleared; the active pairs left out
+  // an active pair whose gap was below the inner skin (Tuning::inner_skin_speed)
+  // at the last slot build or whose history was not yet cleared; the active pairs left out
   // cannot touch before the next build and hold no history, so the pass
   // would only have zeroed them.
   std::vector<int32_t> slot_pairs;
   std::vector<int32_t> slot_i, slot_j;  // the discs of each slot (hot-loop copy)
   std::vector<int32_t> mixed_slots;     // slots with exactly one sleeper, ascending
   std::vector<double> slot_x, slot_y;   // every disc's position at the last slot build [m]
+  // The largest distance of a disc at the last slot build from its list
+  // anchor [m]; inf or NaN when unknown (Tuning::verlet_bound).
+  double slot_anchor_gap = INFINITY;
+  int64_t skin_tests = 0;               // moved_past_skin evaluations (the rest the bound spared)
   int64_t slot_builds = 0;
+  int64_t active_builds = 0;            // active lists rebuilt (each also builds the slots)
   // For each awake disc (in `awake` order) its pair slots: entries
   // 2 q + (disc is the pair's j) for slot q, from awake_pair_start[a] to
   // awake_pair_start[a + 1]. The forces stage sums a disc's slots in this
