@@ -11,7 +11,6 @@
 //   --bucket-reuse M --wake-scan-travel F --sleep-check N --integrate-all-awake F
 //   --inner-skin M (the slots' inner skin at the scene's dt) or --inner-skin-speed M/S, --verlet-bound 0|1
 //   --pack-awake-below F
-//   --scatter-sums 0|1               the per-disc sums by the slot-order scatter (1, default) or the gather
 //
 //   step_probe --targets             lists the instruction sets of --target, best first
 //   step_probe [--scene FILE] [--at SECONDS] [--steps N] [--repeats N] [--set KEY=VALUE ...] [OPTIONS]
@@ -70,7 +69,6 @@ int main(int argc, char** argv) {
     else if (a == "--inner-skin-speed") tune.inner_skin_speed = std::atof(v.c_str());
     else if (a == "--verlet-bound") tune.verlet_bound = v == "1";
     else if (a == "--pack-awake-below") tune.pack_awake_below = std::atof(v.c_str());
-    else if (a == "--scatter-sums") tune.scatter_sums = v == "1";
     else if (a == "--sleep-check") tune.sleep_check = std::max(1, std::atoi(v.c_str()));
     else if (a == "--at") at = std::atof(v.c_str());
     else if (a == "--steps") steps = std::atoi(v.c_str());

@@ -88,78 +88,6 @@ void gather(const Model& model, State& s, Scratch& sc, const Scratch::PairForce*
   }
 }
 
-// The same sums as gather for every awake disc, walking the slots once in
-// slot order instead: each disc receives its slots in slot order, which is
-// its entry order, so every sum is formed by the same operations in the
-// same order. A run of slots with one i keeps that disc's sum in
-// registers; only the j side is a scattered read-modify-write. The
-// sleeper side of a mixed slot is skipped: a sleeper's sums are never
-// written, as in gather. One thread only (its order is the slots').
-void scatter(const Model& model, State& s, Scratch& sc, const Scratch::PairForce* __restrict slot) {
-  const double gx = model.gravity.x(), gy = model.gravity.y(), cd = model.material.air_drag;
-  const double* __restrict vx = s.vx.data();
-  const double* __restrict vy = s.vy.data();
-  const double* __restrict mass = sc.awake_mass.data();
-  const int32_t* __restrict awake = sc.awake.data();
-  const int32_t* __restrict si = sc.slot_i.data();
-  const int32_t* __restrict sj = sc.slot_j.data();
-  const int32_t* __restrict pos = sc.awake_index.data();
-  const int32_t* __restrict mixed = sc.mixed_slots.data();
-  double* __restrict fxs = sc.fx.data();
-  double* __restrict fys = sc.fy.data();
-  double* __restrict tqs = sc.torque.data();
-  const int64_t n_awake = int64_t(sc.awake.size());
-  for (int64_t a = 0; a < n_awake; ++a) {
-    const int i = awake[a];
-    const double m = mass[a];
-    fxs[i] = m * gx - cd * vx[i];
-    fys[i] = m * gy - cd * vy[i];
-    tqs[i] = 0.0;
-  }
-  const int32_t n_slots = int32_t(sc.slot_i.size());
-  const size_t n_mixed = sc.mixed_slots.size();
-  size_t next = 0;
-  int32_t q = 0;
-  for (;;) {
-    const int32_t stop = next < n_mixed ? mixed[next] : n_slots;
-    while (q < stop) {
-      const int32_t i = si[q];
-      Pair f2 = {fxs[i], fys[i]};
-      double tq = tqs[i];
-      do {
-        const Scratch::PairForce& f = slot[q];
-        Pair g;
-        std::memcpy(&g, &f.fx, sizeof g);
-        f2 += g;
-        tq += f.ti;
-        const int32_t j = sj[q];
-        fxs[j] -= g[0];
-        fys[j] -= g[1];
-        tqs[j] += f.tj;
-        ++q;
-      } while (q < stop && si[q] == i);
-      fxs[i] = f2[0];
-      fys[i] = f2[1];
-      tqs[i] = tq;
-    }
-    if (q >= n_slots) break;
-    const Scratch::PairForce& f = slot[q];
-    if (pos[si[q]] >= 0) {
-      const int32_t i = si[q];
-      fxs[i] += f.fx;
-      fys[i] += f.fy;
-      tqs[i] += f.ti;
-    } else {
-      const int32_t j = sj[q];
-      fxs[j] -= f.fx;
-      fys[j] -= f.fy;
-      tqs[j] += f.tj;
-    }
-    ++q;
-    ++next;
-  }
-}
-
 }  // namespace
 
 void stage_forces(const Model& model, State& s, Scratch& sc, StepReport& rep) {
@@ -176,18 +104,14 @@ void stage_forces(const Model& model, State& s, Scratch& sc, StepReport& rep) {
   Accumulate acc{s, sc, rep, dt};
 
   // Pairs: each awake disc sums its slots in its fixed entry order (so the
-  // sums do not depend on the thread count), plus gravity and air drag;
-  // on one thread by the slot-order scatter, which forms the same sums.
+  // sums do not depend on the thread count), plus gravity and air drag.
   // Only awake discs are integrated, so only their sums are formed.
   for (int c = 0; c < sc.pair_chunks; ++c) {
     rep.max_overlap_ratio = std::max(rep.max_overlap_ratio, sc.chunk_overlap[c]);
     sc.wake.insert(sc.wake.end(), sc.chunk_wake[c].begin(), sc.chunk_wake[c].end());
   }
   const int64_t n_awake = int64_t(sc.awake.size());
-  if (sc.tuning.scatter_sums && !pool_for(model, sc, size_t(n_awake)))
-    scatter(model, s, sc, sc.pair_force.data());
-  else
-    for_chunks(model, sc, n_awake, [&](int, int64_t b, int64_t e) { gather(model, s, sc, sc.pair_force.data(), b, e); });
+  for_chunks(model, sc, n_awake, [&](int, int64_t b, int64_t e) { gather(model, s, sc, sc.pair_force.data(), b, e); });
 
   for (const Touch& t : sc.touch_walls) acc.wall(pw, t, s.wall_pairs[t.k], 0.0, 0.0, 0.0);
 

@@ -86,11 +86,6 @@ struct Tuning {
   // list is rebuilt at the same steps either way (bench/results/profile.md,
   // "The neighbour stage"). false: the test every step.
   bool verlet_bound = true;
-  // On one thread, form the per-disc sums by walking the slots in slot
-  // order (the same sums, bit for bit) instead of each disc's entries
-  // (bench/results/profile.md, "The per-disc sums by scatter"). false:
-  // always the per-disc gather.
-  bool scatter_sums = true;
 };
 
 // The energy budget's view of the step before its laws ran (Model::energy.track):

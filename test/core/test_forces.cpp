@@ -20,12 +20,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
-#include <string>
-#include <vector>
 
 #include "geometry.h"
-#include "loader_dem/scene_file.h"
 #include "stages.h"
 
 namespace loader_dem {
@@ -395,42 +391,6 @@ TEST(BucketReaction, RotatingPlateDashpotSeesWallVelocity) {
   EXPECT_LT(r.fy, 0.0);  // pushed down by the disc
   EXPECT_NEAR(r.torque, q.x() * r.fy - q.y() * r.fx, 1e-4 * std::abs(q.x() * r.fy));
   EXPECT_NEAR(r.torque, -0.05 * -fn, 1e-4 * 0.05 * fn);
-}
-
-// The per-disc sums by the slot-order scatter are the gather's bit for bit:
-// two copies of the fast profile's pile step in lockstep through the
-// paper's scoop (t = 0 to 2.5 s: penetration and lift, discs falling
-// asleep and waking, mixed slots), one summing by scatter, one by gather.
-// After every step each per-particle sum array is the same bits in both,
-// sleepers' entries included (the scatter writes no sleeper), and so is
-// the state.
-TEST(PairSums, ScatterEqualsGatherBitForBit) {
-  const PreparedScene p = prepare_scene(load_scene_file(
-      std::string(LOADER_DEM_SOURCE_DIR) + "/config/fast.yaml", {"pile.seed=1", "output.particle_rate=0"}));
-  const Model& model = p.model;
-  ASSERT_LE(model.parallel.threads, 1);  // the scatter runs on one thread only
-  State a = p.state, b = p.state;
-  Scratch sa, sb;
-  sa.tuning.scatter_sums = true;
-  sb.tuning.scatter_sums = false;
-  const auto same = [](const std::vector<double>& x, const std::vector<double>& y) {
-    return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(double)) == 0;
-  };
-  int64_t steps = 0, with_sleepers = 0, mixed = 0, wrong = 0;
-  while (a.time < 2.5) {
-    const BucketPose pose = p.trajectory.pose_at(a.time + model.dt);
-    step(model, a, sa, pose);
-    step(model, b, sb, pose);
-    wrong += !same(sa.fx, sb.fx) || !same(sa.fy, sb.fy) || !same(sa.torque, sb.torque);
-    ++steps;
-    with_sleepers += sa.awake.size() < size_t(a.size());
-    mixed += int64_t(sa.mixed_slots.size());
-    if (steps % 5000 == 0) ASSERT_EQ(a.hash(), b.hash()) << "t = " << a.time;
-  }
-  EXPECT_EQ(wrong, 0);
-  EXPECT_EQ(a.hash(), b.hash());
-  EXPECT_GT(with_sleepers, steps / 4);  // sleepers present for much of the scoop
-  EXPECT_GT(mixed, steps);              // mixed slots, whose sleeper side is skipped
 }
 
 }  // namespace
