@@ -53,7 +53,6 @@ add_library(loader_dem_core STATIC
   src/core/neighbours.cpp
   src/core/contacts.cpp
   src/core/pair_kernel.cpp
-  src/core/wall_kernel.cpp
   src/core/forces.cpp
   src/core/integrate.cpp
   src/core/sleep.cpp

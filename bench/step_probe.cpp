@@ -6,7 +6,6 @@
 // measures. The other options switch the step's speed paths (Scratch's
 // Tuning) to measure each against its simpler path:
 //   --pair-pass rule|scalar|vector   which pair pass runs (default rule)
-//   --wall-pass rule|scalar|vector   which wall and bucket law runs (default rule)
 //   --target NAME                    the vectorized pass's instruction set (Highway's name: AVX3, AVX2, SSE4, ...)
 //   --profile 1                      also prints the stage clocks (one more, untimed run)
 //   --bucket-reuse M --wake-scan-travel F --sleep-check N --integrate-all-awake F
@@ -54,8 +53,6 @@ int main(int argc, char** argv) {
     if (a == "--scene") scene_path = v;
     else if (a == "--pair-pass" && (v == "rule" || v == "scalar" || v == "vector"))
       tune.pair_pass = v == "rule" ? PairPass::kRule : v == "scalar" ? PairPass::kScalar : PairPass::kVector;
-    else if (a == "--wall-pass" && (v == "rule" || v == "scalar" || v == "vector"))
-      tune.wall_pass = v == "rule" ? PairPass::kRule : v == "scalar" ? PairPass::kScalar : PairPass::kVector;
     else if (a == "--target") {
       if (!force_pair_kernel_target(v)) {
         std::fprintf(stderr, "step_probe: no target %s here; this CPU has:", v.c_str());

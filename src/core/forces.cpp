@@ -8,9 +8,7 @@
 #include <cstring>
 
 #include "contact_law.h"
-#include "pair_kernel.h"
 #include "stages.h"
-#include "wall_kernel.h"
 
 namespace loader_dem {
 
@@ -26,57 +24,24 @@ struct Accumulate {
   void wall(const ContactParams& par, const Touch& t, WallContact& h, double wvx, double wvy,
             double womega, double* fx = nullptr, double* fy = nullptr) {
     const int i = h.i;
-    const double ri = s.radius[i];
+    const double nx = t.nx, ny = t.ny, tx = -ny, ty = nx, ri = s.radius[i];
+    const double w = s.omega[i] * ri;
+    const double vrx = s.vx[i] - w * tx - wvx, vry = s.vy[i] - w * ty - wvy;
     // The mass is read only with rolling resistance: a division saved.
-    const Scratch::WallForce f = wall_law(par, t, s.vx[i], s.vy[i], s.omega[i], ri,
-                                          par.mu_r > 0.0 ? 1.0 / s.inv_mass[i] : 0.0, wvx, wvy, womega, dt,
-                                          h.spring_t, h.rolling_m);
-    add(t, i, f);
-    if (fx) *fx = f.fx;
-    if (fy) *fy = f.fy;
-  }
-
-  // Adds touch t's force f to disc i and notes its overlap.
-  void add(const Touch& t, int i, const Scratch::WallForce& f) {
-    sc.fx[i] += f.fx;
-    sc.fy[i] += f.fy;
-    sc.torque[i] += f.torque;
+    ContactKinematics k{t.overlap, vrx * nx + vry * ny, vrx * tx + vry * ty, s.omega[i] - womega, ri,
+                        par.mu_r > 0.0 ? 1.0 / s.inv_mass[i] : 0.0};
+    const ContactForce f = evaluate_contact(par, k, dt, h.spring_t, h.rolling_m);
+    const double gx = f.f_n * nx - f.f_t * tx, gy = f.f_n * ny - f.f_t * ty;
+    sc.fx[i] += gx;
+    sc.fy[i] += gy;
+    sc.torque[i] += ri * f.f_t - f.m_roll;
     // Divides only when the ratio may exceed the maximum: below the
     // threshold (a margin far beyond rounding) it cannot, so the maximum
     // is the one every ratio would give.
-    const double ri = s.radius[i];
     if (!(t.overlap < rep.max_overlap_ratio * ri * (1.0 - 1e-12)))
       rep.max_overlap_ratio = std::max(rep.max_overlap_ratio, t.overlap / ri);
-  }
-
-  // The law of every touch in vectors (wall_kernel), then each touch's
-  // force added in the touches' order, as the scalar loop adds them; with a
-  // bucket, its reaction too.
-  void touches_vector(const ContactParams& par, const std::vector<Touch>& touches, std::vector<WallContact>& hist,
-                      const BucketStep* bucket) {
-    const int64_t n = int64_t(touches.size());
-    if (n == 0) return;
-    sc.wall_force.resize(size_t(n));
-    WallKernelArgs a{s.vx.data(), s.vy.data(), s.omega.data(), s.radius.data(), touches.data(), n, hist.data(), par,
-                     dt, normal_force_floor(par), bucket, sc.wall_force.data()};
-    wall_kernel(a);
-    const Scratch::WallForce* out = sc.wall_force.data();
-    for (int64_t q = 0; q < n; ++q) {
-      const Touch& t = touches[size_t(q)];
-      WallContact& h = hist[size_t(t.k)];
-      const Scratch::WallForce& f = out[q];
-      add(t, h.i, f);
-      h.spring_t = f.spring;
-      if (bucket) reaction(t, f.fx, f.fy);
-    }
-  }
-
-  // The reaction of force (fx, fy) [N] at touch t on the bucket, torque about its tip.
-  void reaction(const Touch& t, double fx, double fy) {
-    const double qx = t.px - s.bucket.x, qy = t.py - s.bucket.y;
-    rep.fx -= fx;
-    rep.fy -= fy;
-    rep.torque -= qx * fy - qy * fx;
+    if (fx) *fx = gx;
+    if (fy) *fy = gy;
   }
 };
 
@@ -148,26 +113,21 @@ void stage_forces(const Model& model, State& s, Scratch& sc, StepReport& rep) {
   const int64_t n_awake = int64_t(sc.awake.size());
   for_chunks(model, sc, n_awake, [&](int, int64_t b, int64_t e) { gather(model, s, sc, sc.pair_force.data(), b, e); });
 
-  // Walls and bucket: the law in vectors where the pair pass's instruction
-  // set pays and no rolling resistance asks for the scalar law.
-  const Tuning& tune = sc.tuning;
+  for (const Touch& t : sc.touch_walls) acc.wall(pw, t, s.wall_pairs[t.k], 0.0, 0.0, 0.0);
+
+  // Bucket: the wall moves with the bucket material point at the contact.
   const BucketStep& bucket = sc.bucket;
-  const bool vector = mat.rolling_friction <= 0.0 &&
-                      (tune.wall_pass == PairPass::kVector ||
-                       (tune.wall_pass == PairPass::kRule && pair_kernel_pays()));
-  if (vector) {
-    acc.touches_vector(pw, sc.touch_walls, s.wall_pairs, nullptr);
-    acc.touches_vector(pb, sc.touch_bucket, s.bucket_contacts, &bucket);
-  } else {
-    for (const Touch& t : sc.touch_walls) acc.wall(pw, t, s.wall_pairs[t.k], 0.0, 0.0, 0.0);
-    // Bucket: the wall moves with the bucket material point at the contact.
-    for (const Touch& t : sc.touch_bucket) {
-      double wvx, wvy;
-      bucket.velocity_at(t.px, t.py, dt, &wvx, &wvy);
-      double fx, fy;
-      acc.wall(pb, t, s.bucket_contacts[t.k], wvx, wvy, bucket.turn / dt, &fx, &fy);
-      acc.reaction(t, fx, fy);
-    }
+  for (const Touch& t : sc.touch_bucket) {
+    const double qx = t.px - s.bucket.x, qy = t.py - s.bucket.y;
+    double wvx, wvy;
+    bucket.velocity_at(t.px, t.py, dt, &wvx, &wvy);
+    WallContact& h = s.bucket_contacts[t.k];
+    double fx, fy;
+    acc.wall(pb, t, h, wvx, wvy, bucket.turn / dt, &fx, &fy);
+    // Reaction on the bucket, torque about its tip.
+    rep.fx -= fx;
+    rep.fy -= fy;
+    rep.torque -= qx * fy - qy * fx;
   }
   rep.bucket_contacts = int(sc.touch_bucket.size());
   rep.contacts = int(sc.pair_touching + int64_t(sc.touch_walls.size() + sc.touch_bucket.size()));

@@ -51,11 +51,6 @@ enum class PairPass { kRule, kScalar, kVector };
 // wake_scan_travel (it pads the margin the scan wakes within).
 struct Tuning {
   PairPass pair_pass = PairPass::kRule;
-  // Which wall and bucket law runs: the rule takes the vectorized one
-  // (wall_kernel.h) where the pair pass's does and no rolling resistance
-  // asks for the scalar one (bench/results/profile.md, "The wall and
-  // bucket law in vectors").
-  PairPass wall_pass = PairPass::kRule;
   // Bucket travel before its contact candidates are gathered again [m];
   // 0 gathers every step.
   double bucket_reuse = 1e-3;
@@ -164,12 +159,6 @@ struct Scratch {
   int64_t rows_step = -1;              // State::step when the rows were last packed (fully or not)
   int64_t rows_full_packs = 0;         // steps that packed every row
   std::vector<Touch> touch_walls, touch_bucket;
-  // The vectorized wall law's result per touch: force on the disc [N],
-  // torque [N*m] and tangential spring after the step [m].
-  struct WallForce {
-    double fx, fy, torque, spring;
-  };
-  std::vector<WallForce> wall_force;
   std::vector<WallContact> next_bucket;
   std::vector<int32_t> near_bucket;    // particles near the bucket (sleep stage scan)
   // Bucket contact candidates: particles_near the bucket's box, padded by

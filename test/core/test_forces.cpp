@@ -20,15 +20,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
-#include <random>
-#include <string>
-#include <vector>
 
 #include "geometry.h"
-#include "pair_kernel.h"
 #include "stages.h"
-#include "wall_kernel.h"
 
 namespace loader_dem {
 namespace {
@@ -397,98 +391,6 @@ TEST(BucketReaction, RotatingPlateDashpotSeesWallVelocity) {
   EXPECT_LT(r.fy, 0.0);  // pushed down by the disc
   EXPECT_NEAR(r.torque, q.x() * r.fy - q.y() * r.fx, 1e-4 * std::abs(q.x() * r.fy));
   EXPECT_NEAR(r.torque, -0.05 * -fn, 1e-4 * 0.05 * fn);
-}
-
-// The vectorized wall and bucket law (wall_kernel) against the scalar one
-// (wall_law, what the scalar loops run) on every instruction set compiled
-// and present, bit for bit, for random touches: sticking, sliding, and
-// separating fast enough that the normal force is clipped (no tension) or
-// pulls (the literal rule); a wall at rest and a turning bucket; every
-// count of touches up to three vectors, so each tail is covered.
-TEST(WallKernel, EqualsTheScalarLawOnEveryTarget) {
-  std::mt19937_64 rng(12);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  const int kMaxTouches = 24;
-  const int n_disc = 8;
-  std::vector<double> vx(n_disc), vy(n_disc), om(n_disc), rad(n_disc);
-  for (int i = 0; i < n_disc; ++i) {
-    vx[i] = 0.5 * u(rng);
-    vy[i] = 0.5 * u(rng);
-    om[i] = 80.0 * u(rng);
-    rad[i] = kR * (1.0 + 0.1 * u(rng));
-  }
-  BucketStep b;
-  b.tip_x = 0.01;
-  b.tip_y = -0.02;
-  b.prev_x = 0.01 + 3e-6;
-  b.prev_y = -0.02 - 2e-6;
-  b.back_trig = {true, 1e-3, std::cos(1e-3), std::sin(1e-3)};
-  const double dt = 1e-5;
-  int sticking = 0, sliding = 0, clipped = 0, pulling = 0;
-  const std::vector<std::string> targets = pair_kernel_targets();
-  ASSERT_FALSE(targets.empty());
-  for (const bool no_tension : {true, false}) {
-    Material mat;
-    mat.no_tension = no_tension;
-    const ContactParams par = contact_params(mat, mat.friction_wall);
-    for (const bool moving : {false, true}) {
-      std::vector<Touch> touches(kMaxTouches);
-      std::vector<WallContact> hist(kMaxTouches + 3);
-      for (int q = 0; q < kMaxTouches; ++q) {
-        const double a = M_PI * u(rng);
-        // Touches stored out of history order, as the bucket's may be.
-        const int k = (q * 5) % (kMaxTouches + 3);
-        touches[q] = {k, std::cos(a), std::sin(a), 2e-5 * (1.0 + u(rng)), 0.05 * u(rng), 0.05 * u(rng)};
-        // Springs from well inside the Coulomb cone to far beyond it.
-        hist[k] = {q % n_disc, 0, 1e-6 * std::pow(10.0, 2.0 * (1.0 + u(rng))) * u(rng), 0.0};
-        if (q % 6 == 5) {  // separating fast: the dashpot outweighs the spring
-          const int i = hist[k].i;
-          vx[i] = 4.0 * touches[q].nx;
-          vy[i] = 4.0 * touches[q].ny;
-        }
-      }
-      for (const std::string& t : targets) {
-        SCOPED_TRACE(t + (no_tension ? " no tension" : " literal") + (moving ? " bucket" : " wall"));
-        ASSERT_TRUE(force_pair_kernel_target(t));
-        for (int n = 1; n <= kMaxTouches; ++n) {
-          std::vector<WallContact> h_vec = hist, h_ref = hist;
-          std::vector<Scratch::WallForce> out(size_t(n) + 1, Scratch::WallForce{7.0, 7.0, 7.0, 7.0});
-          WallKernelArgs a{vx.data(), vy.data(), om.data(), rad.data(), touches.data(), n, h_vec.data(),
-                           par, dt, normal_force_floor(par), moving ? &b : nullptr, out.data()};
-          wall_kernel(a);
-          for (int q = 0; q < n; ++q) {
-            const Touch& tc = touches[q];
-            WallContact& h = h_ref[size_t(tc.k)];
-            const int i = h.i;
-            double wvx = 0.0, wvy = 0.0;
-            if (moving) b.velocity_at(tc.px, tc.py, dt, &wvx, &wvy);
-            const Scratch::WallForce ref =
-                wall_law(par, tc, vx[i], vy[i], om[i], rad[i], 0.0, wvx, wvy, 0.0, dt, h.spring_t, h.rolling_m);
-            EXPECT_EQ(std::memcmp(&ref, &out[size_t(q)], sizeof ref), 0)
-                << "touch " << q << " of " << n << ": " << ref.fx << " " << ref.fy << " " << ref.torque << " "
-                << ref.spring << " vs " << out[q].fx << " " << out[q].fy << " " << out[q].torque << " "
-                << out[q].spring;
-            if (n == kMaxTouches) {
-              const double fn = ref.fx * tc.nx + ref.fy * tc.ny;
-              const double ft_mag = std::abs(ref.torque / rad[i]);
-              if (fn == 0.0) ++clipped;
-              if (fn < 0.0) ++pulling;
-              if (fn > 0.0 && ft_mag < 0.999 * mat.friction_wall * fn) ++sticking;
-              if (fn > 0.0 && std::abs(ft_mag - mat.friction_wall * fn) <= 1e-9 * fn) ++sliding;
-            }
-          }
-          // The kernel reads the history and writes only its touches' rows.
-          EXPECT_EQ(std::memcmp(h_vec.data(), hist.data(), hist.size() * sizeof(WallContact)), 0);
-          EXPECT_EQ(out[size_t(n)].fx, 7.0);
-        }
-      }
-    }
-  }
-  ASSERT_TRUE(force_pair_kernel_target(""));
-  EXPECT_GT(sticking, 0);
-  EXPECT_GT(sliding, 0);
-  EXPECT_GT(clipped, 0);
-  EXPECT_GT(pulling, 0);
 }
 
 }  // namespace
