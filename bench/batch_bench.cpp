@@ -201,6 +201,7 @@ int main(int argc, char** argv) {
   // The tree grid: the same scoops, each passing through the penetration
   // end of every shallower depth of the grid as a waypoint (on its line, at
   // its time), so every depth shares the shallower ones' penetration.
+  const bool with_tree = std::find(grids.begin(), grids.end(), "tree") != grids.end();
   std::vector<double> sorted = depths;
   std::sort(sorted.begin(), sorted.end());
   std::vector<ld::Candidate> tree_cands = cands;
@@ -217,6 +218,7 @@ int main(int argc, char** argv) {
       w.push_back(ld::plan_motion(scene, prep, m).points()[1]);
     }
     w.push_back(lift);
+    if (!with_tree) continue;  // the sweep below is setup, not the timed batch, but it shows in a profile
     const ld::Trajectory a(cands[j].command.waypoints), b(w);
     for (double t = 0; t <= a.end_time(); t += prep.model.dt) {
       const ld::BucketPose p = a.pose_at(t), q = b.pose_at(t);

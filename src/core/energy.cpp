@@ -2,6 +2,8 @@
 #include "loader_dem/energy.h"
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <utility>
 #include <vector>
 
@@ -27,15 +29,36 @@ double potential_energy(const Model& model, const State& s) {
   return e;
 }
 
+namespace {
+
+// The pairs' springs. Every candidate adds its term or +0.0, which leaves
+// e's bits as they are (e starts at +0 and never becomes -0): a mask, not a
+// branch on whether a candidate touches, which the pair list leaves
+// unpredictable; in a function of its own, so e stays in a register.
+[[gnu::noinline]] double pair_spring_energy(const Material& m, const State& s) {
+  const double half_kn = 0.5 * m.k_n, half_ks = 0.5 * m.k_s;  // [N/m]
+  const double *x = s.x.data(), *y = s.y.data(), *r = s.radius.data();
+  double e = 0;
+  for (const PairContact& c : s.pairs) {
+    const double dx = x[c.i] - x[c.j], dy = y[c.i] - y[c.j];
+    const double overlap = r[c.i] + r[c.j] - std::sqrt(dx * dx + dy * dy);
+    const double term = half_kn * overlap * overlap + half_ks * c.spring_t * c.spring_t;
+    uint64_t bits;
+    std::memcpy(&bits, &term, sizeof bits);
+    bits &= -uint64_t(overlap > 0);
+    double kept;
+    std::memcpy(&kept, &bits, sizeof kept);
+    e += kept;
+  }
+  return e;
+}
+
+}  // namespace
+
 double elastic_energy(const Model& model, const State& s) {
   // Normal and tangential springs of the touching pairs and wall contacts.
   const Material& m = model.material;
-  double e = 0;
-  for (const PairContact& c : s.pairs) {
-    const double dx = s.x[c.i] - s.x[c.j], dy = s.y[c.i] - s.y[c.j];
-    const double overlap = s.radius[c.i] + s.radius[c.j] - std::sqrt(dx * dx + dy * dy);
-    if (overlap > 0) e += 0.5 * m.k_n * overlap * overlap + 0.5 * m.k_s * c.spring_t * c.spring_t;
-  }
+  double e = pair_spring_energy(m, s);
   // Wall contacts: overlap with the owned contact point of their segment.
   const int n_static = model.static_segments();
   const std::vector<Vec2> bw = bucket_world(model.bucket, s.bucket);
