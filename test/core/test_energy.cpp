@@ -62,5 +62,45 @@ TEST(Energy, SpringsOfTouchingContacts) {
               1e-15 * total_energy(m, s) + 1e-18);
 }
 
+// A row of discs, touching and apart by turns, so the pair list holds
+// candidates that do not touch: those add nothing, whatever spring they
+// hold, and the sum is the one over the touching ones in list order, to the
+// bit.
+TEST(Energy, PairSpringsSumTheTouchingCandidatesInListOrder) {
+  Model m;
+  m.has_bucket = false;
+  m.gravity = Vec2(0.0, 0.0);
+  m.walls.clear();
+  State s = empty_state();
+  double x = 0.0;
+  for (int k = 0; k < 12; ++k) {
+    s.add_particle(m, x, 0.1, kR);
+    x += 2 * kR + (k % 2 ? 1e-5 : -(1 + k) * 1e-6);  // a gap, or an overlap [m]
+  }
+  m.dt = 1e-9;
+  Stepper stepper;
+  stepper.step(m, s, s.bucket);
+  for (std::size_t k = 0; k < s.pairs.size(); ++k) s.pairs[k].spring_t = 1e-6 * double(k + 1);
+  auto overlap = [&](const PairContact& c) {
+    const double dx = s.x[c.i] - s.x[c.j], dy = s.y[c.i] - s.y[c.j];
+    return s.radius[c.i] + s.radius[c.j] - std::sqrt(dx * dx + dy * dy);
+  };
+  double ref = 0;
+  std::size_t touching = 0;
+  for (const PairContact& c : s.pairs) {
+    const double o = overlap(c);
+    if (o > 0) {
+      ref += 0.5 * m.material.k_n * o * o + 0.5 * m.material.k_s * c.spring_t * c.spring_t;
+      ++touching;
+    }
+  }
+  ASSERT_EQ(touching, 6u);
+  ASSERT_GT(s.pairs.size(), touching);  // candidates that do not touch
+  EXPECT_EQ(elastic_energy(m, s), ref);
+  for (PairContact& c : s.pairs)
+    if (!(overlap(c) > 0)) c.spring_t = INFINITY;
+  EXPECT_EQ(elastic_energy(m, s), ref);
+}
+
 }  // namespace
 }  // namespace loader_dem
