@@ -66,6 +66,14 @@ BucketPose limit_bucket_pose(const BucketPose& from, const BucketPose& target, d
                              bool* limited) {
   const double dx = target.x - from.x, dy = target.y - from.y;
   const double da = target.angle - from.angle;
+  // Well inside both limits the target stands and its distance is not
+  // needed: the margin is far above the rounding of the squares and of
+  // hypot, and m2 far above underflow, so this answers as the test below.
+  const double m2 = (1.0 - 1e-6) * max_move * max_move;  // [m^2]
+  if (max_move > 0 && m2 >= 1e-300 && std::abs(da) <= max_turn && dx * dx + dy * dy <= m2) {
+    *limited = false;
+    return target;
+  }
   const double dist = std::hypot(dx, dy);
   *limited = !(dist <= max_move && std::abs(da) <= max_turn);
   if (!*limited) return target;

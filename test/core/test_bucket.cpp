@@ -141,6 +141,34 @@ TEST(Bucket, PoseLimitCapsMoveAndTurn) {
   EXPECT_TRUE(limited);
 }
 
+// Near the move limit, at a turn just under or over its limit, and with
+// limits down at underflow, the pose and the flag are those of the rule
+// written with hypot: limited unless hypot(dx, dy) <= max_move and
+// |da| <= max_turn.
+TEST(Bucket, PoseLimitAnswersAsTheHypotRuleAtItsEdges) {
+  for (const double scale : {1.0, 1e-150, 1e-160, 1e150}) {
+    const double max_move = 1e-5 * scale, max_turn = 1e-4;
+    const BucketPose from{0.25 * scale, -0.5 * scale, 0.1};
+    for (int dir = 0; dir < 16; ++dir)
+      for (const double f : {0.0, 0.5, 0.999998, 0.9999995, 1.0 - 1e-9, 1.0, 1.0 + 1e-12, 1.000001, 2.0})
+        for (const double turn : {0.0, 0.99 * max_turn, max_turn, 1.01 * max_turn}) {
+          const double a = 0.39 * dir;
+          const BucketPose target{from.x + f * max_move * std::cos(a), from.y + f * max_move * std::sin(a),
+                                  from.angle + turn};
+          const double dx = target.x - from.x, dy = target.y - from.y, da = target.angle - from.angle;
+          const bool rule = !(std::hypot(dx, dy) <= max_move && std::abs(da) <= max_turn);
+          bool limited = !rule;
+          const BucketPose out = limit_bucket_pose(from, target, max_move, max_turn, &limited);
+          EXPECT_EQ(limited, rule) << "scale " << scale << " dir " << dir << " f " << f << " turn " << turn;
+          if (!rule) {
+            EXPECT_EQ(out.x, target.x);
+            EXPECT_EQ(out.y, target.y);
+            EXPECT_EQ(out.angle, target.angle);
+          }
+        }
+  }
+}
+
 // Work on the discs: the bucket moving at v against a force F of the discs
 // on it does -F . v dt; turning at w against a torque T, -T w dt (1e-15 J).
 TEST(Bucket, WorkOnTheDiscs) {
