@@ -1,5 +1,6 @@
 // batch_bench [--quick] [--out DIR] [--rounds N] [--ks K,K,...] [--profiles default,fast]
-//             [--share on,off] [--threads 1,2] [--grids paper,tree] [--no-reference]
+//             [--share on,off,tol] [--share-tolerance M] [--threads 1,2] [--grids paper,tree]
+//             [--no-reference]
 // Batch prediction throughput (predict_batch, include/loader_dem/predict.h)
 // and each candidate's error against its own dt = 1e-6 s reference. The
 // paper pile is settled once (default profile); every row forks it. The
@@ -17,6 +18,9 @@
 // spread (no error columns), for a throughput-only run. --grids tree adds
 // rows whose plans pass through every shallower depth's penetration end (a
 // planner's candidate tree: the depths share their penetration too).
+// --share tol adds rows sharing while the plans agree within
+// --share-tolerance (default 1e-9 m; PredictOptions::share_tolerance), with
+// their own error columns: their results are not the bitwise rows'.
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -102,7 +106,8 @@ int main(int argc, char** argv) {
   bool quick = false, with_reference = true;
   std::vector<int> ks = {1, 2, 4, 8, 16, 32};
   std::vector<std::string> profiles = {"default", "fast"};
-  std::vector<bool> shares = {true, false};
+  std::vector<std::string> shares = {"on", "off"};
+  double share_tolerance = 1e-9;  // of the `tol` rows [m, rad]
   std::vector<int> thread_counts = {1, 2};
   std::vector<std::string> grids = {"paper"};
   int rounds = 0;  // 0: 3 for K <= 4, 1 for K >= 8
@@ -121,7 +126,7 @@ int main(int argc, char** argv) {
     if (a == "--quick") quick = true;
     else if (a == "--no-reference") with_reference = false;
     else if (has && (a == "--out" || a == "--rounds" || a == "--ks" || a == "--profiles" || a == "--share" ||
-                     a == "--threads" || a == "--grids")) {
+                     a == "--threads" || a == "--grids" || a == "--share-tolerance")) {
       const std::string v = argv[++k];
       cmdline += " " + v;
       if (a == "--out") out_dir = v;
@@ -131,16 +136,15 @@ int main(int argc, char** argv) {
         for (const auto& x : split(v)) ks.push_back(std::atoi(x.c_str()));
       } else if (a == "--profiles") profiles = split(v);
       else if (a == "--grids") grids = split(v);
+      else if (a == "--share-tolerance") share_tolerance = std::atof(v.c_str());
       else if (a == "--threads") {
         thread_counts.clear();
         for (const auto& x : split(v)) thread_counts.push_back(std::atoi(x.c_str()));
-      } else {
-        shares.clear();
-        for (const auto& x : split(v)) shares.push_back(x == "on");
-      }
+      } else shares = split(v);
     } else {
       std::cerr << "usage: batch_bench [--quick] [--out DIR] [--rounds N] [--ks K,K,...] "
-                   "[--profiles default,fast] [--share on,off] [--threads 1,2] [--grids paper,tree] [--no-reference]\n";
+                   "[--profiles default,fast] [--share on,off,tol] [--share-tolerance M] [--threads 1,2] [--grids paper,tree] "
+                   "[--no-reference]\n";
       return 2;
     }
   }
@@ -154,6 +158,15 @@ int main(int argc, char** argv) {
       std::cerr << "batch_bench: profiles are default and fast\n";
       return 2;
     }
+  for (const auto& v : shares)
+    if (v != "on" && v != "off" && v != "tol") {
+      std::cerr << "batch_bench: --share takes on, off and tol\n";
+      return 2;
+    }
+  if (!(share_tolerance > 0 && share_tolerance <= ld::kMaxShareTolerance)) {
+    std::cerr << "batch_bench: --share-tolerance must be > 0 and at most " << ld::kMaxShareTolerance << "\n";
+    return 2;
+  }
   for (const auto& g : grids)
     if (g != "paper" && g != "tree") {
       std::cerr << "batch_bench: grids are paper and tree\n";
@@ -272,18 +285,20 @@ int main(int argc, char** argv) {
   // The rows, interleaved: each round runs every (profile, sharing, K,
   // threads) once; the fastest kept.
   struct Row {
-    std::string grid, profile;
-    bool share;
+    std::string grid, profile, share;  // share: on, off or tol
     int k, threads;
+    // Rows whose candidates get the same bits: bitwise sharing (on, off)
+    // is each run alone; tol rows are their own.
+    std::string group() const { return grid + "/" + profile + (share == "tol" ? "/tol" : "/bitwise"); }
   };
   std::vector<Row> rows;
   for (const auto& g : grids)
     for (const auto& p : profiles)
-      for (bool sh : shares)
+      for (const auto& sh : shares)
         for (int k : ks)
           for (int th : thread_counts) rows.push_back({g, p, sh, k, th});
   auto key = [](const Row& r) {
-    return r.grid + "/" + r.profile + (r.share ? "/on/" : "/off/") + std::to_string(r.k) + "/" + std::to_string(r.threads);
+    return r.grid + "/" + r.profile + "/" + r.share + "/" + std::to_string(r.k) + "/" + std::to_string(r.threads);
   };
   std::map<std::string, ld::BatchResult> best;
   const int n_rounds = rounds > 0 ? rounds : quick ? 1 : 3;
@@ -295,7 +310,8 @@ int main(int argc, char** argv) {
       ld::PredictOptions o;
       o.threads = row.threads;
       o.max_total_seconds = 1e4;
-      o.share_prefixes = row.share;
+      o.share_prefixes = row.share != "off";
+      o.share_tolerance = row.share == "tol" ? share_tolerance : 0.0;
       ld::BatchResult r = ld::predict_batch(starts.at(row.profile), batch, o);
       std::cerr << "batch_bench: round " << round + 1 << " " << key(row) << ": "
                 << r.candidate_seconds_per_wall_second << " candidate-s per wall s, "
@@ -305,29 +321,30 @@ int main(int argc, char** argv) {
     }
   }
 
-  // Each candidate's result is the same bits in every row of its profile
-  // and grid (test_predict); checked here across K, threads and sharing.
-  // The errors come from the paper grid (the references' plans).
+  // Each candidate's result is the same bits in every row of its group
+  // (test_predict); checked here across K, threads and sharing. Every
+  // group's errors are against the paper plans' references (the tree and
+  // tol rows move within rounding or the tolerance of those plans).
   std::map<std::string, std::vector<uint64_t>> hash_of;
-  std::map<std::string, const ld::BatchResult*> largest;
+  std::map<std::string, const ld::BatchResult*> largest;  // per group
   bool identical = true;
   for (const Row& row : rows) {
     const ld::BatchResult& r = best.at(key(row));
-    auto& h = hash_of[row.grid + "/" + row.profile];
+    auto& h = hash_of[row.group()];
     for (int j = 0; j < row.k; ++j) {
       if (h.size() <= std::size_t(j)) h.push_back(r.candidates[j].final_hash);
       else identical = identical && h[j] == r.candidates[j].final_hash;
     }
-    const ld::BatchResult*& l = largest[row.profile];
-    if (row.grid == grids[0] && (!l || l->candidates.size() < r.candidates.size())) l = &r;
+    const ld::BatchResult*& l = largest[row.group()];
+    if (!l || l->candidates.size() < r.candidates.size()) l = &r;
   }
-  // Each candidate's error against its reference, per profile.
+  // Each candidate's error against its reference, per group.
   std::map<std::string, std::vector<std::array<double, 2>>> err;
-  for (const auto& p : profiles) {
-    auto& e = err[p];
+  for (const auto& g : largest) {
+    auto& e = err[g.first];
     e.assign(cands.size(), {NAN, NAN});
-    for (std::size_t j = 0; j < n_ref && with_reference && grids[0] == "paper"; ++j) {
-      const Bins a = bin(largest.at(p)->candidates[j].samples, prep.plan.floor_y, L, scale);
+    for (std::size_t j = 0; j < n_ref && with_reference && j < g.second->candidates.size(); ++j) {
+      const Bins a = bin(g.second->candidates[j].samples, prep.plan.floor_y, L, scale);
       const Bins r = bin(refs.candidates[j].samples, prep.plan.floor_y, L, scale);
       e[j] = {rms_diff(a, r, 0) / spread_fx, rms_diff(a, r, 1) / spread_fy};
     }
@@ -339,7 +356,7 @@ int main(int argc, char** argv) {
   std::ofstream csv(out_dir + "/batch.csv");
   csv << "grid,profile,share_prefixes,K,threads,sim_seconds_total,steps_total,steps_alone,wall_seconds,"
          "candidate_seconds_per_wall_second,cpu_seconds,candidate_seconds_per_cpu_second,mean_error_fx,"
-         "mean_error_fy,max_error_fx,max_error_fy,guard_ok\n";
+         "mean_error_fy,max_error_fx,max_error_fy,guard_ok,share_tolerance\n";
   std::ostringstream md;
   md << "# Batch prediction (predict_batch)\n\n"
      << "- command: `" << cmdline << "` (build/core/bin, Release)\n"
@@ -355,7 +372,8 @@ int main(int argc, char** argv) {
      << "- rounds: " << (rounds > 0 ? std::to_string(rounds) + " for every row" : quick ? std::string("1") : std::string("3 for K <= 4, 1 for K >= 8"))
      << " (interleaved; the fastest kept); whole run " << seconds_since(t_all) << " s, of which the references "
      << ref_wall << " s\n"
-     << "- each candidate's final state hash is the same in every row of its profile and grid (K, threads, sharing): "
+     << "- each candidate's final state hash is the same in every row of its profile, grid and sharing rule "
+        "(bitwise: on and off; tol) across K, threads and sharing: "
      << (identical ? "yes" : "NO") << "\n\n"
      << "Candidates: the paper scoop from the settled pile, depth D x lift angle {";
   for (double a : angles) md << a << " ";
@@ -368,7 +386,12 @@ int main(int argc, char** argv) {
           "waypoint on the penetration line, at its time, so each depth shares the shallower ones' whole penetration "
           "(a planner's tree of candidates); its poses differ from the paper plans' by at most "
        << tree_dev << " m (rounding of the interpolation), so it is the same motion, but not the same bits: its "
-          "error columns are not measured (nan).\n\n";
+          "errors are against the paper plans' references.\n\n";
+  if (std::find(shares.begin(), shares.end(), "tol") != shares.end())
+    md << "Sharing `tol`: candidates share a span while their plans' poses agree within " << share_tolerance
+       << " (m, rad; PredictOptions::share_tolerance, docs/planning.md), so the depths share the shallower ones' "
+          "penetration; a candidate's motion is then within that of its own plan, not its run alone, and its "
+          "errors are its own (against the same references).\n\n";
   if (!with_reference) md << "--no-reference: no references, no error columns (nan).\n\n";
   else md << "Error of a candidate = RMS over its force bins (X/L 0.1 wide in penetration, lift height 0.1 L "
         "wide) of (its binned width-scaled force - the same candidate's at dt 1e-6 s, sleep off, from the "
@@ -388,8 +411,7 @@ int main(int argc, char** argv) {
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const Row& row : rows) {
     const ld::BatchResult& r = best.at(key(row));
-    const auto nan2 = std::vector<std::array<double, 2>>(cands.size(), {NAN, NAN});
-    const auto& e = row.grid == "paper" ? err.at(row.profile) : nan2;
+    const auto& e = err.at(row.group());
     double mfx = 0, mfy = 0, xfx = 0, xfy = 0;
     int ne = 0;
     bool ok = true;
@@ -408,29 +430,35 @@ int main(int argc, char** argv) {
     char line[512];
     std::snprintf(line, sizeof line,
                   "| %s | %s | %s | %d | %d | %.3g | %.2f | %.3g | %.3g | %.3g | %.3g | %.3g | %.3g | %.3g | %.3g | %s |\n",
-                  row.grid.c_str(), row.profile.c_str(), row.share ? "on" : "off", row.k, row.threads, r.sim_seconds_total, stepped,
+                  row.grid.c_str(), row.profile.c_str(), row.share.c_str(), row.k, row.threads, r.sim_seconds_total, stepped,
                   r.wall_seconds, r.candidate_seconds_per_wall_second, r.cpu_seconds, per_cpu, mfx, mfy, xfx, xfy,
                   ok ? "yes" : "NO");
     md << line;
-    csv << row.grid << ',' << row.profile << ',' << (row.share ? 1 : 0) << ',' << row.k << ',' << row.threads << ','
+    csv << row.grid << ',' << row.profile << ',' << (row.share != "off" ? 1 : 0) << ',' << row.k << ',' << row.threads << ','
         << r.sim_seconds_total << ',' << r.steps_total << ',' << alone << ',' << r.wall_seconds << ','
         << r.candidate_seconds_per_wall_second << ',' << r.cpu_seconds << ',' << per_cpu << ',' << mfx << ','
-        << mfy << ',' << xfx << ',' << xfy << ',' << (ok ? 1 : 0) << '\n';
+        << mfy << ',' << xfx << ',' << xfy << ',' << (ok ? 1 : 0) << ','
+        << (row.share == "tol" ? share_tolerance : 0.0) << '\n';
   }
+  // Per candidate, per group (grid/profile/rule) in the rows' order.
+  std::vector<std::string> groups;
+  for (const Row& row : rows)
+    if (std::find(groups.begin(), groups.end(), row.group()) == groups.end()) groups.push_back(row.group());
   md << "\n## Per candidate (against its own dt 1e-6 s reference)\n\n| candidate | simulated [s] |";
-  for (const auto& p : profiles) md << " " << p << " error fx | " << p << " error fy | " << p << " payload [kg] | " << p << " work [J] |";
+  for (const auto& g : groups) md << " " << g << " error fx | error fy | payload [kg] | work [J] |";
   md << "\n|---|---|";
-  for (std::size_t p = 0; p < profiles.size(); ++p) md << "---|---|---|---|";
+  for (std::size_t g = 0; g < groups.size(); ++g) md << "---|---|---|---|";
   md << "\n";
-  const std::size_t n_show = largest.at(profiles[0])->candidates.size();
+  std::size_t n_show = cands.size();
+  for (const auto& g : groups) n_show = std::min(n_show, largest.at(g)->candidates.size());
   for (std::size_t j = 0; j < n_show; ++j) {
     char line[256];
     std::snprintf(line, sizeof line, "| %s | %.3g |", cands[j].id.c_str(),
-                  largest.at(profiles[0])->candidates[j].sim_seconds);
+                  largest.at(groups[0])->candidates[j].sim_seconds);
     md << line;
-    for (const auto& p : profiles) {
-      const auto& c = largest.at(p)->candidates[j];
-      std::snprintf(line, sizeof line, " %.3g | %.3g | %.3g | %.3g |", err.at(p)[j][0], err.at(p)[j][1],
+    for (const auto& g : groups) {
+      const auto& c = largest.at(g)->candidates[j];
+      std::snprintf(line, sizeof line, " %.3g | %.3g | %.3g | %.3g |", err.at(g)[j][0], err.at(g)[j][1],
                     c.metrics.payload, c.metrics.work);
       md << line;
     }

@@ -27,6 +27,7 @@ def main():
             for share, ls in (("1", "-"), ("0", ":")):
                 for th, marker in (("1", "o"), ("2", "s")):
                     r = [x for x in rows if x["profile"] == profile and x["share_prefixes"] == share
+                         and float(x.get("share_tolerance") or 0) == 0
                          and x["threads"] == th]
                     if not r:
                         continue

@@ -262,13 +262,14 @@ py::dict run(const PyScene& s, const std::string& out) {
 }
 
 py::dict predict_batch_py(const Session& start, const py::sequence& candidates, int threads, double extra_time,
-                          double sample_rate) {
+                          double sample_rate, double share_tolerance) {
   std::vector<Candidate> list;
   for (std::size_t i = 0; i < std::size_t(py::len(candidates)); ++i)
     list.push_back(candidate_from(candidates[i], i));
   PredictOptions o;
   o.threads = threads;
   o.extra_time = extra_time;
+  o.share_tolerance = share_tolerance;
   if (sample_rate != 0) {
     if (!std::isfinite(sample_rate) || sample_rate < 0)
       throw std::invalid_argument("sample_rate must be finite and >= 0 (0 = the session's)");
@@ -377,9 +378,10 @@ PYBIND11_MODULE(_core, m) {
         "'failed'/'error'. out: keep the files in "
         "this folder (default: a temporary one, removed).");
   m.def("predict_batch", &predict_batch_py, py::arg("start"), py::arg("candidates"), py::arg("threads") = 2,
-        py::arg("extra_time") = 0.0, py::arg("sample_rate") = 0.0,
+        py::arg("extra_time") = 0.0, py::arg("sample_rate") = 0.0, py::arg("share_tolerance") = 0.0,
         "Runs each candidate (an (N, 4) array of t from the fork, x, y, angle, or a dict {'id', 'waypoints'}) on "
         "its own copy of `start`. Returns {'candidates': [per candidate: sample columns, 'metrics', 'error' "
         "(non-empty: refused, nothing ran), 'guard_ok', ...], 'threads', 'sim_seconds_total', 'wall_seconds', "
-        "'candidate_seconds_per_wall_second'}. A batch over its budget raises ValueError.");
+        "'candidate_seconds_per_wall_second'}. share_tolerance [m, rad]: share steps while plans agree within it "
+        "(0: equal waypoints only). A batch over its budget or a bad option raises ValueError.");
 }

@@ -9,7 +9,9 @@
 // (Session::clone). Nodes of that tree run on a small set of worker threads,
 // each on its own Session, and nothing shared is written, so a candidate's
 // result is bit for bit the one it gets run alone from the same start
-// (test_predict checks it). docs/planning.md.
+// (test_predict checks it). With PredictOptions::share_tolerance > 0, plans
+// that agree within it share too: a candidate then moves within the
+// tolerance of its own plan, not exactly on it. docs/planning.md.
 #pragma once
 
 #include <cstdint>
@@ -40,7 +42,14 @@ struct PredictOptions {
   // Step a prefix the candidates' plans share once (false: every candidate
   // from the fork on its own, the A/B of bench/batch_bench).
   bool share_prefixes = true;
+  // 0: a prefix is shared while the plans' waypoints are equal bit for bit,
+  // and each result is its run alone. > 0: while the plans' poses agree
+  // within this in x, y [m] and angle [rad], stepped with one member's plan
+  // (docs/planning.md), at most kMaxShareTolerance.
+  double share_tolerance = 0.0;
 };
+
+constexpr double kMaxShareTolerance = 1e-3;  // [m], [rad]
 
 constexpr int kMaxPredictThreads = 64;
 

@@ -1,5 +1,5 @@
 // Batch prediction (predict.h): candidates whose plans share their first
-// waypoints form a tree; each node's span is stepped once, by a worker pool
+// waypoints (or agree within a tolerance) form a tree; each node's span is stepped once, by a worker pool
 // that takes the largest ready subtree first, and cloned for its children.
 #include "loader_dem/predict.h"
 
@@ -57,6 +57,9 @@ std::string check_options(const Session& start, const PredictOptions& o) {
     os << "sample_period must be finite and >= 0 (0 = the session's)";
   else if (!(o.max_total_seconds >= 0))
     os << "max_total_seconds must be >= 0";
+  else if (!(o.share_tolerance >= 0 && o.share_tolerance <= kMaxShareTolerance))
+    os << "share_tolerance must be finite, >= 0 and at most " << kMaxShareTolerance << " (m, rad), got "
+       << o.share_tolerance;
   else if (start.diverged())
     os << "the start session was stopped by the guard";
   return os.str();
@@ -66,6 +69,29 @@ std::string check_options(const Session& start, const PredictOptions& o) {
 bool same_waypoint(const Waypoint& a, const Waypoint& b) {
   const double x[4] = {a.t, a.pose.x, a.pose.y, a.pose.angle}, y[4] = {b.t, b.pose.x, b.pose.y, b.pose.angle};
   return std::memcmp(x, y, sizeof x) == 0;
+}
+
+bool within(const BucketPose& a, const BucketPose& b, double tol) {
+  return std::abs(a.x - b.x) <= tol && std::abs(a.y - b.y) <= tol && std::abs(a.angle - b.angle) <= tol;
+}
+
+// The last time >= from up to which plans a and b agree within tol: -inf
+// when they differ at from, +inf when everywhere after it. Their difference
+// is linear between the union of their waypoint times (and constant past
+// both ends), so its extremes on [from, t] are at from and those times.
+double agree_until(const Trajectory& a, const Trajectory& b, double from, double tol) {
+  if (!within(a.pose_at(from), b.pose_at(from), tol)) return -INFINITY;
+  const auto &p = a.points(), &q = b.points();
+  std::size_t i = 0, j = 0;
+  double last = from;
+  for (;;) {
+    while (i < p.size() && !(p[i].t > last)) ++i;
+    while (j < q.size() && !(q[j].t > last)) ++j;
+    if (i == p.size() && j == q.size()) return INFINITY;
+    const double t = i == p.size() ? q[j].t : j == q.size() ? p[i].t : std::min(p[i].t, q[j].t);
+    if (!within(a.pose_at(t), b.pose_at(t), tol)) return last;
+    last = t;
+  }
 }
 
 // One span of simulated time stepped once for its members: a shared prefix
@@ -96,9 +122,9 @@ struct Node {
 // node whose end they start from (-1: the fork), `from` its end time [s].
 class TreeBuilder {
  public:
-  TreeBuilder(const std::vector<Trajectory>& plans, const std::vector<double>& ends, double dt,
+  TreeBuilder(const std::vector<Trajectory>& plans, const std::vector<double>& ends, double dt, double tol,
               std::vector<Node>& nodes)
-      : plans_(plans), ends_(ends), dt_(dt), nodes_(nodes) {}
+      : plans_(plans), ends_(ends), dt_(dt), tol_(tol), nodes_(nodes) {}
 
   void leaf(std::vector<std::size_t> set, int parent) {
     Node n;
@@ -148,6 +174,37 @@ class TreeBuilder {
     for (auto& c : classes) build(std::move(c), level, from, base);
   }
 
+  // The tree of spans whose members' plans agree within the tolerance with
+  // their first member's (the leader's, which steps the span) from `from`.
+  // A span ends a step before the first time some member stops agreeing
+  // (as build's before its parting waypoint); the members then go on in
+  // classes that agree with their own leader past that time.
+  void build_within(std::vector<std::size_t> set, double from, int parent) {
+    if (set.size() == 1) return leaf(std::move(set), parent);
+    double split = INFINITY;
+    for (std::size_t k : set) split = std::min(split, agreement(set[0], k, from));
+    if (split == INFINITY) return leaf(std::move(set), parent);  // one motion to one end
+    const double until = split - dt_;
+    int base = parent;
+    if (until >= from + dt_) {
+      Node n;
+      n.to = until;
+      n.members = set;
+      base = add(std::move(n), parent);
+      from = until;
+    }
+    // Each class's leader agrees with the set's past `split` with none of
+    // the members that stopped there, so every class is smaller than `set`.
+    std::vector<std::vector<std::size_t>> classes;
+    for (std::size_t k : set) {
+      auto it = std::find_if(classes.begin(), classes.end(),
+                             [&](const std::vector<std::size_t>& c) { return agreement(c[0], k, from) > split; });
+      if (it == classes.end()) classes.push_back({k});
+      else it->push_back(k);
+    }
+    for (auto& c : classes) build_within(std::move(c), from, base);
+  }
+
  private:
   int add(Node n, int parent) {
     n.parent = parent;
@@ -156,9 +213,14 @@ class TreeBuilder {
     if (parent >= 0) nodes_[parent].children.push_back(id);
     return id;
   }
+  // agree_until, and no later than the earlier end when the ends differ.
+  double agreement(std::size_t a, std::size_t b, double from) const {
+    const double t = agree_until(plans_[a], plans_[b], from, tol_);
+    return ends_[a] == ends_[b] ? t : std::min({t, ends_[a], ends_[b]});
+  }
   const std::vector<Trajectory>& plans_;
   const std::vector<double>& ends_;
-  double dt_;
+  double dt_, tol_;
   std::vector<Node>& nodes_;
 };
 
@@ -223,8 +285,10 @@ BatchResult predict_batch(const Session& start, const std::vector<Candidate>& ca
 
   std::vector<Node> nodes;
   nodes.reserve(2 * accepted.size());
-  TreeBuilder tree(plans, ends, start.model().dt, nodes);
-  if (options.share_prefixes && !accepted.empty()) {
+  TreeBuilder tree(plans, ends, start.model().dt, options.share_tolerance, nodes);
+  if (options.share_prefixes && !accepted.empty() && options.share_tolerance > 0) {
+    tree.build_within(accepted, start.time(), -1);
+  } else if (options.share_prefixes && !accepted.empty()) {
     tree.build(accepted, 0, start.time(), -1);
   } else {
     for (std::size_t k : accepted) tree.leaf({k}, -1);

@@ -170,6 +170,7 @@ void DemNode::predict_batch_body(loader_dem::PredictBatch::Request& req, loader_
     return;
   }
   options.extra_time = req.extra_time;
+  options.share_tolerance = req.share_tolerance;  // predict_batch refuses a bad one, whole
   options.threads = params_.predict_threads;
   options.limits = params_.limits;
   options.max_total_seconds = params_.max_batch_seconds;

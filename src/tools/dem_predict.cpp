@@ -1,5 +1,6 @@
 // dem_predict SCENE.yaml --candidates CANDIDATES.yaml --out DIR [--threads N] [--from CHECKPOINT]
-//             [--set key=value ...] [--extra-time S] [--max-total-seconds S] [--no-plot]
+//             [--set key=value ...] [--extra-time S] [--max-total-seconds S] [--share-tolerance M]
+//             [--no-plot]
 // Settles the scene's pile once (or loads a checkpoint into it), then runs
 // every candidate motion of CANDIDATES.yaml (candidates.h) from that state
 // with predict_batch (predict.h), and writes DIR/candidates.csv,
@@ -52,12 +53,14 @@ constexpr const char* kOutputs[] = {"candidates.csv", "summary.json", "candidate
 void usage() {
   std::cerr << "usage: dem_predict SCENE.yaml --candidates CANDIDATES.yaml --out DIR [--threads N]\n"
                "                   [--from CHECKPOINT] [--set key=value]... [--extra-time S]\n"
-               "                   [--max-total-seconds S] [--no-plot]\n"
+               "                   [--max-total-seconds S] [--share-tolerance M] [--no-plot]\n"
                "  CANDIDATES.yaml: a list of {id: NAME, motion: {motion.* scene keys}} (docs/planning.md)\n"
                "  --threads N            worker threads across candidates, default 1\n"
                "  --from CHECKPOINT      start from a saved state instead of the settled pile\n"
                "  --extra-time S         simulate S seconds past each candidate's end, default 0\n"
                "  --max-total-seconds S  refuse a batch simulating more than S s in all, default 600\n"
+               "  --share-tolerance M    share steps while plans agree within M (m, rad), at most 1e-3;\n"
+               "                         default 0: only equal waypoints, each result its run alone\n"
                "  --no-plot              skip candidates.png\n"
                "  Exit status: 0 ok, 2 bad input (nothing is written), 1 the guard stopped a candidate\n";
 }
@@ -282,7 +285,7 @@ std::string shell_quote(const std::string& s) {
 int main(int argc, char** argv) {
   std::string scene_path, cand_path, out_dir, from;
   std::vector<std::string> sets;
-  double threads = 1, extra = 0, max_total = ld::PredictOptions{}.max_total_seconds;
+  double threads = 1, extra = 0, max_total = ld::PredictOptions{}.max_total_seconds, share_tol = 0;
   bool plot = true;
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
@@ -301,6 +304,12 @@ int main(int argc, char** argv) {
       if (!parse_number(a, argv[++k], 0, &extra)) return 2;
     } else if (a == "--max-total-seconds" && has) {
       if (!parse_number(a, argv[++k], 0, &max_total)) return 2;
+    } else if (a == "--share-tolerance" && has) {
+      if (!parse_number(a, argv[++k], 0, &share_tol)) return 2;
+      if (share_tol > ld::kMaxShareTolerance) {
+        std::cerr << "dem_predict: --share-tolerance: expected at most " << ld::kMaxShareTolerance << "\n";
+        return 2;
+      }
     } else if (a == "--no-plot") plot = false;
     else if (a == "-h" || a == "--help") {
       usage();
@@ -374,6 +383,7 @@ int main(int argc, char** argv) {
   opt.threads = int(threads);
   opt.extra_time = extra;
   opt.max_total_seconds = max_total;
+  opt.share_tolerance = share_tol;
   for (std::size_t k = 0; k < cands.size(); ++k) {
     ld::Candidate c;
     c.id = cands[k].id;

@@ -266,6 +266,9 @@ TEST_F(DemPredict, BadInputExitsTwoNamingTheCandidateAndWritesNothing) {
       {"- {id: a, motion: {}}\n- {id: long, motion: {plan: waypoints, waypoints: [[1, 0, 0, 0], [3000, 0.1, 0, 0]]}}\n",
        "", {"max_total_seconds", "candidates[1] (id 'long')", "key 'motion'"}},
       {"- {id: a, motion: {}}\n- {id: b, motion: {}}\n", "--max-total-seconds 0.3", {"max_total_seconds"}},
+      {"- {id: a, motion: {}}\n", "--share-tolerance -1e-9", {"--share-tolerance", "expected a number >= 0"}},
+      {"- {id: a, motion: {}}\n", "--share-tolerance nan", {"--share-tolerance", "expected a number >= 0"}},
+      {"- {id: a, motion: {}}\n", "--share-tolerance 0.01", {"--share-tolerance", "at most 0.001"}},
   };
   for (const Case& c : cases) {
     const fs::path f = write("c.yaml", c.yaml);

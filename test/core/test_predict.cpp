@@ -3,6 +3,9 @@
 // and without shared prefixes, which step once what plans share; a bad
 // candidate is refused by its index while the others run; a batch over the
 // budget is refused before anything runs; the start is never touched.
+// With a share tolerance, plans that agree within it share their steps,
+// each candidate moving within the tolerance of its own plan.
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -216,6 +219,170 @@ TEST(Predict, CandidatesThatPartLateShareAllButTheEnd) {
   expect_same(r.candidates[0], run_alone(start, a, o));
   expect_same(r.candidates[1], run_alone(start, b, o));
   expect_same(r.candidates[2], run_alone(start, same, o));
+}
+
+// Depth i, lift j of a scoop whose depths follow one line at one speed:
+// the tip reaches the toe at 0.1 s, goes in at 0.2 m/s to 1 + i cm past it
+// (at 0.15, 0.2, 0.25 s), then lifts 1 cm in 0.05 + 0.01 j s. Depth i's
+// line is raised by i * dy [m] from the toe on, so the depths' poses differ
+// by the interpolation's rounding and i * dy.
+Candidate line(const Session& s, int i, int j, double dy) {
+  const BucketPose p = s.state().bucket;
+  const double y = p.y + dy * i, t = 0.15 + 0.05 * i, x = s.toe_x() + 0.01 * (1 + i);
+  Candidate c;
+  c.id = "d" + std::to_string(i) + "l" + std::to_string(j);
+  c.command.waypoints = {{0.0, p},
+                         {0.1, {s.toe_x(), y, p.angle}},
+                         {t, {x, y, p.angle}},
+                         {t + 0.05 + 0.01 * j, {x + 0.004 * j, y + 0.01, p.angle}}};
+  return c;
+}
+
+std::vector<Candidate> line_grid(const Session& s, double dy) {
+  std::vector<Candidate> out;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 2; ++j) out.push_back(line(s, i, j, dy));
+  return out;
+}
+
+// Tolerance 0 is the bitwise rule: the depths share the approach (their
+// first two waypoints are equal), the lifts of one depth their penetration
+// too (three), and every result is its run alone.
+TEST(Predict, ShareToleranceZeroSharesOnlyEqualWaypoints) {
+  const Session start = small_session();
+  const std::vector<Candidate> cands = line_grid(start, 0.0);
+  const auto n = [&](double t) { return std::llround(t / start.model().dt) - 1; };
+  PredictOptions o;
+  EXPECT_EQ(o.share_tolerance, 0.0);
+  o.threads = 2;
+  const BatchResult b = predict_batch(start, cands, o);
+  ASSERT_EQ(b.error, "");
+  int64_t alone = 0, shared = 0;
+  for (std::size_t k = 0; k < cands.size(); ++k) {
+    const CandidateResult& r = b.candidates[k];
+    ASSERT_EQ(r.error, "");
+    expect_same(r, run_alone(start, cands[k], o));
+    // Depth i's penetration ends at 0.15 + 0.05 i s: shared to a step before.
+    const int64_t own = n(0.15 + 0.05 * double(k / 2));
+    EXPECT_EQ(r.shared_steps, own) << r.id;
+    alone += r.steps;
+    shared += own;
+  }
+  // The approach once for all six, each depth's penetration once for two.
+  const int64_t once = n(0.1) + (n(0.15) - n(0.1)) + (n(0.2) - n(0.1)) + (n(0.25) - n(0.1));
+  EXPECT_EQ(b.steps_shared, once);
+  EXPECT_EQ(b.steps_total, alone - shared + once);
+}
+
+// With a tolerance the depths share too: all six step the shallowest
+// penetration, the four deeper ones the next, the two deepest the last,
+// each span to a step before the time its members part.
+TEST(Predict, ShareToleranceSharesTheDepthsOfOneLine) {
+  const Session start = small_session();
+  // Depth 2 is 0.8 tol above depth 0; a child's bucket goes from its
+  // leader's pose to its own in one step (under max_bucket_speed * dt).
+  const double tol = 1e-5, dy = 0.4 * tol;
+  const std::vector<Candidate> cands = line_grid(start, dy);
+  PredictOptions o;
+  o.threads = 2;
+  o.share_tolerance = tol;
+  const double dt = start.model().dt;
+  o.sample_period = dt;  // a sample per step: every pose the batch gave
+  const BatchResult b = predict_batch(start, cands, o);
+  ASSERT_EQ(b.error, "");
+  int64_t alone = 0, shared = 0;
+  double largest = 0;  // largest |pose - own plan's pose| over every step [m]
+  for (std::size_t k = 0; k < cands.size(); ++k) {
+    const CandidateResult& r = b.candidates[k];
+    ASSERT_EQ(r.error, "");
+    EXPECT_TRUE(r.guard_ok);
+    const int64_t own = std::llround((0.15 + 0.05 * double(k / 2)) / dt) - 1;
+    EXPECT_EQ(r.shared_steps, own) << r.id;
+    EXPECT_EQ(r.steps, std::llround(cands[k].command.waypoints.back().t / dt)) << r.id;
+    alone += r.steps;
+    shared += own;
+    // Its motion is within the tolerance of its own plan at every step
+    // (and, past its last shared step, on it up to the time's rounding).
+    Session s = start;
+    ASSERT_EQ(s.command(cands[k].command, o.limits), "");
+    ASSERT_EQ(r.samples.size(), std::size_t(r.steps)) << r.id;
+    for (const Sample& x : r.samples) {
+      const BucketPose q = s.plan().pose_at(x.time);
+      const double d = std::max({std::abs(x.pose.x - q.x), std::abs(x.pose.y - q.y), std::abs(x.pose.angle - q.angle)});
+      EXPECT_LE(d, tol + 1e-12) << r.id << " at " << x.time;
+      largest = std::max(largest, d);
+      if (x.step - r.samples.front().step + 1 > own) EXPECT_LE(d, 1e-12) << r.id << " at " << x.time;
+    }
+  }
+  // The deeper depths did move on the shallower ones' line for a while.
+  EXPECT_GT(largest, 0.5 * dy);
+  // The penetration stepped once to the deepest's end, less a step.
+  EXPECT_EQ(b.steps_shared, std::llround(0.25 / dt) - 1);
+  EXPECT_EQ(b.steps_total, alone - shared + b.steps_shared);
+  EXPECT_LT(b.steps_total, predict_batch(start, cands, PredictOptions{}).steps_total);
+}
+
+// A plan more than the tolerance away from the start on shares nothing,
+// and is its run alone; one within it everywhere is stepped as the
+// leader's plan: it gets exactly the leader's run alone.
+TEST(Predict, ShareToleranceSeparatesPlansFartherApart) {
+  const Session start = small_session();
+  const double tol = 1e-6;
+  const Candidate a = line(start, 1, 0, 0.0);
+  Candidate far = a, near = a;
+  far.id = "far";
+  near.id = "near";
+  far.command.waypoints[1].pose.y += 3 * tol;  // parts from a at once
+  for (std::size_t w = 1; w < near.command.waypoints.size(); ++w) near.command.waypoints[w].pose.x += 0.5 * tol;
+  PredictOptions o;
+  o.threads = 2;
+  o.share_tolerance = tol;
+  const BatchResult b = predict_batch(start, {a, far, near}, o);
+  ASSERT_EQ(b.error, "");
+  const Alone alone_a = run_alone(start, a, o);
+  expect_same(b.candidates[0], alone_a);
+  expect_same(b.candidates[2], alone_a);
+  expect_same(b.candidates[1], run_alone(start, far, o));
+  EXPECT_EQ(b.candidates[1].shared_steps, 0);
+  EXPECT_EQ(b.candidates[0].shared_steps, b.candidates[0].steps);
+  EXPECT_EQ(b.steps_shared, b.candidates[0].steps);
+  EXPECT_EQ(b.steps_total, b.candidates[0].steps + b.candidates[1].steps);
+  EXPECT_NE(run_alone(start, near, o).hash, alone_a.hash) << "near is not a's plan, so this is no trivial case";
+}
+
+// A plan that passes through the leader's waypoints up to where it parts
+// (a planner's tree) is stepped on its own poses, so with a tolerance it
+// too is its run alone, and it shares the shallower depth's penetration.
+TEST(Predict, ShareToleranceOnATreeOfPlansIsEachRunAlone) {
+  const Session start = small_session();
+  std::vector<Candidate> cands = {line(start, 0, 0, 0.0), line(start, 0, 1, 0.0), line(start, 1, 0, 0.0)};
+  auto& w = cands[2].command.waypoints;
+  w.insert(w.begin() + 2, cands[0].command.waypoints[2]);  // depth 0's penetration end, on depth 1's line
+  PredictOptions o;
+  o.threads = 2;
+  o.share_tolerance = 1e-9;
+  const BatchResult b = predict_batch(start, cands, o);
+  ASSERT_EQ(b.error, "");
+  const double dt = start.model().dt;
+  for (std::size_t k = 0; k < cands.size(); ++k) {
+    expect_same(b.candidates[k], run_alone(start, cands[k], o));
+    EXPECT_EQ(b.candidates[k].shared_steps, std::llround(0.15 / dt) - 1) << k;
+  }
+}
+
+TEST(Predict, BadShareToleranceIsRefused) {
+  const Session start = small_session();
+  const std::vector<Candidate> cands{push(start, 0)};
+  for (double t : {-1e-9, double(NAN), double(INFINITY), 2 * kMaxShareTolerance}) {
+    PredictOptions o;
+    o.share_tolerance = t;
+    const BatchResult b = predict_batch(start, cands, o);
+    EXPECT_NE(b.error.find("share_tolerance must be finite, >= 0 and at most"), std::string::npos) << t << ": " << b.error;
+    EXPECT_TRUE(b.candidates.empty() || b.candidates[0].samples.empty());
+  }
+  PredictOptions o;
+  o.share_tolerance = kMaxShareTolerance;
+  EXPECT_EQ(predict_batch(start, cands, o).error, "");
 }
 
 TEST(Predict, BadCandidateIsRefusedByIndexAndTheOthersRun) {

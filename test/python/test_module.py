@@ -228,6 +228,9 @@ class PredictBatchTest(unittest.TestCase):
             loader_dem.predict_batch(self.start, ['not an array'])
         with self.assertRaises(ValueError):
             loader_dem.predict_batch(self.start, self.motions, sample_rate=float('nan'))
+        with self.assertRaises(ValueError) as e:
+            loader_dem.predict_batch(self.start, self.motions, share_tolerance=-1e-9)
+        self.assertIn('share_tolerance', str(e.exception))
 
     def test_a_batch_over_its_budget_is_refused(self):
         with self.assertRaises(ValueError) as e:
