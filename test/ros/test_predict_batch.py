@@ -163,6 +163,11 @@ class PredictBatchTest(unittest.TestCase):
             res = self.batch(trajectories=[self.scoop(0.05, 0.0)], ids=[], extra_time=bad, sample_rate=0.0)
             self.assertFalse(res.success)
         self.assertFalse(self.batch(trajectories=[], ids=[], extra_time=0.0, sample_rate=0.0).success)
+        for bad in (float('nan'), -1e-9, 0.01):
+            res = self.batch(trajectories=[self.scoop(0.05, 0.0)], ids=[], extra_time=0.0, sample_rate=0.0,
+                             share_tolerance=bad)
+            self.assertFalse(res.success)
+            self.assertIn('share_tolerance', res.message)
         self.assert_untouched(before)
 
     def test_the_live_simulation_goes_on_during_a_batch(self):
