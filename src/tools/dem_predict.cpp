@@ -488,6 +488,9 @@ int main(int argc, char** argv) {
     o["wall_seconds"] = number(batch.wall_seconds);
     o["candidate_seconds_per_wall_second"] = number(batch.candidate_seconds_per_wall_second);
     o["cpu_seconds"] = number(batch.cpu_seconds);
+    o["share_tolerance"] = opt.share_tolerance;  // > 0: results within it of each plan, not its run alone
+    o["steps_total"] = batch.steps_total;
+    o["steps_shared"] = batch.steps_shared;
     open((tmp / "summary.json").string()) << o.dump(2, ' ', false, nlohmann::json::error_handler_t::replace)
                                           << "\n";
     for (auto& f : files) f->commit();

@@ -206,6 +206,27 @@ TEST_F(DemPredict, WritesEveryOutputWithTheIssuesColumns) {
   EXPECT_TRUE(fs::exists(out() / "candidates.png"));
 }
 
+// --share-tolerance: the deeper scoop shares the shallower one's
+// penetration (its line, at its speed), the shallower one leads and keeps
+// its run alone's forces, and summary.json says what was shared.
+TEST_F(DemPredict, ShareToleranceSharesTheShallowerPenetration) {
+  const fs::path c = write("c.yaml", "- {id: shallow, motion: {depth: 0.03}}\n- {id: deep, motion: {depth: 0.06}}\n");
+  ASSERT_EQ(run(c, "--no-plot").status, 0);
+  const std::string alone = read_text(out() / "shallow" / "forces.csv");
+  const nlohmann::json j0 = nlohmann::json::parse(read_text(out() / "summary.json"));
+  EXPECT_EQ(j0.at("share_tolerance").get<double>(), 0.0);
+  EXPECT_EQ(j0.at("steps_shared").get<int64_t>(), 0);
+  std::error_code ec;
+  fs::remove_all(out(), ec);
+  const Result r = run(c, "--no-plot --share-tolerance 1e-9");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(read_text(out() / "summary.json"));
+  EXPECT_EQ(j.at("share_tolerance").get<double>(), 1e-9);
+  EXPECT_GT(j.at("steps_shared").get<int64_t>(), 0);
+  EXPECT_EQ(j.at("steps_total").get<int64_t>(), j0.at("steps_total").get<int64_t>() - j.at("steps_shared").get<int64_t>());
+  EXPECT_EQ(read_text(out() / "shallow" / "forces.csv"), alone);
+}
+
 // --from a checkpoint of the settled pile: the same candidates from the
 // same state give the same rows (all but the wall time).
 TEST_F(DemPredict, FromACheckpointOfTheSettledPileGivesTheSameResults) {
