@@ -146,6 +146,11 @@ void DemNode::predict_batch_body(loader_dem::PredictBatch::Request& req, loader_
     res.message = "refused: extra_time and sample_rate must be finite and >= 0";
     return;
   }
+  if (!(req.share_tolerance >= 0 && req.share_tolerance <= kMaxShareTolerance)) {
+    res.message = "refused: share_tolerance must be finite, >= 0 and at most " + conv::num(kMaxShareTolerance) +
+                  " (m, rad)";
+    return;
+  }
   std::vector<std::string> ids(k);
   std::map<std::string, std::size_t> seen;
   for (std::size_t i = 0; i < k; ++i) {
@@ -170,7 +175,7 @@ void DemNode::predict_batch_body(loader_dem::PredictBatch::Request& req, loader_
     return;
   }
   options.extra_time = req.extra_time;
-  options.share_tolerance = req.share_tolerance;  // predict_batch refuses a bad one, whole
+  options.share_tolerance = req.share_tolerance;
   options.threads = params_.predict_threads;
   options.limits = params_.limits;
   options.max_total_seconds = params_.max_batch_seconds;
