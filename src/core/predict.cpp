@@ -1,6 +1,7 @@
 // Batch prediction (predict.h): candidates whose plans share their first
-// waypoints (or agree within a tolerance) form a tree; each node's span is stepped once, by a worker pool
-// that takes the largest ready subtree first, and cloned for its children.
+// waypoints (or agree within a tolerance) form a tree; each node's span is
+// stepped once, by a worker pool that takes the largest ready subtree
+// first, and cloned for its children.
 #include "loader_dem/predict.h"
 
 #include <algorithm>
@@ -79,12 +80,21 @@ bool within(const BucketPose& a, const BucketPose& b, double tol) {
 // when they differ at from, +inf when everywhere after it. Their difference
 // is linear between the union of their waypoint times (and constant past
 // both ends), so its extremes on [from, t] are at from and those times.
-double agree_until(const Trajectory& a, const Trajectory& b, double from, double tol) {
+// Once past `limit` it returns a time past it, not the last: the callers
+// only ask whether the answer is past a time, and the tree is built in
+// time proportional to the waypoints each span holds.
+double agree_until(const Trajectory& a, const Trajectory& b, double from, double tol, double limit) {
   if (!within(a.pose_at(from), b.pose_at(from), tol)) return -INFINITY;
   const auto &p = a.points(), &q = b.points();
-  std::size_t i = 0, j = 0;
+  const auto after = [from](const std::vector<Waypoint>& w) {
+    return std::size_t(std::upper_bound(w.begin(), w.end(), from,
+                                         [](double v, const Waypoint& x) { return v < x.t; }) -
+                       w.begin());
+  };
+  std::size_t i = after(p), j = after(q);
   double last = from;
   for (;;) {
+    if (last > limit) return last;
     while (i < p.size() && !(p[i].t > last)) ++i;
     while (j < q.size() && !(q[j].t > last)) ++j;
     if (i == p.size() && j == q.size()) return INFINITY;
@@ -96,7 +106,8 @@ double agree_until(const Trajectory& a, const Trajectory& b, double from, double
 
 // One span of simulated time stepped once for its members: a shared prefix
 // (up to just before their plans part) or a leaf (to the members' end; more
-// than one member only when their plans are the same).
+// than one member only when their plans are the same, or agree within the
+// tolerance to one end).
 struct Node {
   int parent = -1;
   std::vector<int> children;
@@ -182,7 +193,7 @@ class TreeBuilder {
   void build_within(std::vector<std::size_t> set, double from, int parent) {
     if (set.size() == 1) return leaf(std::move(set), parent);
     double split = INFINITY;
-    for (std::size_t k : set) split = std::min(split, agreement(set[0], k, from));
+    for (std::size_t k = 1; k < set.size(); ++k) split = std::min(split, agreement(set[0], set[k], from, split));
     if (split == INFINITY) return leaf(std::move(set), parent);  // one motion to one end
     const double until = split - dt_;
     int base = parent;
@@ -197,8 +208,9 @@ class TreeBuilder {
     // the members that stopped there, so every class is smaller than `set`.
     std::vector<std::vector<std::size_t>> classes;
     for (std::size_t k : set) {
-      auto it = std::find_if(classes.begin(), classes.end(),
-                             [&](const std::vector<std::size_t>& c) { return agreement(c[0], k, from) > split; });
+      auto it = std::find_if(classes.begin(), classes.end(), [&](const std::vector<std::size_t>& c) {
+        return agreement(c[0], k, from, split) > split;
+      });
       if (it == classes.end()) classes.push_back({k});
       else it->push_back(k);
     }
@@ -214,8 +226,8 @@ class TreeBuilder {
     return id;
   }
   // agree_until, and no later than the earlier end when the ends differ.
-  double agreement(std::size_t a, std::size_t b, double from) const {
-    const double t = agree_until(plans_[a], plans_[b], from, tol_);
+  double agreement(std::size_t a, std::size_t b, double from, double limit) const {
+    const double t = agree_until(plans_[a], plans_[b], from, tol_, limit);
     return ends_[a] == ends_[b] ? t : std::min({t, ends_[a], ends_[b]});
   }
   const std::vector<Trajectory>& plans_;

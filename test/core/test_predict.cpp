@@ -308,7 +308,8 @@ TEST(Predict, ShareToleranceSharesTheDepthsOfOneLine) {
     ASSERT_EQ(r.samples.size(), std::size_t(r.steps)) << r.id;
     for (const Sample& x : r.samples) {
       const BucketPose q = s.plan().pose_at(x.time);
-      const double d = std::max({std::abs(x.pose.x - q.x), std::abs(x.pose.y - q.y), std::abs(x.pose.angle - q.angle)});
+      const double d =
+          std::max({std::abs(x.pose.x - q.x), std::abs(x.pose.y - q.y), std::abs(x.pose.angle - q.angle)});
       EXPECT_LE(d, tol + 1e-12) << r.id << " at " << x.time;
       largest = std::max(largest, d);
       if (x.step - r.samples.front().step + 1 > own) EXPECT_LE(d, 1e-12) << r.id << " at " << x.time;
@@ -377,7 +378,8 @@ TEST(Predict, BadShareToleranceIsRefused) {
     PredictOptions o;
     o.share_tolerance = t;
     const BatchResult b = predict_batch(start, cands, o);
-    EXPECT_NE(b.error.find("share_tolerance must be finite, >= 0 and at most"), std::string::npos) << t << ": " << b.error;
+    EXPECT_NE(b.error.find("share_tolerance must be finite, >= 0 and at most"), std::string::npos)
+        << t << ": " << b.error;
     EXPECT_TRUE(b.candidates.empty() || b.candidates[0].samples.empty());
   }
   PredictOptions o;
