@@ -321,6 +321,12 @@ TEST(Predict, ShareToleranceSharesTheDepthsOfOneLine) {
   EXPECT_EQ(b.steps_shared, std::llround(0.25 / dt) - 1);
   EXPECT_EQ(b.steps_total, alone - shared + b.steps_shared);
   EXPECT_LT(b.steps_total, predict_batch(start, cands, PredictOptions{}).steps_total);
+  // The tree and each result do not depend on the threads.
+  o.threads = 1;
+  const BatchResult one = predict_batch(start, cands, o);
+  ASSERT_EQ(one.error, "");
+  EXPECT_EQ(one.steps_total, b.steps_total);
+  for (std::size_t k = 0; k < cands.size(); ++k) EXPECT_EQ(one.candidates[k].final_hash, b.candidates[k].final_hash);
 }
 
 // A plan more than the tolerance away from the start on shares nothing,
