@@ -7,7 +7,8 @@
 // by a select (contiguous, no indexing) and skips vectors of sleepers
 // (the awake discs lie in runs of indices, around the bucket). The second
 // runs when at least Tuning::integrate_all_awake of the discs are awake
-// (bench/results/profile.md).
+// (bench/results/profile.md), and ticks the rest clocks on the sleep
+// stage's behalf between its checks.
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "integrate.cpp"
 #include "hwy/foreach_target.h"  // IWYU pragma: keep
@@ -22,7 +23,11 @@ namespace hn = hwy::HWY_NAMESPACE;
 
 // Discs [b, e) (a multiple of the lane count from b), awake where
 // awake_flag is 1; returns whether an awake one is outside the domain.
-bool IntegrateAll(const Model& model, State& s, Scratch& sc, int64_t b, int64_t e) {
+// With `clocks`, also the awake discs' rest clocks from their new
+// velocities, as RestClocksAll (sleep.cpp) does after the step: the same
+// operations on the same values (v2 [m^2/s^2], dt_rest [s]).
+bool IntegrateAll(const Model& model, State& s, Scratch& sc, int64_t b, int64_t e, bool clocks, double v2,
+                  float dt_rest) {
   const hn::ScalableTag<double> d;
   using V = hn::Vec<decltype(d)>;
   const int64_t lanes = int64_t(hn::Lanes(d));
@@ -41,6 +46,10 @@ bool IntegrateAll(const Model& model, State& s, Scratch& sc, int64_t b, int64_t 
   const double* HWY_RESTRICT fy = sc.fy.data();
   const double* HWY_RESTRICT tq = sc.torque.data();
   const double* HWY_RESTRICT flag = sc.awake_flag.data();
+  const double* HWY_RESTRICT rad = s.radius.data();
+  float* HWY_RESTRICT rest = s.rest_time.data();
+  const hn::Rebind<float, decltype(d)> df;
+  const V limit = hn::Set(d, v2), tick = hn::Set(d, double(dt_rest));
   auto outside = hn::FirstN(d, 0);
   for (int64_t i = b; i < e; i += lanes) {
     const auto m = hn::Ne(hn::LoadU(d, flag + i), zero);
@@ -61,6 +70,14 @@ bool IntegrateAll(const Model& model, State& s, Scratch& sc, int64_t b, int64_t 
     hn::StoreU(hn::IfThenElse(m, angn, hn::LoadU(d, ang + i)), d, ang + i);
     const auto inside = hn::And(hn::And(hn::Ge(xn, x0), hn::Le(xn, x1)), hn::And(hn::Ge(yn, y0), hn::Le(yn, y1)));
     outside = hn::Or(outside, hn::AndNot(inside, m));  // NaN: not inside
+    if (clocks) {
+      const V spin = hn::Mul(omn, hn::LoadU(d, rad + i));
+      const auto fast =
+          hn::Or(hn::Ge(hn::Add(hn::Mul(vxn, vxn), hn::Mul(vyn, vyn)), limit), hn::Ge(hn::Mul(spin, spin), limit));
+      const V old = hn::PromoteTo(d, hn::LoadU(df, rest + i));
+      const V ticked = hn::IfThenZeroElse(fast, hn::Add(old, tick));
+      hn::StoreU(hn::DemoteTo(df, hn::IfThenElse(m, ticked, old)), df, rest + i);
+    }
   }
   return !hn::AllFalse(d, outside);
 }
@@ -119,6 +136,15 @@ bool integrate_listed(const Model& model, State& s, Scratch& sc, const int32_t* 
 void stage_integrate(const Model& model, State& s, Scratch& sc) {
   const int64_t n = s.size(), n_awake = int64_t(sc.awake.size());
   const bool all = n > 0 && double(n_awake) >= sc.tuning.integrate_all_awake * double(n);
+  // The loop over every disc also ticks the rest clocks where the sleep
+  // stage would tick them over every disc (no check step, this step's
+  // flags): one pass over the discs instead of two. Nothing between here
+  // and the sleep stage reads or writes a clock, and the sleepers it wakes
+  // (flag 0) keep theirs here as there.
+  const SleepParams& sp = model.sleep;
+  const bool clocks = all && sp.enabled && s.step % sc.tuning.sleep_check != 0 && int64_t(sc.awake_flag.size()) == n;
+  const double v2 = sp.speed * sp.speed;
+  const float dt_rest = float(model.dt);
   const int chunks = for_chunks(model, sc, all ? n : n_awake, [&](int c, int64_t b, int64_t e) {
     if (!all) {
       sc.chunk_outside[c] = integrate_listed(model, s, sc, sc.awake.data(), b, e);
@@ -127,13 +153,18 @@ void stage_integrate(const Model& model, State& s, Scratch& sc) {
     // Whole vectors from b, the rest through the list of the awake discs there.
     const int64_t lanes = int64_t(HWY_DYNAMIC_DISPATCH(IntegrateLanes)());
     const int64_t v_end = b + (e - b) / lanes * lanes;
-    bool out = HWY_DYNAMIC_DISPATCH(IntegrateAll)(model, s, sc, b, v_end);
+    bool out = HWY_DYNAMIC_DISPATCH(IntegrateAll)(model, s, sc, b, v_end, clocks, v2, dt_rest);
     for (int64_t i = v_end; i < e; ++i) {
       const int32_t k = int32_t(i);
-      if (!s.asleep[k]) out |= integrate_listed(model, s, sc, &k, 0, 1);
+      if (s.asleep[k]) continue;
+      out |= integrate_listed(model, s, sc, &k, 0, 1);
+      if (clocks && sc.awake_flag[k] != 0.0)
+        s.rest_time[k] = too_fast_to_rest(s.vx[k], s.vy[k], s.omega[k], s.radius[k], v2) ? 0.0f
+                                                                                          : s.rest_time[k] + dt_rest;
     }
     sc.chunk_outside[c] = out;
   });
+  sc.rest_clocks_step = clocks ? s.step : -1;
   sc.left_domain = false;
   for (int c = 0; c < chunks; ++c) sc.left_domain |= sc.chunk_outside[c] != 0;
 }

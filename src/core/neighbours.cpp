@@ -327,8 +327,13 @@ void stage_neighbours(const Model& model, State& s, Scratch& sc) {
   // The slots' travel first where it may spare the Verlet list's test
   // (Tuning::verlet_bound): it is needed for the slots' rule anyway.
   double travel2 = NAN;
-  if (every <= 0 && inner && sc.lists_valid && sc.tuning.verlet_bound && int(sc.slot_x.size()) == s.size())
-    travel2 = max_moved_sq(s.x.data(), s.y.data(), sc.slot_x.data(), sc.slot_y.data(), s.size());
+  // Sleepers have not moved since the slot build (falling asleep or waking
+  // rebuilds the lists, and so the slots), so only vectors with an awake
+  // disc are measured.
+  if (every <= 0 && inner && sc.lists_valid && sc.tuning.verlet_bound && int(sc.slot_x.size()) == s.size() &&
+      int(sc.awake_flag.size()) == s.size())
+    travel2 = max_moved_sq_awake(s.x.data(), s.y.data(), sc.slot_x.data(), sc.slot_y.data(), sc.awake_flag.data(),
+                                 s.size());
   bool rebuild;
   if (every > 0)
     rebuild = int(s.anchor_x.size()) != s.size() || s.step % every == 0;

@@ -215,6 +215,8 @@ void PackDiscRows(const double* HWY_RESTRICT x, const double* HWY_RESTRICT y, co
   for (; k < n; ++k) out[k] = DiscRow{{x[k], y[k], vx[k], vy[k]}};
 }
 
+size_t PackLanes() { return hn::Lanes(hn::ScalableTag<double>()); }
+
 bool AnyMovedPast(const double* HWY_RESTRICT x, const double* HWY_RESTRICT y, const double* HWY_RESTRICT x0,
                   const double* HWY_RESTRICT y0, int64_t n, double lim) {
   const hn::ScalableTag<double> d;
@@ -279,6 +281,36 @@ double MaxMovedSq(const double* HWY_RESTRICT x, const double* HWY_RESTRICT y, co
   return any_nan ? NAN : out;
 }
 
+// MaxMovedSq over the vectors of discs [0, n) (a multiple of the lane
+// count) that hold an awake disc (flag 1): the largest squared distance, or
+// NaN if one is NaN.
+double MaxMovedSqAwake(const double* HWY_RESTRICT x, const double* HWY_RESTRICT y, const double* HWY_RESTRICT x0,
+                       const double* HWY_RESTRICT y0, const double* HWY_RESTRICT flag, int64_t n) {
+  const hn::ScalableTag<double> d;
+  const int64_t lanes = int64_t(hn::Lanes(d));
+  const auto zero = hn::Zero(d);
+  auto most = zero, sum = zero;  // the sum is NaN exactly when a distance is (see MaxMovedSq)
+  for (int64_t k = 0; k < n; k += lanes) {
+    if (hn::AllFalse(d, hn::Ne(hn::LoadU(d, flag + k), zero))) continue;
+    const auto dx = hn::Sub(hn::LoadU(d, x + k), hn::LoadU(d, x0 + k));
+    const auto dy = hn::Sub(hn::LoadU(d, y + k), hn::LoadU(d, y0 + k));
+    const auto a = hn::Add(hn::Mul(dx, dx), hn::Mul(dy, dy));
+    most = hn::Max(most, a);
+    sum = hn::Add(sum, a);
+  }
+  HWY_ALIGN double lane[hn::MaxLanes(d)];
+  HWY_ALIGN double total[hn::MaxLanes(d)];
+  hn::Store(most, d, lane);
+  hn::Store(sum, d, total);
+  double out = 0.0;
+  bool any_nan = false;
+  for (int64_t l = 0; l < lanes; ++l) {
+    out = lane[l] > out ? lane[l] : out;
+    any_nan |= std::isnan(total[l]);
+  }
+  return any_nan ? NAN : out;
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace loader_dem
 HWY_AFTER_NAMESPACE();
@@ -290,8 +322,10 @@ namespace loader_dem {
 
 HWY_EXPORT(PairKernel);
 HWY_EXPORT(PackDiscRows);
+HWY_EXPORT(PackLanes);
 HWY_EXPORT(AnyMovedPast);
 HWY_EXPORT(MaxMovedSq);
+HWY_EXPORT(MaxMovedSqAwake);
 
 void pair_kernel(PairKernelArgs& a) { HWY_DYNAMIC_DISPATCH(PairKernel)(a); }
 
@@ -316,6 +350,20 @@ bool any_moved_past(const double* x, const double* y, const double* x0, const do
 
 double max_moved_sq(const double* x, const double* y, const double* x0, const double* y0, int64_t n) {
   return HWY_DYNAMIC_DISPATCH(MaxMovedSq)(x, y, x0, y0, n);
+}
+
+double max_moved_sq_awake(const double* x, const double* y, const double* x0, const double* y0, const double* flag,
+                          int64_t n) {
+  const int64_t lanes = int64_t(HWY_DYNAMIC_DISPATCH(PackLanes)());
+  const int64_t v_end = n / lanes * lanes;
+  double out = HWY_DYNAMIC_DISPATCH(MaxMovedSqAwake)(x, y, x0, y0, flag, v_end);
+  for (int64_t k = v_end; k < n; ++k) {
+    if (flag[k] == 0.0) continue;
+    const double dx = x[k] - x0[k], dy = y[k] - y0[k], d2 = dx * dx + dy * dy;
+    if (std::isnan(d2)) return NAN;
+    out = d2 > out ? d2 : out;
+  }
+  return out;
 }
 
 namespace {

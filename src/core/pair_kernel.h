@@ -52,6 +52,14 @@ bool any_moved_past(const double* x, const double* y, const double* x0, const do
 // n = 0), or NaN if any of them is NaN.
 double max_moved_sq(const double* x, const double* y, const double* x0, const double* y0, int64_t n);
 
+// max_moved_sq over the vectors of discs (of the lane count pair_kernel
+// runs with) that hold a disc with flag[k] != 0 (Scratch::awake_flag), and
+// over the flagged discs of the tail: where the discs of the vectors
+// skipped have not moved (sleepers since the last slot build), the same
+// answer.
+double max_moved_sq_awake(const double* x, const double* y, const double* x0, const double* y0, const double* flag,
+                          int64_t n);
+
 // Highway's name of the instruction set pair_kernel runs on now.
 const char* pair_kernel_target();
 

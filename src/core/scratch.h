@@ -188,6 +188,9 @@ struct Scratch {
   // After integrate: some disc it moved is outside Model::domain or not
   // finite (the guard's escaped-disc scan runs only then).
   bool left_domain = false;
+  // State::step at which integrate ticked every awake disc's rest clock
+  // (the sleep stage then leaves them), -1 when it did not.
+  int64_t rest_clocks_step = -1;
   int64_t rebuilds = 0;
   EnergyScratch energy;
   Tuning tuning;

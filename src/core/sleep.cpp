@@ -11,7 +11,8 @@
 // sleepers within margin + that travel and a disc falls asleep only that
 // far from the bucket.
 //
-// Between checks only the rest clocks of the awake discs run. They run over
+// Between checks only the rest clocks of the awake discs run: in
+// integrate's loop over every disc where that loop runs, else here over
 // every disc in Highway vectors, the sleepers kept by a select and vectors
 // of sleepers skipped (as integrate does), which costs less than the awake
 // list even when few are awake (bench/results/profile.md); the check steps
@@ -35,7 +36,7 @@ namespace hn = hwy::HWY_NAMESPACE;
 
 // Rest clocks of discs [0, n) (a multiple of the lane count) where
 // awake_flag is 1: +dt_rest [s], or 0 for a disc at least sqrt(v2) [m/s]
-// fast (by its centre or its rim), the same tests as `moving` below. The
+// fast (by its centre or its rim), the same tests as too_fast_to_rest (stages.h). The
 // float sum is formed in double and rounded once, which gives the float
 // sum's bits (a double holds more than twice a float's digits).
 void RestClocksAll(State& s, const double* HWY_RESTRICT flag, int64_t n, double v2, float dt_rest) {
@@ -89,13 +90,6 @@ double bucket_gap(const std::vector<Vec2>& bw, double x, double y, double r) {
   return best;
 }
 
-// Whether a disc moves too fast to rest: its speed or its rim speed at
-// least sqrt(v2) [m/s] (`|`, not `||`: both are cheap, a branch is not).
-inline bool moving(double vx, double vy, double om, double r, double v2) {
-  const double spin = om * r;
-  return (vx * vx + vy * vy >= v2) | (spin * spin >= v2);
-}
-
 }  // namespace
 
 void stage_sleep(const Model& model, State& s, Scratch& sc) {
@@ -126,18 +120,20 @@ void stage_sleep(const Model& model, State& s, Scratch& sc) {
   const bool check = s.step % sc.tuning.sleep_check == 0;
   const float dt_rest = float(model.dt);
   const int64_t n = s.size();
+  if (sc.rest_clocks_step == s.step) return;  // integrate ticked them
   if (!check && int64_t(sc.awake_flag.size()) == n) {  // the flags of this step's lists (neighbours stage)
     const int64_t lanes = int64_t(HWY_DYNAMIC_DISPATCH(RestClockLanes)());
     const int64_t v_end = n / lanes * lanes;
     HWY_DYNAMIC_DISPATCH(RestClocksAll)(s, sc.awake_flag.data(), v_end, v2, dt_rest);
     for (int64_t i = v_end; i < n; ++i)
       if (sc.awake_flag[i] != 0.0)
-        s.rest_time[i] = moving(s.vx[i], s.vy[i], s.omega[i], s.radius[i], v2) ? 0.0f : s.rest_time[i] + dt_rest;
+        s.rest_time[i] =
+            too_fast_to_rest(s.vx[i], s.vy[i], s.omega[i], s.radius[i], v2) ? 0.0f : s.rest_time[i] + dt_rest;
     return;
   }
   for (int i : sc.awake) {
     if (s.asleep[i]) continue;
-    if (moving(s.vx[i], s.vy[i], s.omega[i], s.radius[i], v2)) {
+    if (too_fast_to_rest(s.vx[i], s.vy[i], s.omega[i], s.radius[i], v2)) {
       s.rest_time[i] = 0.0f;
       continue;
     }

@@ -28,6 +28,14 @@ void energy_before_contacts(const Model&, State&, Scratch&);
 void energy_after_contacts(const Model&, State&, Scratch&);
 void energy_after_integrate(const Model&, State&, Scratch&);
 
+// Whether a disc moves too fast to rest (the sleep stage's rest clocks):
+// its speed or its rim speed at least sqrt(v2) [m/s] (`|`, not `||`: both
+// are cheap, a branch is not).
+inline bool too_fast_to_rest(double vx, double vy, double om, double r, double v2) {
+  const double spin = om * r;
+  return (vx * vx + vy * vy >= v2) | (spin * spin >= v2);
+}
+
 // Particles whose list-anchor cell lies within `margin` [m] of the box
 // [x0, x1] x [y0, y1] (plus the largest radius and half the skin), sorted.
 void particles_near(const Model& model, const State& state, const Scratch& scratch, double x0,

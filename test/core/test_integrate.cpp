@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <string>
 #include <utility>
@@ -84,6 +85,80 @@ TEST(Integrate, VectorLoopEqualsAwakeListBitForBit) {
       }
       EXPECT_EQ(list.second, x_last != 0.5);
       EXPECT_EQ(all.second, x_last != 0.5);
+    }
+  }
+  ASSERT_TRUE(force_pair_kernel_target(""));
+}
+
+// Integrate's loop over every disc ticks the rest clocks between the sleep
+// stage's checks: after integrate and the sleep stage each awake disc's
+// clock is float(dt) later in float arithmetic (bit for bit) or +0 where
+// its new velocity is at least sleep.speed (centre or rim), a sleeper's is
+// unchanged, and the state is the one the awake-list loop and the sleep
+// stage's own clocks give. On a check step integrate leaves the clocks to
+// the sleep stage. 203 discs as above, every target.
+TEST(Integrate, VectorLoopTicksTheRestClocks) {
+  Model model = no_bucket_model();
+  model.sleep.enabled = true;
+  model.sleep.speed = 0.7;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  State s0 = empty_state();
+  for (int k = 0; k < 203; ++k)
+    s0.add_particle(model, 0.5 + 0.4 * u(rng), 0.5 + 0.4 * u(rng), kR, u(rng), u(rng), 150.0 * u(rng));
+  for (int k = 0; k < s0.size(); ++k) {
+    s0.rest_time[k] = float(0.01 * (1.0 + u(rng)));
+    if (k % 3 != 0 && (k < 40 || k >= 72)) continue;
+    s0.asleep[k] = 1;
+    s0.vx[k] = s0.vy[k] = s0.omega[k] = 0.0;
+  }
+  std::vector<double> fx(s0.size()), fy(s0.size()), tq(s0.size());
+  for (int k = 0; k < s0.size(); ++k) {
+    fx[k] = 0.1 * u(rng);
+    fy[k] = 0.1 * u(rng);
+    tq[k] = 1e-4 * u(rng);
+  }
+  auto run = [&](int64_t at_step, double all_awake, int64_t* ticked_at) {
+    State s = s0;
+    s.step = at_step;
+    Scratch sc;
+    stage_neighbours(model, s, sc);
+    sc.fx = fx;
+    sc.fy = fy;
+    sc.torque = tq;
+    sc.tuning.integrate_all_awake = all_awake;
+    stage_integrate(model, s, sc);
+    *ticked_at = sc.rest_clocks_step;
+    stage_sleep(model, s, sc);
+    return s;
+  };
+  const double v2 = model.sleep.speed * model.sleep.speed;
+  for (const std::string& t : pair_kernel_targets()) {
+    SCOPED_TRACE(t);
+    ASSERT_TRUE(force_pair_kernel_target(t));
+    for (const int64_t at : {int64_t(1), int64_t(200)}) {  // between checks, and a check step
+      int64_t by_all = 0, by_list = 0;
+      const State all = run(at, 0.0, &by_all), list = run(at, 2.0, &by_list);
+      EXPECT_EQ(by_all, at == 1 ? 1 : -1);
+      EXPECT_EQ(by_list, -1);
+      EXPECT_EQ(all.hash(), list.hash());
+      int fast = 0, resting = 0;
+      for (int k = 0; k < s0.size(); ++k) {
+        uint32_t got, want_bits;
+        std::memcpy(&got, &all.rest_time[k], 4);
+        float want = s0.rest_time[k];
+        if (!s0.asleep[k]) {
+          const double spin = all.omega[k] * all.radius[k];
+          const bool moving = all.vx[k] * all.vx[k] + all.vy[k] * all.vy[k] >= v2 || spin * spin >= v2;
+          want = moving ? 0.0f : s0.rest_time[k] + float(model.dt);
+          (moving ? fast : resting) += 1;
+        }
+        std::memcpy(&want_bits, &want, 4);
+        EXPECT_EQ(got, want_bits) << k;
+        EXPECT_EQ(all.rest_time[k], list.rest_time[k]) << k;
+      }
+      EXPECT_GT(fast, 20);
+      EXPECT_GT(resting, 20);
     }
   }
   ASSERT_TRUE(force_pair_kernel_target(""));

@@ -10,8 +10,11 @@
 #include <random>
 #include <cstring>
 #include <set>
+#include <string>
+#include <vector>
 
 #include "geometry.h"
+#include "pair_kernel.h"
 #include "stages.h"
 
 namespace loader_dem {
@@ -467,6 +470,50 @@ TEST(Neighbours, SlotsAndEntriesFollowTheirDefinition) {
   EXPECT_GT(sc.slot_builds, 50);
   EXPECT_GT(mixed_seen, 100);
   EXPECT_GT(entries_seen, 10000);
+}
+
+// The slots' travel over the vectors that hold an awake disc: where the
+// sleepers sit where they were (as between slot builds), the same bits as
+// the scan over every disc; NaN when an awake disc's travel is NaN, the
+// vector tail included; a moved sleeper counts at most as the full scan
+// would have it. Every target, 61 discs (a tail on every lane count), a
+// run of 24 sleepers and scattered ones.
+TEST(Neighbours, SlotTravelOverAwakeVectorsIsTheFullScans) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1e-5, 1e-5);
+  const int n = 61;
+  std::vector<double> x0(n), y0(n), x(n), y(n), flag(n, 1.0);
+  for (int k = 0; k < n; ++k) {
+    x0[k] = 0.1 * k;
+    y0[k] = 0.05 * (k % 7);
+    if ((k >= 16 && k < 40) || k % 5 == 2) flag[k] = 0.0;
+    x[k] = x0[k] + (flag[k] != 0.0 ? u(rng) : 0.0);
+    y[k] = y0[k] + (flag[k] != 0.0 ? u(rng) : 0.0);
+  }
+  double awake_max = 0.0;
+  for (int k = 0; k < n; ++k)
+    if (flag[k] != 0.0) awake_max = std::max(awake_max, (x[k] - x0[k]) * (x[k] - x0[k]) + (y[k] - y0[k]) * (y[k] - y0[k]));
+  for (const std::string& t : pair_kernel_targets()) {
+    SCOPED_TRACE(t);
+    ASSERT_TRUE(force_pair_kernel_target(t));
+    const double full = max_moved_sq(x.data(), y.data(), x0.data(), y0.data(), n);
+    const double awake = max_moved_sq_awake(x.data(), y.data(), x0.data(), y0.data(), flag.data(), n);
+    EXPECT_EQ(awake, full);
+    EXPECT_EQ(awake, awake_max);
+    EXPECT_GT(awake, 0.0);
+    for (const int k : {3, 45, n - 1}) {  // awake: in a vector, after the run, in every tail
+      std::vector<double> xn = x;
+      xn[k] = NAN;
+      EXPECT_TRUE(std::isnan(max_moved_sq_awake(xn.data(), y.data(), x0.data(), y0.data(), flag.data(), n))) << k;
+    }
+    std::vector<double> xm = x;
+    xm[20] += 1.0;  // a sleeper moved (outside the contract): counted or not, never more than the full scan
+    const double moved = max_moved_sq_awake(xm.data(), y.data(), x0.data(), y0.data(), flag.data(), n);
+    EXPECT_GE(moved, awake_max);
+    EXPECT_LE(moved, max_moved_sq(xm.data(), y.data(), x0.data(), y0.data(), n));
+    EXPECT_EQ(max_moved_sq_awake(x.data(), y.data(), x0.data(), y0.data(), flag.data(), 0), 0.0);
+  }
+  ASSERT_TRUE(force_pair_kernel_target(""));
 }
 
 TEST(Neighbours, InnerListRunEqualsFullListRun) { check_inner_list_equals_full_list(false); }
