@@ -61,7 +61,8 @@ struct Tuning {
   int sleep_check = 100;
   // Awake fraction from which integrate runs over every disc in vectors
   // (sleepers kept by a select, vectors of sleepers skipped) instead of
-  // through the awake list [-]; above 1: always the list. Measured at the
+  // through the awake list [-]; that loop also ticks the rest clocks
+  // between the sleep checks. Above 1: always the list. Measured at the
   // fast and the default profile in bench/results/profile.md ("The
   // vector-over-all rule's threshold").
   double integrate_all_awake = 0.1;
