@@ -36,9 +36,10 @@ namespace hn = hwy::HWY_NAMESPACE;
 
 // Rest clocks of discs [0, n) (a multiple of the lane count) where
 // awake_flag is 1: +dt_rest [s], or 0 for a disc at least sqrt(v2) [m/s]
-// fast (by its centre or its rim), the same tests as too_fast_to_rest (stages.h). The
-// float sum is formed in double and rounded once, which gives the float
-// sum's bits (a double holds more than twice a float's digits).
+// fast (by its centre or its rim), the same tests as too_fast_to_rest
+// (stages.h). The float sum is formed in double and rounded once, which
+// gives the float sum's bits (a double holds more than twice a float's
+// digits).
 void RestClocksAll(State& s, const double* HWY_RESTRICT flag, int64_t n, double v2, float dt_rest) {
   const hn::ScalableTag<double> d;
   const hn::Rebind<float, decltype(d)> df;
