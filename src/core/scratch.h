@@ -61,7 +61,8 @@ struct Tuning {
   int sleep_check = 100;
   // Awake fraction from which integrate runs over every disc in vectors
   // (sleepers kept by a select, vectors of sleepers skipped) instead of
-  // through the awake list [-]; above 1: always the list. Measured at the
+  // through the awake list [-]; that loop also ticks the rest clocks
+  // between the sleep checks. Above 1: always the list. Measured at the
   // fast and the default profile in bench/results/profile.md ("The
   // vector-over-all rule's threshold").
   double integrate_all_awake = 0.1;
@@ -188,6 +189,9 @@ struct Scratch {
   // After integrate: some disc it moved is outside Model::domain or not
   // finite (the guard's escaped-disc scan runs only then).
   bool left_domain = false;
+  // State::step at which integrate ticked every awake disc's rest clock
+  // (the sleep stage then leaves them), -1 when it did not.
+  int64_t rest_clocks_step = -1;
   int64_t rebuilds = 0;
   EnergyScratch energy;
   Tuning tuning;
