@@ -83,7 +83,7 @@ target_include_directories(loader_dem_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/in
 # bucket, the pool): the core, its tests and the benchmarks include them by
 # this path; nothing installed does.
 target_include_directories(loader_dem_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/core)
-set(LOADER_DEM_INTERNAL_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src/core)
+set(LOADER_DEM_INTERNAL_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src/core ${CMAKE_CURRENT_SOURCE_DIR}/src/io)
 target_link_libraries(loader_dem_core PUBLIC Eigen3::Eigen Threads::Threads)
 set_target_properties(loader_dem_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # Without contraction (no a*b+c fused where one instruction set has FMA

@@ -23,6 +23,7 @@
 #include "loader_dem/safe_file.h"
 #include "loader_dem/sampler.h"
 #include "loader_dem/step.h"
+#include "csv_number.h"
 #include "science_output.h"
 
 namespace loader_dem {
@@ -144,12 +145,15 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
     forces.out() << "t,x_over_L,bucket_x,bucket_y,bucket_angle,fx,fy,torque,fx_width,fy_width\n";
   if (parts.active()) parts.out() << "t,id,x,y,vx,vy,omega,radius\n";
   // One particles.csv snapshot: every disc of `s`.
-  auto snapshot_rows = [&](const State& s, std::ostream& o) {
+  auto snapshot_rows = [&](const State& s, std::string& rows) {
     for (int i = 0; i < s.size(); ++i)
-      o << s.time << ',' << s.id[i] << ',' << s.x[i] << ',' << s.y[i] << ',' << s.vx[i] << ',' << s.vy[i] << ','
-        << s.omega[i] << ',' << s.radius[i] << '\n';
+      csv_row(rows, s.time, s.id[i], s.x[i], s.y[i], s.vx[i], s.vy[i], s.omega[i], s.radius[i]);
   };
-  if (parts.active() && scene.particle_rate > 0) snapshot_rows(st, parts.out());
+  std::string line;  // reused for every forces.csv row
+  if (parts.active() && scene.particle_rate > 0) {
+    snapshot_rows(st, line);
+    parts.out() << line;
+  }
 
   RunSummary sum;
   double pen_fx = 0, pen_fy = 0, awake_sum = 0, contact_sum = 0;
@@ -177,11 +181,10 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
     metrics.stage(model, s, sampler.config().sample_period);
     science.stage(s);
     if (!(part_dt > 0 && parts.active() && s.time >= next_part_staged - 0.5 * dt)) return;
-    std::ostringstream o;
-    o.precision(9);
-    snapshot_rows(s, o);
+    std::string rows;
+    snapshot_rows(s, rows);
     next_part_staged += part_dt;
-    staged.stage(s.time, Snapshot{o.str(), next_part_staged});
+    staged.stage(s.time, Snapshot{std::move(rows), next_part_staged});
   };
   auto discard = [&](double t) {
     metrics.discard_after(t);
@@ -211,10 +214,12 @@ RunSummary run_scene(const Scene& scene, PreparedScene& p, const std::string& di
       const Sample m = sampler.take(s);
       if (m.finite()) metrics.add_sample(m, scale);
       if (s.time <= t_pen + 0.5 * dt) science.add_sample(penetration(p, s.bucket) / L, -m.fx * scale);
-      if (forces.active())
-        forces.out() << s.time << ',' << penetration(p, s.bucket) / L << ',' << s.bucket.x << ','
-                     << s.bucket.y << ',' << s.bucket.angle << ',' << m.fx << ',' << m.fy << ',' << m.torque
-                     << ',' << m.fx * scale << ',' << m.fy * scale << '\n';
+      if (forces.active()) {
+        line.clear();
+        csv_row(line, s.time, penetration(p, s.bucket) / L, s.bucket.x, s.bucket.y, s.bucket.angle, m.fx, m.fy,
+                m.torque, m.fx * scale, m.fy * scale);
+        forces.out() << line;
+      }
     }
     staged.release(s.time, [&](double, const Snapshot& snap) {
       parts.out() << snap.rows;

@@ -18,11 +18,14 @@
 #include <sstream>
 #include <string>
 #include <iterator>
+#include <limits>
+#include <random>
 #include <thread>
 #include <vector>
 
 #include "loader_dem/run_output.h"
 #include "loader_dem/scene_file.h"
+#include "csv_number.h"
 
 namespace loader_dem {
 namespace {
@@ -638,3 +641,35 @@ TEST_F(DemRunOut, EnergyBudgetOfAScoopedRow) {
 
 }  // namespace
 }  // namespace loader_dem
+
+// The CSV writer's numbers are the bytes a stream at precision 9 gives
+// (what the outputs were written with before, and what their readers parse).
+TEST(CsvNumber, SameBytesAsAStreamAtPrecisionNine) {
+  std::vector<double> values = {0.0, -0.0, 1.0, -1.0, 0.1, 1e-5, 1.99442e-05, 123456789.0, 1234567890123.0,
+                                1e-300, 4.9e-324, 2.2250738585072014e-308, 1.7976931348623157e308,
+                                std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+                                std::numeric_limits<double>::quiet_NaN(), -std::numeric_limits<double>::quiet_NaN(),
+                                0.000123456789012, 99999999.95, 999999999.5, 0.5, 1.0 / 3.0};
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> mantissa(-1.0, 1.0);
+  std::uniform_int_distribution<int> exponent(-1074, 1024);
+  for (int k = 0; k < 200000; ++k) values.push_back(std::ldexp(mantissa(rng), exponent(rng)));
+  for (double v : values) {
+    std::ostringstream os;
+    os.precision(9);
+    os << v;
+    std::string line;
+    loader_dem::csv_put(line, v);
+    ASSERT_EQ(line, os.str()) << "value " << std::hexfloat << v;
+  }
+  for (int32_t v : {0, 1, -1, 374, std::numeric_limits<int32_t>::max(), std::numeric_limits<int32_t>::min()}) {
+    std::ostringstream os;
+    os << v;
+    std::string line;
+    loader_dem::csv_put(line, v);
+    EXPECT_EQ(line, os.str());
+  }
+  std::string row;
+  loader_dem::csv_row(row, 0.5, int32_t(3), -2.0);
+  EXPECT_EQ(row, "0.5,3,-2\n");
+}
