@@ -24,6 +24,7 @@
 
 #include <unistd.h>
 
+#include "loader_dem/candidates.h"
 #include "loader_dem/metrics.h"
 #include "loader_dem/predict.h"
 #include "loader_dem/run_output.h"
@@ -50,6 +51,25 @@ struct PyScene {
 
 PyScene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
   return PyScene{load_scene_file(path, overrides), path, overrides};
+}
+
+// The longest stepping one call may ask for unless its max_steps says more:
+// dem_run's --max-steps default, so a mistyped time or dt is refused before
+// it ties up the interpreter (the steps run with the GIL released, out of
+// reach of Ctrl-C).
+constexpr double kDefaultMaxSteps = 1e8;
+
+void check_steps(const char* what, double seconds, double dt, double max_steps) {
+  if (!(max_steps >= 1) || !std::isfinite(max_steps))
+    throw std::invalid_argument(std::string(what) + ": max_steps must be a finite number >= 1");
+  const double steps = std::round(seconds / dt);
+  if (steps > max_steps) {
+    std::ostringstream os;
+    os.precision(15);
+    os << what << ": " << steps << " steps of " << dt << " s (" << seconds << " s simulated), more than max_steps "
+       << max_steps << "; pass a larger max_steps to run it anyway";
+    throw std::invalid_argument(os.str());
+  }
 }
 
 py::array_t<double> array(const std::vector<double>& v) {
@@ -170,10 +190,13 @@ py::array_t<double> plan_array(const Trajectory& plan) {
 // The scene's settled pile as a Session sampling at `sample_rate` [Hz]
 // (0 = the scene's force_rate), with the low-pass cutoff [Hz]; its
 // `scene_plan` attribute is the scene's own motion.
-py::object prepare(const PyScene& s, double sample_rate, double filter_cutoff) {
+py::object prepare(const PyScene& s, double sample_rate, double filter_cutoff, double max_steps) {
+  if (!(sample_rate == 0 || (std::isfinite(sample_rate) && sample_rate > 0)))
+    throw std::invalid_argument("sample_rate must be 0 (the scene's force_rate) or a finite positive rate [Hz]");
   const double rate = sample_rate > 0 ? sample_rate : s.scene.force_rate;
   if (!std::isfinite(rate) || !(rate > 0)) throw std::invalid_argument("sample_rate must be a positive rate");
   if (!std::isfinite(filter_cutoff)) throw std::invalid_argument("filter_cutoff must be finite");
+  if (s.scene.use_pile) check_steps("prepare: settling", s.scene.pile.settle_time, s.scene.model.dt, max_steps);
   PreparedScene p;
   {
     py::gil_scoped_release release;
@@ -234,13 +257,16 @@ struct TempDir {
 
 // dem_run's run: run_scene (the same code), its forces.csv as arrays and
 // its summary.json as a dict.
-py::dict run(const PyScene& s, const std::string& out) {
+py::dict run(const PyScene& s, const std::string& out, double max_steps) {
   std::unique_ptr<TempDir> temp;
   std::string dir = out;
   if (dir.empty()) {
     temp = std::make_unique<TempDir>();
     dir = temp->path;
   }
+  // dem_run's step budget, before anything is built or written.
+  const double planned = planned_duration(s.scene) + (s.scene.use_pile ? s.scene.pile.settle_time : 0.0);
+  check_steps("run", planned, s.scene.model.dt, max_steps);
   prepare_output_dir(dir);
   RunInfo info;
   info.scene_path = s.path;
@@ -264,6 +290,10 @@ py::dict run(const PyScene& s, const std::string& out) {
 py::dict predict_batch_py(const Session& start, const py::sequence& candidates, int threads, double extra_time,
                           double sample_rate) {
   std::vector<Candidate> list;
+  // Every candidate is a copy of `start` held at once: a file's limit.
+  if (std::size_t(py::len(candidates)) > kMaxCandidates)
+    throw std::invalid_argument(std::to_string(py::len(candidates)) + " candidates, more than " +
+                                std::to_string(kMaxCandidates));
   for (std::size_t i = 0; i < std::size_t(py::len(candidates)); ++i)
     list.push_back(candidate_from(candidates[i], i));
   PredictOptions o;
@@ -273,6 +303,8 @@ py::dict predict_batch_py(const Session& start, const py::sequence& candidates, 
     if (!std::isfinite(sample_rate) || sample_rate < 0)
       throw std::invalid_argument("sample_rate must be finite and >= 0 (0 = the session's)");
     o.sample_period = 1.0 / sample_rate;
+    if (!(o.sample_period >= start.model().dt))
+      throw std::invalid_argument("sample_rate above 1 / dt (" + std::to_string(1.0 / start.model().dt) + " Hz)");
   }
   BatchResult b;
   {
@@ -322,9 +354,11 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("force_rate", [](const PyScene& s) { return s.scene.force_rate; },
                              "force samples per simulated second [Hz]")
       .def("prepare", &prepare, py::arg("sample_rate") = 0.0, py::arg("filter_cutoff") = 10.0,
+           py::arg("max_steps") = kDefaultMaxSteps,
            "Builds and settles the pile: a Session at its start, sampling at sample_rate [Hz] (0 = the scene's "
            "force_rate) with the low-pass cutoff [Hz]. Its scene_plan is the scene's own motion, an (N, 4) "
-           "array of sim time, x, y, angle.");
+           "array of sim time, x, y, angle. ValueError, before any step, when settling may take more than "
+           "max_steps steps.");
 
   py::class_<Session>(m, "Session", py::dynamic_attr(),
                       "One simulation: the pile, the bucket plan and the force sampler (session.h). Copies are "
@@ -352,8 +386,9 @@ PYBIND11_MODULE(_core, m) {
           "default CommandLimits; ValueError with the reason when refused.")
       .def(
           "advance",
-          [](Session& s, double t) {
+          [](Session& s, double t, double max_steps) {
             if (!std::isfinite(t)) throw std::invalid_argument("advance: the target time must be finite");
+            if (t > s.time()) check_steps("advance", t - s.time(), s.model().dt, max_steps);
             std::vector<Sample> samples;
             {
               py::gil_scoped_release release;
@@ -361,7 +396,9 @@ PYBIND11_MODULE(_core, m) {
             }
             return sample_columns(samples, s.width_scale());
           },
-          py::arg("t"), "Steps to sim time t [s]; returns the samples taken as numpy columns.")
+          py::arg("t"), py::arg("max_steps") = kDefaultMaxSteps,
+          "Steps to sim time t [s]; returns the samples taken as numpy columns. ValueError, before any step, when "
+          "that takes more than max_steps steps.")
       .def("metrics", [](const Session& s) { return metrics_dict(s.metrics()); },
            "The run's scoop metrics so far (width-scaled, docs/planning.md).");
 
@@ -371,15 +408,17 @@ PYBIND11_MODULE(_core, m) {
         "name for it}].");
   m.def("load_scene", &load_scene, py::arg("path"), py::arg("overrides") = std::vector<std::string>{},
         "Loads a scene YAML with 'key=value' overrides; ValueError/RuntimeError with the key on bad input.");
-  m.def("run", &run, py::arg("scene"), py::arg("out") = std::string(),
+  m.def("run", &run, py::arg("scene"), py::arg("out") = std::string(), py::arg("max_steps") = kDefaultMaxSteps,
         "Runs the scene as dem_run does (the same code): a dict of forces.csv's columns as arrays (the numbers "
         "as forces.csv prints them), 'summary' (summary.json), 'metrics' (the run's scoop metrics) and "
         "'failed'/'error'. out: keep the files in "
-        "this folder (default: a temporary one, removed).");
+        "this folder (default: a temporary one, removed). ValueError, before anything is built or written, when "
+        "the run and its settling may take more than max_steps steps (dem_run's --max-steps).");
   m.def("predict_batch", &predict_batch_py, py::arg("start"), py::arg("candidates"), py::arg("threads") = 2,
         py::arg("extra_time") = 0.0, py::arg("sample_rate") = 0.0,
         "Runs each candidate (an (N, 4) array of t from the fork, x, y, angle, or a dict {'id', 'waypoints'}) on "
         "its own copy of `start`. Returns {'candidates': [per candidate: sample columns, 'metrics', 'error' "
         "(non-empty: refused, nothing ran), 'guard_ok', ...], 'threads', 'sim_seconds_total', 'wall_seconds', "
-        "'candidate_seconds_per_wall_second'}. A batch over its budget raises ValueError.");
+        "'candidate_seconds_per_wall_second'}. A batch over its budget, or of more than 1024 candidates, raises "
+        "ValueError.");
 }

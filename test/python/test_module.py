@@ -240,6 +240,69 @@ class PredictBatchTest(unittest.TestCase):
             s.command(np.array([[0.1, 100.0, 0.0, 0.0]]))
         self.assertEqual(s.state_hash, self.start.state_hash)
 
+    def test_more_candidates_than_a_file_may_hold_are_refused_before_any_copy(self):
+        motion = self.motions[0]
+        with self.assertRaises(ValueError) as e:
+            loader_dem.predict_batch(self.start, [motion] * 1025, threads=1)
+        self.assertIn('1025 candidates, more than 1024', str(e.exception))
+        ok = loader_dem.predict_batch(self.start, [motion] * 2, threads=1)
+        self.assertEqual([c['error'] for c in ok['candidates']], ['', ''])
+
+    def test_a_sample_rate_above_one_over_dt_is_refused_for_the_batch(self):
+        with self.assertRaises(ValueError) as e:
+            loader_dem.predict_batch(self.start, self.motions, sample_rate=2.0 / self.start_dt())
+        self.assertIn('sample_rate above 1 / dt', str(e.exception))
+
+    def start_dt(self):
+        return loader_dem.load_scene(SCENE, SMALL).dt
+
+    def test_advance_past_max_steps_is_refused_before_any_step(self):
+        s = self.start.copy()
+        dt = self.start_dt()
+        for t, limit in ((1e9, 1e8), (s.time + 11 * dt, 10)):
+            with self.assertRaises(ValueError) as e:
+                s.advance(t, max_steps=limit)
+            self.assertIn('max_steps', str(e.exception))
+            self.assertEqual(s.steps, self.start.steps)
+            self.assertEqual(s.state_hash, self.start.state_hash)
+        s.advance(s.time + 10 * dt, max_steps=10)  # exactly the limit runs
+        self.assertEqual(s.steps, self.start.steps + 10)
+        for bad in (0, -1, float('nan'), float('inf')):
+            with self.assertRaises(ValueError):
+                s.advance(s.time + dt, max_steps=bad)
+
+
+class HostileArgumentsTest(unittest.TestCase):
+    """Arguments a caller gets wrong are refused with the name of what is
+    wrong, before anything is built, stepped or written
+    (fuzz/probe_python.py tries every argument)."""
+
+    def test_prepare_refuses_a_sample_rate_that_is_not_a_rate(self):
+        scene = loader_dem.load_scene(SCENE, SMALL)
+        for bad in (float('nan'), -5.0, float('-inf'), float('inf')):
+            with self.assertRaises(ValueError) as e:
+                scene.prepare(sample_rate=bad)
+            self.assertIn('sample_rate', str(e.exception))
+
+    def test_prepare_and_run_refuse_more_steps_than_max_steps(self):
+        slow = loader_dem.load_scene(SCENE, SMALL + ['time.dt=1e-9'])
+        with self.assertRaises(ValueError) as e:
+            slow.prepare()  # 0.2 s of settling at 1e-9 s: 2e8 steps
+        self.assertIn('max_steps', str(e.exception))
+        out = tempfile.mkdtemp(prefix='loader_dem_hostile_')
+        try:
+            target = os.path.join(out, 'run')
+            long_run = loader_dem.load_scene(SCENE, SMALL + ['time.duration=1e6'])
+            with self.assertRaises(ValueError) as e:
+                loader_dem.run(long_run, target)
+            self.assertIn('max_steps', str(e.exception))
+            self.assertFalse(os.path.exists(target))  # nothing written
+            with self.assertRaises(ValueError) as e:
+                loader_dem.run(loader_dem.load_scene(SCENE, SHORT), target, max_steps=10)
+            self.assertFalse(os.path.exists(target))
+        finally:
+            shutil.rmtree(out)
+
 
 if __name__ == '__main__':
     unittest.main()

@@ -1,0 +1,141 @@
+#!/usr/bin/env bash
+# Hostile-input probes of the command-line tools (dem_run, dem_predict):
+# flags, candidates files, checkpoints and output folders. Each probe runs
+# the real binary with a time limit and checks its exit status and, for a
+# refusal, that nothing was written (no --out, no temporary beside it).
+# Prints one line per probe; exits 1 when any probe's outcome is not the
+# expected one.
+#
+#   fuzz/probe_cli.sh BIN_DIR        BIN_DIR holds dem_run and dem_predict
+set -u
+BIN="${1:?usage: fuzz/probe_cli.sh BIN_DIR}"
+REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+SCENE="$REPO/config/paper.yaml"
+W="$(mktemp -d /tmp/loader_dem_probe.XXXXXX)"
+trap 'rm -rf "$W"' EXIT
+SMALL=(--set pile.count=60 --set pile.settle_time=0.2 --set output.force_rate=200 --set output.particle_rate=0)
+fails=0
+n=0
+
+# probe NAME EXPECTED_RC CMD... ; a refusal (rc 2) must leave $W/out absent
+# and no .out.* temporary beside it.
+probe() {
+  local name="$1" want="$2"
+  shift 2
+  rm -rf "$W/out" "$W"/.out.*
+  timeout 120 "$@" >"$W/log" 2>&1
+  local rc=$? extra=""
+  if [ "$want" = 2 ] && { [ -e "$W/out" ] || compgen -G "$W/.out.*" >/dev/null; }; then extra=" (wrote output)"; fi
+  n=$((n + 1))
+  if [ "$rc" = "$want" ] && [ -z "$extra" ]; then
+    printf '%-34s ok   rc %s: %s\n' "$name" "$rc" "$(grep -v '^dem_predict: \(preparing\|running\)' "$W/log" | tail -1 | cut -c1-160)"
+  else
+    fails=$((fails + 1))
+    printf '%-34s FAIL expected rc %s, got %s%s: %s\n' "$name" "$want" "$rc" "$extra" "$(tail -1 "$W/log" | cut -c1-200)"
+  fi
+}
+
+cand() { printf '%s\n' "$@" >"$W/c.yaml"; }
+P=("$BIN/dem_predict" "$SCENE" --candidates "$W/c.yaml" --out "$W/out" --no-plot "${SMALL[@]}")
+
+# --- dem_predict: the candidates file
+cand '- {id: a, motion: {depth: 0.04}}'
+probe predict_baseline 0 "${P[@]}"
+: >"$W/c.yaml"; probe cand_empty_file 2 "${P[@]}"
+cand '{id: a, motion: {depth: 0.04}}'; probe cand_map_not_list 2 "${P[@]}"
+cand '- 3'; probe cand_scalar_entry 2 "${P[@]}"
+cand '- {motion: {depth: 0.04}}'; probe cand_no_id 2 "${P[@]}"
+cand '- {id: ../x, motion: {depth: 0.04}}'; probe cand_id_dotdot 2 "${P[@]}"
+cand '- {id: a/b, motion: {depth: 0.04}}'; probe cand_id_slash 2 "${P[@]}"
+cand '- {id: "", motion: {depth: 0.04}}'; probe cand_id_empty 2 "${P[@]}"
+cand '- {id: ".", motion: {depth: 0.04}}'; probe cand_id_dot 2 "${P[@]}"
+cand '- {id: [a], motion: {depth: 0.04}}'; probe cand_id_list 2 "${P[@]}"
+cand '- {id: summary.json, motion: {depth: 0.04}}'; probe cand_id_output_name 2 "${P[@]}"
+cand '- {id: a, motion: {depth: 0.04}}' '- {id: a, motion: {depth: 0.05}}'; probe cand_id_twice 2 "${P[@]}"
+cand '- {id: a, id: b, motion: {depth: 0.04}}'; probe cand_duplicate_key 2 "${P[@]}"
+cand '- {id: a, motion: [1, 2]}'; probe cand_motion_list 2 "${P[@]}"
+cand '- {id: a, motion: {depth: .nan}}'; probe cand_depth_nan 2 "${P[@]}"
+cand '- {id: a, motion: {depth: 1e308}}'; probe cand_depth_huge 2 "${P[@]}"
+# A quoted number is read as yaml-cpp reads it, as in a scene file (test_scene's ListRowsAsTheTreeReadsThem).
+cand '- {id: a, motion: {depth: "0.04"}}'; probe cand_depth_string_read_as_a_number 0 "${P[@]}"
+cand '- {id: a, motion: {depth: {x: 1}}}'; probe cand_depth_map 2 "${P[@]}"
+cand '- {id: a, motion: {nope: 1}}'; probe cand_unknown_motion_key 2 "${P[@]}"
+cand '- {id: a, motion: {depth: 0.04}, extra: 1}'; probe cand_unknown_entry_key 2 "${P[@]}"
+cand '- {id: a, motion: {penetration_speed: 0}}'; probe cand_speed_zero 2 "${P[@]}"
+cand '- {id: a, motion: {penetration_speed: -0.0}}'; probe cand_speed_minus_zero 2 "${P[@]}"
+cand '- {id: a, motion: {penetration_speed: 4.9e-324}}'; probe cand_speed_denormal 2 "${P[@]}"
+cand '- {id: a, motion: {plan: waypoints, waypoints: [[0, 0, 0, 0], [1e300, 0.1, 0, 0]]}}'
+probe cand_waypoint_time_huge 2 "${P[@]}"
+cand '- {id: a, motion: {plan: waypoints, waypoints: [[0, 0, 0, 0], [.inf, 0.1, 0, 0]]}}'
+probe cand_waypoint_time_inf 2 "${P[@]}"
+cand '- {id: a, motion: {plan: waypoints, waypoints: [[-1e300, 0, 0, 0], [1, 0.1, 0, 0]]}}'
+probe cand_waypoint_time_negative 2 "${P[@]}"
+cand '- {id: a, motion: {plan: waypoints, waypoints: []}}'; probe cand_waypoints_empty 2 "${P[@]}"
+cand '- {id: a, motion: {plan: waypoints, waypoints: [[0, 0, 0]]}}'; probe cand_waypoint_short_row 2 "${P[@]}"
+cand '- {id: a, motion: {plan: waypoints, waypoints: {a: 1}}}'; probe cand_waypoints_map 2 "${P[@]}"
+python3 -c "
+import sys
+print('- {id: a, motion: {plan: waypoints, waypoints: [' + ', '.join('[%g, 0.2, 0.1, 0]' % (i * 1e-3) for i in range(200000)) + ']}}')" >"$W/c.yaml"
+probe cand_200000_waypoints 2 "${P[@]}"
+python3 -c "
+for i in range(1025): print('- {id: c%d, motion: {depth: 0.04}}' % i)" >"$W/c.yaml"
+probe cand_1025_entries 2 "${P[@]}"
+python3 -c "
+print('a: &a [x, x, x, x, x, x, x, x, x, x]')
+for i in range(1, 12): print('a%d: &a%d [' % (i, i) + ', '.join(['*a' + ('%d' % (i - 1) if i > 1 else '')] * 10) + ']')
+print('- {id: a, motion: {depth: 0.04}}')" >"$W/c.yaml"
+probe cand_alias_bomb 2 "${P[@]}"
+python3 -c "print('- {id: a, motion: {depth: ' + '[' * 100000 + ']' * 100000 + '}}')" >"$W/c.yaml"
+probe cand_deep_nesting 2 "${P[@]}"
+head -c 17000000 /dev/zero | tr '\0' ' ' >"$W/c.yaml"; probe cand_17MB 2 "${P[@]}"
+printf '\xff\xfe\x00- {id: a}' >"$W/c.yaml"; probe cand_binary 2 "${P[@]}"
+mkdir -p "$W/cdir"; probe cand_is_dir 2 "$BIN/dem_predict" "$SCENE" --candidates "$W/cdir" --out "$W/out" "${SMALL[@]}"
+mkfifo "$W/cfifo"; probe cand_is_fifo 2 "$BIN/dem_predict" "$SCENE" --candidates "$W/cfifo" --out "$W/out" "${SMALL[@]}"
+probe cand_is_dev_zero 2 "$BIN/dem_predict" "$SCENE" --candidates /dev/zero --out "$W/out" "${SMALL[@]}"
+
+# --- dem_predict: flags
+cand '- {id: a, motion: {depth: 0.04}}'
+for t in 0 -1 65 1e9 abc 2.5 ''; do probe "threads_'$t'" 2 "${P[@]}" --threads "$t"; done
+for x in nan inf -1 1e308 -0x1p1 ''; do probe "extra_time_'$x'" 2 "${P[@]}" --extra-time "$x"; done
+probe extra_time_minus_zero_ok 0 "${P[@]}" --extra-time -0
+for x in nan -1 0; do probe "max_total_'$x'" 2 "${P[@]}" --max-total-seconds "$x"; done
+# strtod's hex is read as a number (0x2 = 2 threads), harmless.
+probe threads_hex_read_as_a_number 0 "${P[@]}" --threads 0x2
+probe flag_without_value 2 "${P[@]}" --threads
+probe set_bad 2 "${P[@]}" --set time.dt=nan
+probe set_not_kv 2 "${P[@]}" --set time.dt
+
+# --- dem_predict: --from
+probe from_missing 2 "${P[@]}" --from "$W/nope.ckpt"
+probe from_dir 2 "${P[@]}" --from "$W/cdir"
+probe from_fifo 2 "${P[@]}" --from "$W/cfifo"
+probe from_dev_zero 2 "${P[@]}" --from /dev/zero
+probe from_a_yaml 2 "${P[@]}" --from "$SCENE"
+head -c 100 /dev/urandom >"$W/junk.ckpt"; probe from_junk 2 "${P[@]}" --from "$W/junk.ckpt"
+
+# --- dem_predict: --out
+: >"$W/afile"; probe out_is_file 2 "$BIN/dem_predict" "$SCENE" --candidates "$W/c.yaml" --out "$W/afile" "${SMALL[@]}"
+probe out_is_dev_null 2 "$BIN/dem_predict" "$SCENE" --candidates "$W/c.yaml" --out /dev/null "${SMALL[@]}"
+probe out_is_root 2 "$BIN/dem_predict" "$SCENE" --candidates "$W/c.yaml" --out / "${SMALL[@]}"
+ln -sfn "$W/cdir" "$W/olink"; probe out_is_link 2 "$BIN/dem_predict" "$SCENE" --candidates "$W/c.yaml" --out "$W/olink" "${SMALL[@]}"
+mkdir -p "$W/foreign"; : >"$W/foreign/mine.txt"
+probe out_foreign_folder 2 "$BIN/dem_predict" "$SCENE" --candidates "$W/c.yaml" --out "$W/foreign" "${SMALL[@]}"
+[ -e "$W/foreign/mine.txt" ] || { echo "out_foreign_folder: FAIL mine.txt removed"; fails=$((fails + 1)); }
+probe out_is_candidates 2 "$BIN/dem_predict" "$SCENE" --candidates "$W/out/summary.json" --out "$W/out" "${SMALL[@]}"
+
+# --- dem_run: flags and --out
+R=("$BIN/dem_run" "$SCENE" --out "$W/out" "${SMALL[@]}" --set time.duration=0.3)
+probe run_baseline 0 "${R[@]}"
+for x in nan -1 0 abc 1e400; do probe "run_max_steps_'$x'" 2 "${R[@]}" --max-steps "$x"; done
+for x in nan -1 inf; do probe "run_progress_'$x'" 2 "${R[@]}" --progress-every "$x"; done
+probe run_duration_huge 2 "${R[@]}" --set time.duration=1e9
+probe run_duration_nan 2 "${R[@]}" --set time.duration=nan
+probe run_duration_negative 2 "${R[@]}" --set time.duration=-1
+probe run_scene_dir 2 "$BIN/dem_run" "$W/cdir" --out "$W/out"
+probe run_scene_fifo 2 "$BIN/dem_run" "$W/cfifo" --out "$W/out"
+probe run_scene_dev_zero 2 "$BIN/dem_run" /dev/zero --out "$W/out"
+probe run_out_dev_null 2 "$BIN/dem_run" "$SCENE" --out /dev/null "${SMALL[@]}"
+probe run_out_is_file 2 "$BIN/dem_run" "$SCENE" --out "$W/afile" "${SMALL[@]}"
+
+echo "$fails of $n probe(s) failed"
+[ "$fails" = 0 ]
