@@ -151,6 +151,13 @@ bool parse(int argc, char** argv, Options* o) {
     std::cerr << "bag_predict: expected IN.bag and OUT.bag, got " << pos.size() << " file arguments\n";
     return false;
   }
+  // The live node's rule (params.cpp): a frame equal to the other is an
+  // identity tf, which would hold the bucket at the pile's origin.
+  if (o->pile.empty() || o->bucket.empty() || o->pile == o->bucket) {
+    std::cerr << "bag_predict: --pile-frame '" << o->pile << "' and --bucket-frame '" << o->bucket
+              << "' must be two different, non-empty frame names\n";
+    return false;
+  }
   o->in = pos[0];
   o->out = pos[1];
   if (o->scene.empty()) o->scene = default_scene_path();

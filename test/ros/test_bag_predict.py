@@ -157,6 +157,16 @@ class BagPredictTest(unittest.TestCase):
         rc, _, _ = run(os.path.join(self.tmp, 'missing.bag'), os.path.join(self.tmp, 'x.bag'))
         self.assertEqual(rc, 2)
 
+    def test_frames_must_differ(self):
+        # The same frame twice is an identity transform: the bucket would sit
+        # at the pile's origin for the whole bag. Refused, as the node does.
+        inp = os.path.join(self.tmp, 'frames.bag')
+        tf_bag(inp, 51)
+        out = os.path.join(self.tmp, 'frames_out.bag')
+        for frames in (('pile', 'pile'), ('a', 'a'), ('', 'bucket'), ('pile', '')):
+            rc, _, stderr = run(inp, out, '--source', 'tf', '--pile-frame', frames[0], '--bucket-frame', frames[1])
+            self.assert_refused(rc, stderr, out, ['--pile-frame', '--bucket-frame', 'different'])
+
     def folder(self, name):
         d = os.path.join(self.tmp, name)
         os.mkdir(d)
