@@ -82,7 +82,7 @@ PROBES = {
     'advance_nan': ('raise', 's = start(); s.advance(float("nan"))'),
     'advance_inf': ('raise', 's = start(); s.advance(float("inf"))'),
     'advance_huge': ('raise', 's = start(); s.advance(1e9)'),
-    'advance_backwards_ok': ('ok', 's = start(); s.advance(0.01); c = s.advance(-5.0); assert s.time >= 0.01'),
+    'advance_backwards_ok': ('ok', 's = start(); s.advance(0.01); n = s.steps; c = s.advance(-5.0); assert s.steps == n and len(c["t"]) == 0'),
     'advance_str': ('raise', 's = start(); s.advance("1")'),
     # predict_batch
     'batch_start_none': ('raise', 'loader_dem.predict_batch(None, [])'),
