@@ -47,10 +47,14 @@ struct PyScene {
   Scene scene;
   std::string path;
   std::vector<std::string> overrides;
+  std::string hash;  // of the bytes `scene` was read from (summary.json's scene_hash)
 };
 
+// The file is read once: a run records the hash of what it runs, even when
+// the file changed since.
 PyScene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
-  return PyScene{load_scene_file(path, overrides), path, overrides};
+  const std::string text = read_scene_file(path);
+  return PyScene{load_scene_text(text, overrides), path, overrides, fnv1a64_text(text)};
 }
 
 // The longest stepping one call may ask for unless its max_steps says more:
@@ -270,7 +274,7 @@ py::dict run(const PyScene& s, const std::string& out, double max_steps) {
   prepare_output_dir(dir);
   RunInfo info;
   info.scene_path = s.path;
-  info.scene_hash = fnv1a64_text(read_scene_file(s.path));
+  info.scene_hash = s.hash;
   info.command = {"loader_dem.run", s.path};
   info.overrides = s.overrides;
   RunSummary sum;

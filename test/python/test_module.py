@@ -277,6 +277,24 @@ class HostileArgumentsTest(unittest.TestCase):
     wrong, before anything is built, stepped or written
     (fuzz/probe_python.py tries every argument)."""
 
+    def test_a_run_records_the_scene_it_loaded_even_when_the_file_changed(self):
+        d = tempfile.mkdtemp(prefix='loader_dem_hostile_')
+        try:
+            path = os.path.join(d, 'scene.yaml')
+            shutil.copy(SCENE, path)
+            sets = SHORT + ['time.duration=0.3']
+            first = loader_dem.run(loader_dem.load_scene(path, sets))
+            scene = loader_dem.load_scene(path, sets)
+            with open(path, 'a') as f:
+                f.write('# edited after loading\n')
+            again = loader_dem.run(scene)
+            self.assertEqual(again['summary']['scene_hash'], first['summary']['scene_hash'])
+            os.remove(path)  # gone, or replaced by a FIFO: the loaded scene still runs
+            os.mkfifo(path)
+            self.assertEqual(loader_dem.run(scene)['summary']['scene_hash'], first['summary']['scene_hash'])
+        finally:
+            shutil.rmtree(d)
+
     def test_prepare_refuses_a_sample_rate_that_is_not_a_rate(self):
         scene = loader_dem.load_scene(SCENE, SMALL)
         for bad in (float('nan'), -5.0, float('-inf'), float('inf')):
