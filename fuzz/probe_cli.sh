@@ -80,10 +80,13 @@ probe cand_200000_waypoints 2 "${P[@]}"
 python3 -c "
 for i in range(1025): print('- {id: c%d, motion: {depth: 0.04}}' % i)" >"$W/c.yaml"
 probe cand_1025_entries 2 "${P[@]}"
-python3 -c "
-print('a: &a [x, x, x, x, x, x, x, x, x, x]')
-for i in range(1, 12): print('a%d: &a%d [' % (i, i) + ', '.join(['*a' + ('%d' % (i - 1) if i > 1 else '')] * 10) + ']')
-print('- {id: a, motion: {depth: 0.04}}')" >"$W/c.yaml"
+# Nested aliases: 10 levels of 10 copies each, 1e10 values once expanded.
+bomb() {
+  python3 -c "
+parts = ['&a0 [0, 0, 0, 0]'] + ['&a%d [' % i + ', '.join(['*a%d' % (i - 1)] * 10) + ']' for i in range(1, 11)]
+print('$1' % ('[' + ', '.join(parts) + ']'))"
+}
+bomb '- {id: a, motion: {plan: waypoints, waypoints: %s}}' >"$W/c.yaml"
 probe cand_alias_bomb 2 "${P[@]}"
 python3 -c "print('- {id: a, motion: {depth: ' + '[' * 100000 + ']' * 100000 + '}}')" >"$W/c.yaml"
 probe cand_deep_nesting 2 "${P[@]}"
@@ -134,8 +137,37 @@ probe run_duration_negative 2 "${R[@]}" --set time.duration=-1
 probe run_scene_dir 2 "$BIN/dem_run" "$W/cdir" --out "$W/out"
 probe run_scene_fifo 2 "$BIN/dem_run" "$W/cfifo" --out "$W/out"
 probe run_scene_dev_zero 2 "$BIN/dem_run" /dev/zero --out "$W/out"
+bomb 'motion: {plan: waypoints, waypoints: %s}' >"$W/s.yaml"
+probe run_scene_alias_bomb 2 "$BIN/dem_run" "$W/s.yaml" --out "$W/out"
+python3 -c "print('pile: ' + '[' * 100000 + ']' * 100000)" >"$W/s.yaml"
+probe run_scene_deep_nesting 2 "$BIN/dem_run" "$W/s.yaml" --out "$W/out"
+printf 'pile:\n  count: 60\npile:\n  count: 70\n' >"$W/s.yaml"
+probe run_scene_duplicate_key 2 "$BIN/dem_run" "$W/s.yaml" --out "$W/out"
+printf -- '- pile\n' >"$W/s.yaml"; probe run_scene_list_root 2 "$BIN/dem_run" "$W/s.yaml" --out "$W/out"
+: >"$W/s.yaml"; probe run_scene_empty 2 "$BIN/dem_run" "$W/s.yaml" --out "$W/out"
+head -c 134217729 /dev/zero | tr '\0' '#' >"$W/s.yaml"; probe run_scene_over_128MiB 2 "$BIN/dem_run" "$W/s.yaml" --out "$W/out"
+rm -f "$W/s.yaml"
 probe run_out_dev_null 2 "$BIN/dem_run" "$SCENE" --out /dev/null "${SMALL[@]}"
 probe run_out_is_file 2 "$BIN/dem_run" "$SCENE" --out "$W/afile" "${SMALL[@]}"
+
+# --- bag_predict (needs the workspace sourced): options; the bags
+# themselves are fuzz/bag/bag_fuzz.py's.
+if [ -x "$BIN/bag_predict" ]; then
+  IN="$REPO/fuzz/bag/corpus/receive-time-500.bag"
+  G=("$BIN/bag_predict" "$IN" "$W/out" --set pile.count=60 --set pile.settle_time=0.2)
+  probe bag_same_frames 2 "${G[@]}" --source tf --pile-frame a --bucket-frame a
+  probe bag_empty_frame 2 "${G[@]}" --source tf --pile-frame ''
+  probe bag_rate_huge 2 "${G[@]}" --rate 1e300
+  probe bag_rate_nan 2 "${G[@]}" --rate nan
+  probe bag_extra_huge 2 "${G[@]}" --extra 1e6
+  probe bag_max_duration_tiny 2 "${G[@]}" --max-duration 1e-300
+  probe bag_read_timeout_zero 2 "${G[@]}" --read-timeout 0
+  probe bag_set_bad 2 "${G[@]}" --set time.dt=nan
+  probe bag_in_is_out 2 "$BIN/bag_predict" "$IN" "$IN"
+  probe bag_in_fifo 2 "$BIN/bag_predict" "$W/cfifo" "$W/out"
+  probe bag_in_dir 2 "$BIN/bag_predict" "$W/cdir" "$W/out"
+  probe bag_out_dev_null 2 "$BIN/bag_predict" "$IN" /dev/null
+fi
 
 echo "$fails of $n probe(s) failed"
 [ "$fails" = 0 ]
