@@ -77,6 +77,13 @@ std::string fnv1a64_text(const std::string& bytes) {
 void prepare_output_dir(const std::string& dir) {
   using K = FileError::Kind;
   if (dir.empty()) throw FileError(K::kBadName, "--out: empty folder name");
+  // The outputs' names are common ones: the root would get them, and lose
+  // its own files of those names (dem_predict's rule too).
+  std::error_code aec;
+  fs::path abs = fs::absolute(dir, aec).lexically_normal();
+  if (!aec && abs.filename().empty()) abs = abs.parent_path();
+  if (aec || abs == abs.root_path())
+    throw FileError(K::kUnwritable, "--out '" + dir + "': give a folder other than the root");
   const PathKind kind = path_kind(dir);
   if (kind == PathKind::kSymlink) {
     // A link planted where the folder should be would take the outputs elsewhere.

@@ -161,7 +161,8 @@ TEST_F(DemRunOut, SceneMustBeARegularFileWithAMapping) {
 TEST_F(DemRunOut, UnusableOutIsRefusedFirst) {
   const fs::path scene = write("tiny.yaml", tiny_scene());
   const fs::path file = write("a_file", "keep\n");
-  std::vector<std::string> outs = {file.string(), "/dev/null", "/proc/loader_dem_out", (file / "sub").string()};
+  std::vector<std::string> outs = {file.string(), "/dev/null", "/proc/loader_dem_out", (file / "sub").string(),
+                                   "/", "//", "/.", "/tmp/.."};
   for (const std::string& out : outs) {
     const Result r = run(scene, out);
     EXPECT_EQ(r.status, 2) << out << ": " << r.err;
