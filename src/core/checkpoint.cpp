@@ -1,5 +1,8 @@
 #include "loader_dem/checkpoint.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <algorithm>
 #include <cstdint>
@@ -214,6 +217,18 @@ State read_checkpoint(std::istream& in, const Model& model) {
 }
 
 void save_checkpoint(const std::string& path, const Model& model, const State& state) {
+  // A name in a shared folder may belong to someone else's file: only a
+  // checkpoint is replaced.
+  if (path_kind(path) == PathKind::kRegular) {
+    char head[sizeof kMagic] = {};
+    const int fd = ::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+    const bool ours = fd >= 0 && ::read(fd, head, sizeof head) == ssize_t(sizeof head) &&
+                      std::memcmp(head, kMagic, sizeof head) == 0;
+    if (fd >= 0) ::close(fd);
+    if (!ours)
+      throw FileError(FileError::Kind::kUnwritable,
+                      "'" + path + "' exists and is not a loader_dem checkpoint; not replaced");
+  }
   AtomicFile file(path);
   write_checkpoint(file.out(), model, state);
   if (!file.out()) throw CheckpointError("checkpoint write failed");

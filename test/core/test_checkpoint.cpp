@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 
@@ -240,7 +241,23 @@ TEST(Checkpoint, FilesAreRegularAndBounded) {
   EXPECT_THROW(save_checkpoint(fifo, m, other), FileError);
   EXPECT_EQ(load_checkpoint(good, m).hash(), s.hash());
   EXPECT_EQ(path_kind(link), PathKind::kSymlink);
-  for (const char* f : {"good.ckp", "fifo.ckp", "link.ckp"}) ::unlink((dir + "/" + f).c_str());
+  // A regular file that is not a checkpoint (empty, shorter than the magic,
+  // anything else) is not replaced; a checkpoint is.
+  const std::string foreign = dir + "/foreign.ckp";
+  for (const std::string text : {"", "LDEM", "keep this\n"}) {
+    { std::ofstream(foreign, std::ios::binary) << text; }
+    try {
+      save_checkpoint(foreign, m, other);
+      ADD_FAILURE() << "replaced '" << text << "'";
+    } catch (const FileError& e) {
+      EXPECT_NE(std::string(e.what()).find("not a loader_dem checkpoint"), std::string::npos) << e.what();
+    }
+    std::ifstream in(foreign, std::ios::binary);
+    EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), text);
+  }
+  save_checkpoint(good, m, other);
+  EXPECT_EQ(load_checkpoint(good, m).hash(), other.hash());
+  for (const char* f : {"good.ckp", "fifo.ckp", "link.ckp", "foreign.ckp"}) ::unlink((dir + "/" + f).c_str());
   ::rmdir(dir.c_str());
 }
 

@@ -197,6 +197,17 @@ class HostileTest(unittest.TestCase):
         with open(target) as f:
             self.assertEqual(f.read(), 'precious')
         self.assertTrue(os.path.isfile(os.path.join(self.state_dir, 'fresh.ckp')))
+        # a regular file that is not a checkpoint is not replaced
+        notes = os.path.join(self.state_dir, 'notes.txt')
+        with open(notes, 'w') as f:
+            f.write('precious')
+        res = self.save(path='notes.txt')
+        self.assertFalse(res.success)
+        self.assertIn('not a loader_dem checkpoint', res.message)
+        with open(notes) as f:
+            self.assertEqual(f.read(), 'precious')
+        res = self.save(path='fresh.ckp')  # a checkpoint is
+        self.assertTrue(res.success, res.message)
         # a FIFO and a device are not replaced
         fifo = os.path.join(self.state_dir, 'fifo.ckp')
         if not os.path.exists(fifo):
