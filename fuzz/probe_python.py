@@ -107,8 +107,12 @@ PROBES = {
     # run: output folders
     'run_out_is_file': ('raise', 'f = tempfile.mktemp(); open(f, "w").write("x"); loader_dem.run(loader_dem.load_scene(SCENE, SMALL + ["time.duration=0.3"]), f)'),
     'run_out_dev_null': ('raise', 'loader_dem.run(loader_dem.load_scene(SCENE, SMALL + ["time.duration=0.3"]), "/dev/null")'),
+    'run_out_root': ('raise', 'loader_dem.run(loader_dem.load_scene(SCENE, SMALL + ["time.duration=0.3"]), "/")'),
+    'run_huge_duration': ('raise', 'loader_dem.run(loader_dem.load_scene(SCENE, SMALL + ["time.duration=1e6"]), tempfile.mkdtemp())'),
+    'prepare_settle_at_tiny_dt': ('raise', 'loader_dem.load_scene(SCENE, SMALL + ["time.dt=1e-9"]).prepare()'),
     'run_out_missing_parent_ok': ('ok', 'd = tempfile.mkdtemp(); r = loader_dem.run(loader_dem.load_scene(SCENE, SMALL + ["time.duration=0.3"]), d + "/a/b"); assert len(r["t"]) > 0'),
-    'run_scene_replaced_by_fifo': ('raise', textwrap.dedent('''\
+    # The scene is read once, at load_scene: a file replaced since does not matter.
+    'run_scene_replaced_by_fifo_ok': ('ok', textwrap.dedent('''\
         d = tempfile.mkdtemp(); p = os.path.join(d, "s.yaml")
         open(p, "w").write(open(SCENE).read())
         sc = loader_dem.load_scene(p, SMALL + ["time.duration=0.3"])
