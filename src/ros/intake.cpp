@@ -1,5 +1,9 @@
 #include "intake.h"
 
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
 #include "loader_dem/scene_file.h"
 #include "params.h"
 
@@ -8,6 +12,15 @@ namespace loader_dem {
 BuiltSession build_session(const std::string& scene_path, const std::vector<std::string>& overrides,
                            double rate, const char* rate_key, double filter_cutoff) {
   const Scene scene = load_scene_file(scene_path, overrides);
+  // Settling runs before the node serves anything (or inside ~reset): a
+  // mistyped dt or settle time must not hold it for hours.
+  const double settle_steps = scene.use_pile ? std::round(scene.pile.settle_time / scene.model.dt) : 0.0;
+  if (settle_steps > kMaxSettleSteps) {
+    std::ostringstream os;
+    os << "scene: settling the pile takes up to " << settle_steps << " steps (pile.settle_time "
+       << scene.pile.settle_time << " s / time.dt " << scene.model.dt << " s), more than " << kMaxSettleSteps;
+    throw std::invalid_argument(os.str());
+  }
   const PreparedScene prepared = prepare_scene(scene);
   SessionConfig cfg;
   cfg.sample_period = sample_period(rate, prepared.model.dt, rate_key);

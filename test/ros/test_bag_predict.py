@@ -157,6 +157,15 @@ class BagPredictTest(unittest.TestCase):
         rc, _, _ = run(os.path.join(self.tmp, 'missing.bag'), os.path.join(self.tmp, 'x.bag'))
         self.assertEqual(rc, 2)
 
+    def test_settling_over_its_step_budget_is_refused_before_building(self):
+        # 0.2 s of settling at dt 1e-9 s is 2e8 steps: refused (the node's
+        # startup and ~reset build through the same function).
+        inp = os.path.join(self.tmp, 'settle.bag')
+        tf_bag(inp, 51)
+        out = os.path.join(self.tmp, 'settle_out.bag')
+        rc, _, stderr = run(inp, out, '--source', 'tf', '--set', 'time.dt=1e-9', timeout=60)
+        self.assert_refused(rc, stderr, out, ['settling', 'pile.settle_time', 'time.dt', '1e+08'])
+
     def test_frames_must_differ(self):
         # The same frame twice is an identity transform: the bucket would sit
         # at the pile's origin for the whole bag. Refused, as the node does.
