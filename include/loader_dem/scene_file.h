@@ -55,4 +55,13 @@ Scene load_scene_file(const std::string& path, const std::vector<std::string>& o
 // Same, from YAML text (used by tests and the node's parameter string).
 Scene load_scene_text(const std::string& yaml, const std::vector<std::string>& overrides = {});
 
+// Most DEM steps settling a scene's pile may take in the faces without a
+// step budget of their own (the node's startup and ~reset, bag_predict,
+// dem_predict): dem_run's --max-steps default [-].
+constexpr double kMaxSettleSteps = 1e8;
+
+// Empty when settling `scene`'s pile takes at most kMaxSettleSteps steps
+// (pile.settle_time / time.dt), else why, naming both keys.
+std::string check_settle_steps(const Scene& scene);
+
 }  // namespace loader_dem

@@ -821,6 +821,15 @@ Scene load_scene_file(const std::string& path, const std::vector<std::string>& o
   return load_scene_text(read_scene_file(path), overrides);
 }
 
+std::string check_settle_steps(const Scene& scene) {
+  const double steps = scene.use_pile ? std::round(scene.pile.settle_time / scene.model.dt) : 0.0;
+  if (!(steps > kMaxSettleSteps)) return {};
+  std::ostringstream os;
+  os << "settling the pile takes up to " << steps << " steps (pile.settle_time " << scene.pile.settle_time
+     << " s / time.dt " << scene.model.dt << " s), more than " << kMaxSettleSteps;
+  return os.str();
+}
+
 
 // ---------------------------------------------------------------- candidates
 // (candidates.h) Here, so a candidates file goes through the same YAML tree

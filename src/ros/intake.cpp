@@ -1,7 +1,5 @@
 #include "intake.h"
 
-#include <cmath>
-#include <sstream>
 #include <stdexcept>
 
 #include "loader_dem/scene_file.h"
@@ -14,13 +12,8 @@ BuiltSession build_session(const std::string& scene_path, const std::vector<std:
   const Scene scene = load_scene_file(scene_path, overrides);
   // Settling runs before the node serves anything (or inside ~reset): a
   // mistyped dt or settle time must not hold it for hours.
-  const double settle_steps = scene.use_pile ? std::round(scene.pile.settle_time / scene.model.dt) : 0.0;
-  if (settle_steps > kMaxSettleSteps) {
-    std::ostringstream os;
-    os << "scene: settling the pile takes up to " << settle_steps << " steps (pile.settle_time "
-       << scene.pile.settle_time << " s / time.dt " << scene.model.dt << " s), more than " << kMaxSettleSteps;
-    throw std::invalid_argument(os.str());
-  }
+  const std::string too_long = check_settle_steps(scene);
+  if (!too_long.empty()) throw std::invalid_argument("scene: " + too_long);
   const PreparedScene prepared = prepare_scene(scene);
   SessionConfig cfg;
   cfg.sample_period = sample_period(rate, prepared.model.dt, rate_key);

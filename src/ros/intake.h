@@ -19,14 +19,12 @@ struct BuiltSession {
   std::string dt_warning;  // set when the scene accepted an unsafe dt
 };
 
-// Most settling steps a scene may ask for (dem_run's --max-steps default) [-].
-constexpr double kMaxSettleSteps = 1e8;
-
 // Loads `scene_path` with the "key=value" overrides, builds and settles the
 // pile, and starts a Session sampling at `rate` [Hz] (ParamError naming
 // `rate_key` when it is faster than the DEM step) with the low-pass cutoff
 // `filter_cutoff` [Hz]. Throws on a bad scene, and std::invalid_argument
-// before building when settling may take more than kMaxSettleSteps.
+// before building when settling may take more than kMaxSettleSteps
+// (check_settle_steps, scene_file.h).
 BuiltSession build_session(const std::string& scene_path, const std::vector<std::string>& overrides,
                            double rate, const char* rate_key, double filter_cutoff);
 

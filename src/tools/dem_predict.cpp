@@ -356,6 +356,12 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  // The pile is settled even under --from (its model is the checkpoint's).
+  const std::string too_long = ld::check_settle_steps(scene);
+  if (!too_long.empty()) {
+    std::cerr << "dem_predict: " << scene_path << ": " << too_long << "\n";
+    return 2;
+  }
   ld::BatchResult batch;
   ld::PreparedScene prepared;
   std::unique_ptr<ld::Session> start;
