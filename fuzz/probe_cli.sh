@@ -106,6 +106,8 @@ for x in nan -1 0; do probe "max_total_'$x'" 2 "${P[@]}" --max-total-seconds "$x
 probe threads_hex_read_as_a_number 0 "${P[@]}" --threads 0x2
 probe flag_without_value 2 "${P[@]}" --threads
 probe set_bad 2 "${P[@]}" --set time.dt=nan
+probe settle_over_budget 2 "${P[@]}" --set time.dt=1e-9 --set pile.settle_time=0.5
+probe settle_over_budget_from 2 "${P[@]}" --set time.dt=1e-9 --set pile.settle_time=0.5 --from "$W/junk.ckpt"
 probe set_not_kv 2 "${P[@]}" --set time.dt
 
 # --- dem_predict: --from
@@ -163,6 +165,7 @@ if [ -x "$BIN/bag_predict" ]; then
   probe bag_max_duration_tiny 2 "${G[@]}" --max-duration 1e-300
   probe bag_read_timeout_zero 2 "${G[@]}" --read-timeout 0
   probe bag_set_bad 2 "${G[@]}" --set time.dt=nan
+  probe bag_settle_over_budget 2 "${G[@]}" --set time.dt=1e-9
   probe bag_in_is_out 2 "$BIN/bag_predict" "$IN" "$IN"
   probe bag_in_fifo 2 "$BIN/bag_predict" "$W/cfifo" "$W/out"
   probe bag_in_dir 2 "$BIN/bag_predict" "$W/cdir" "$W/out"

@@ -298,6 +298,8 @@ class HostileTest(unittest.TestCase):
             ('huge_rate', [], {'marker_rate': 1e300}, 'marker_rate'),
             ('tiny_jump', [], {'max_clock_jump': 1e-9}, 'max_clock_jump'),
             ('int_for_list', [], {'limits/max_waypoints': 2.5}, 'limits/max_waypoints'),
+            # 3e9 settling steps: refused before the pile is built, not hours of settling
+            ('long_settle', [], {'scene_overrides': ['time.dt=1e-9']}, 'pile.settle_time'),
         ]
         for name, args, params, key in cases:
             p, out, err = self.start_node(name, args, params)
