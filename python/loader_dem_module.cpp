@@ -423,6 +423,5 @@ PYBIND11_MODULE(_core, m) {
         "Runs each candidate (an (N, 4) array of t from the fork, x, y, angle, or a dict {'id', 'waypoints'}) on "
         "its own copy of `start`. Returns {'candidates': [per candidate: sample columns, 'metrics', 'error' "
         "(non-empty: refused, nothing ran), 'guard_ok', ...], 'threads', 'sim_seconds_total', 'wall_seconds', "
-        "'candidate_seconds_per_wall_second'}. A batch over its budget, or of more than 1024 candidates, raises "
-        "ValueError.");
+        "'candidate_seconds_per_wall_second'}. A batch over its budget raises ValueError.");
 }

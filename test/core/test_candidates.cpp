@@ -244,6 +244,9 @@ TEST_F(DemPredict, BadInputExitsTwoNamingTheCandidateAndWritesNothing) {
        {"candidates[0] (id 'w')", "key 'motion.waypoints'", "make motion.waypoints[0] [0, "}},
       {"- {id: a, motion: {}}\n", "--max-total-seconds 0.01", {"max_total_seconds"}},
       {"- {id: summary.json, motion: {}}\n", "", {"summary.json"}},
+      // Settling over kMaxSettleSteps (5e8 steps here), refused before the pile is built.
+      {"- {id: a, motion: {}}\n", "--set time.dt=1e-9 --set pile.settle_time=0.5",
+       {"settling the pile takes up to 5e+08 steps", "pile.settle_time", "time.dt"}},
       // Hostile files, each refused before anything runs.
       {"{id: a, motion: {}}\n", "", {"list"}},
       {"[]\n", "", {"empty"}},
@@ -266,9 +269,6 @@ TEST_F(DemPredict, BadInputExitsTwoNamingTheCandidateAndWritesNothing) {
       {"- {id: a, motion: {}}\n- {id: long, motion: {plan: waypoints, waypoints: [[1, 0, 0, 0], [3000, 0.1, 0, 0]]}}\n",
        "", {"max_total_seconds", "candidates[1] (id 'long')", "key 'motion'"}},
       {"- {id: a, motion: {}}\n- {id: b, motion: {}}\n", "--max-total-seconds 0.3", {"max_total_seconds"}},
-      // Settling over kMaxSettleSteps (5e8 steps here), refused before the pile is built.
-      {"- {id: a, motion: {}}\n", "--set time.dt=1e-9 --set pile.settle_time=0.5",
-       {"settling the pile takes up to 5e+08 steps", "pile.settle_time", "time.dt"}},
   };
   for (const Case& c : cases) {
     const fs::path f = write("c.yaml", c.yaml);
