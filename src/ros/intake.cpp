@@ -1,5 +1,7 @@
 #include "intake.h"
 
+#include <stdexcept>
+
 #include "loader_dem/scene_file.h"
 #include "params.h"
 
@@ -8,6 +10,10 @@ namespace loader_dem {
 BuiltSession build_session(const std::string& scene_path, const std::vector<std::string>& overrides,
                            double rate, const char* rate_key, double filter_cutoff) {
   const Scene scene = load_scene_file(scene_path, overrides);
+  // Settling runs before the node serves anything (or inside ~reset): a
+  // mistyped dt or settle time must not hold it for hours.
+  const std::string too_long = check_settle_steps(scene);
+  if (!too_long.empty()) throw std::invalid_argument("scene: " + too_long);
   const PreparedScene prepared = prepare_scene(scene);
   SessionConfig cfg;
   cfg.sample_period = sample_period(rate, prepared.model.dt, rate_key);

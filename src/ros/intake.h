@@ -22,7 +22,9 @@ struct BuiltSession {
 // Loads `scene_path` with the "key=value" overrides, builds and settles the
 // pile, and starts a Session sampling at `rate` [Hz] (ParamError naming
 // `rate_key` when it is faster than the DEM step) with the low-pass cutoff
-// `filter_cutoff` [Hz]. Throws on a bad scene.
+// `filter_cutoff` [Hz]. Throws on a bad scene, and std::invalid_argument
+// before building when settling may take more than kMaxSettleSteps
+// (check_settle_steps, scene_file.h).
 BuiltSession build_session(const std::string& scene_path, const std::vector<std::string>& overrides,
                            double rate, const char* rate_key, double filter_cutoff);
 

@@ -265,6 +265,9 @@ TEST_F(DemPredict, BadInputExitsTwoNamingTheCandidateAndWritesNothing) {
        {"candidates[0] (id 'w')", "key 'motion.waypoints'", "make motion.waypoints[0] [0, "}},
       {"- {id: a, motion: {}}\n", "--max-total-seconds 0.01", {"max_total_seconds"}},
       {"- {id: summary.json, motion: {}}\n", "", {"summary.json"}},
+      // Settling over kMaxSettleSteps (5e8 steps here), refused before the pile is built.
+      {"- {id: a, motion: {}}\n", "--set time.dt=1e-9 --set pile.settle_time=0.5",
+       {"settling the pile takes up to 5e+08 steps", "pile.settle_time", "time.dt"}},
       // Hostile files, each refused before anything runs.
       {"{id: a, motion: {}}\n", "", {"list"}},
       {"[]\n", "", {"empty"}},

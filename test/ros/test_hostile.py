@@ -197,6 +197,17 @@ class HostileTest(unittest.TestCase):
         with open(target) as f:
             self.assertEqual(f.read(), 'precious')
         self.assertTrue(os.path.isfile(os.path.join(self.state_dir, 'fresh.ckp')))
+        # a regular file that is not a checkpoint is not replaced
+        notes = os.path.join(self.state_dir, 'notes.txt')
+        with open(notes, 'w') as f:
+            f.write('precious')
+        res = self.save(path='notes.txt')
+        self.assertFalse(res.success)
+        self.assertIn('not a loader_dem checkpoint', res.message)
+        with open(notes) as f:
+            self.assertEqual(f.read(), 'precious')
+        res = self.save(path='fresh.ckp')  # a checkpoint is
+        self.assertTrue(res.success, res.message)
         # a FIFO and a device are not replaced
         fifo = os.path.join(self.state_dir, 'fifo.ckp')
         if not os.path.exists(fifo):
@@ -287,6 +298,8 @@ class HostileTest(unittest.TestCase):
             ('huge_rate', [], {'marker_rate': 1e300}, 'marker_rate'),
             ('tiny_jump', [], {'max_clock_jump': 1e-9}, 'max_clock_jump'),
             ('int_for_list', [], {'limits/max_waypoints': 2.5}, 'limits/max_waypoints'),
+            # 3e9 settling steps: refused before the pile is built, not hours of settling
+            ('long_settle', [], {'scene_overrides': ['time.dt=1e-9']}, 'pile.settle_time'),
         ]
         for name, args, params, key in cases:
             p, out, err = self.start_node(name, args, params)
