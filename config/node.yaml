@@ -40,7 +40,7 @@ limits:                     # a bucket_trajectory (or predict request) breaking 
   start_tolerance: 0.001    # a waypoint exactly at the switch time may differ from the current
                             #   pose by this much [m] / [rad] (else it is a jump), default 0.001
   max_predict_time: 30      # longest ~predict run [s] of sim time, default 30
-  max_batch_candidates: 64  # most candidates in one ~predict_batch request [-], default 64, within [1, 100000];
+  max_batch_candidates: 64  # most candidates in one ~predict_batch request [-], default 64, within [1, 1024];
                             #   more is refused whole, before anything is copied or run
   max_batch_seconds: 120    # ~predict_batch: simulated seconds summed over a request's candidates (each from
                             #   the live sim time to its last waypoint plus extra_time) [s], default 120; a request

@@ -39,6 +39,9 @@ struct PredictOptions {
   // The whole batch is refused up front when its candidates' simulated time
   // (plan end - start + extra_time, summed) exceeds this [s].
   double max_total_seconds = 600.0;
+  // The same in steps (simulated time over the fork's dt), so a tiny dt
+  // cannot turn an allowed time into hours of stepping [-].
+  double max_total_steps = 1e8;
   // Step a prefix the candidates' plans share once (false: every candidate
   // from the fork on its own, the A/B of bench/batch_bench).
   bool share_prefixes = true;
@@ -52,6 +55,9 @@ struct PredictOptions {
 constexpr double kMaxShareTolerance = 1e-3;  // [m], [rad]
 
 constexpr int kMaxPredictThreads = 64;
+
+// Candidates in one batch; more are refused before any is copied [-].
+constexpr std::size_t kMaxPredictCandidates = 1024;
 
 struct CandidateResult {
   std::string id;

@@ -58,6 +58,8 @@ std::string check_options(const Session& start, const PredictOptions& o) {
     os << "sample_period must be finite and >= 0 (0 = the session's)";
   else if (!(o.max_total_seconds >= 0))
     os << "max_total_seconds must be >= 0";
+  else if (!(o.max_total_steps >= 0))
+    os << "max_total_steps must be >= 0";
   else if (!(o.share_tolerance >= 0 && o.share_tolerance <= kMaxShareTolerance))
     os << "share_tolerance must be finite, >= 0 and at most " << kMaxShareTolerance << " (m, rad), got "
        << o.share_tolerance;
@@ -264,6 +266,11 @@ BatchResult predict_batch(const Session& start, const std::vector<Candidate>& ca
   out.error = check_options(start, options);
   if (!out.error.empty()) return out;
   const std::size_t n = candidates.size();
+  if (n > kMaxPredictCandidates) {
+    out.error = "the batch has " + std::to_string(n) + " candidates, more than " +
+                std::to_string(kMaxPredictCandidates);
+    return out;
+  }
   out.candidates.resize(n);
   // Every candidate is validated, and the batch sized, before any steps.
   std::vector<Session> forks(n);
@@ -286,10 +293,15 @@ BatchResult predict_batch(const Session& start, const std::vector<Candidate>& ca
     accepted.push_back(k);
     total += ends[k] - start.time();
   }
-  if (total > options.max_total_seconds) {
+  const double total_steps = total / start.model().dt;
+  if (total > options.max_total_seconds || total_steps > options.max_total_steps) {
     std::ostringstream os;
-    os << "the batch simulates " << total << " s in all, more than max_total_seconds "
-       << options.max_total_seconds << " s";
+    os << "the batch simulates " << total << " s in all";
+    if (total > options.max_total_seconds)
+      os << ", more than max_total_seconds " << options.max_total_seconds << " s";
+    else
+      os << ", " << total_steps << " steps of dt " << start.model().dt << " s, more than max_total_steps "
+         << options.max_total_steps;
     out.error = os.str();
     for (auto& r : out.candidates) r.error = r.error.empty() ? out.error : r.error;
     return out;

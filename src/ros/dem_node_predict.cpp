@@ -90,6 +90,11 @@ void DemNode::predict_body(loader_dem::Predict::Request& req, loader_dem::Predic
                   " s is longer than limits/max_predict_time";
     return;
   }
+  if ((end - copy.time()) / dt > PredictOptions{}.max_total_steps) {
+    res.message = "prediction of " + conv::num(end - copy.time()) + " s takes more than " +
+                  conv::num(PredictOptions{}.max_total_steps) + " steps of dt " + conv::num(dt) + " s";
+    return;
+  }
   try {
     copy.set_sample_period(sample_period(req.sample_rate > 0 ? req.sample_rate : params_.force_rate, dt,
                                          "sample_rate"));

@@ -11,6 +11,8 @@
 #include <ros/package.h>
 #include <ros/param.h>
 #include <yaml-cpp/yaml.h>
+
+#include "loader_dem/predict.h"
 #include <XmlRpcValue.h>
 
 #include "names.h"
@@ -244,8 +246,9 @@ NodeParams read_params(const ros::NodeHandle& nh, ParamScope scope) {
   p.max_predict_time = positive(nh, n::kParamMaxPredict, p.max_predict_time);
   p.max_batch_seconds = positive(nh, n::kParamMaxBatchSeconds, p.max_batch_seconds);
   p.max_batch_candidates = integer(nh, n::kParamMaxBatchCandidates, p.max_batch_candidates);
-  if (p.max_batch_candidates < 1 || p.max_batch_candidates > 100000)
-    throw ParamError(n::kParamMaxBatchCandidates, "must lie in [1, 100000]");
+  if (p.max_batch_candidates < 1 || std::size_t(p.max_batch_candidates) > kMaxPredictCandidates)
+    throw ParamError(n::kParamMaxBatchCandidates,
+                     "must lie in [1, " + std::to_string(kMaxPredictCandidates) + "] (predict_batch's cap)");
   p.predict_threads = integer(nh, n::kParamPredictThreads, p.predict_threads);
   if (p.predict_threads < 1 || p.predict_threads > 256)
     throw ParamError(n::kParamPredictThreads, "must lie in [1, 256]");

@@ -425,6 +425,24 @@ TEST(Predict, BatchOverTheBudgetIsRefusedUpFront) {
   EXPECT_EQ(b.sim_seconds_total, 0.0);
   o.max_total_seconds = 0.5;
   EXPECT_EQ(predict_batch(start, cands, o).error, "");
+  // The same budget in steps: 0.4 s at the session's dt.
+  o.max_total_steps = 0.3 / start.model().dt;
+  const BatchResult s = predict_batch(start, cands, o);
+  EXPECT_NE(s.error.find("max_total_steps"), std::string::npos) << s.error;
+  for (const auto& r : s.candidates) EXPECT_TRUE(r.samples.empty());
+  o.max_total_steps = 0.5 / start.model().dt;
+  EXPECT_EQ(predict_batch(start, cands, o).error, "");
+  o.max_total_steps = NAN;
+  EXPECT_NE(predict_batch(start, cands, o).error.find("max_total_steps"), std::string::npos);
+}
+
+TEST(Predict, MoreCandidatesThanTheCapAreRefusedBeforeAnyCopy) {
+  const Session start = small_session();
+  std::vector<Candidate> cands(kMaxPredictCandidates + 1, push(start, 0));
+  const BatchResult b = predict_batch(start, cands, PredictOptions{});
+  EXPECT_NE(b.error.find("more than " + std::to_string(kMaxPredictCandidates)), std::string::npos) << b.error;
+  EXPECT_TRUE(b.candidates.empty());
+  EXPECT_EQ(b.sim_seconds_total, 0.0);
 }
 
 TEST(Predict, BadOptionsAreRefused) {
