@@ -294,7 +294,7 @@ void DemNode::sim_loop() {
       double target = elapsed;
       if (follow_tf) {
         Trajectory plan;
-        if (tf_follower_.extend(tf_buffer_, epoch_.ns, elapsed, now, &plan)) session_.set_plan(std::move(plan));
+        if (tf_follower_.extend(tf_buffer_, epoch_.ns, session_.time(), elapsed, now, &plan)) session_.set_plan(std::move(plan));
         target = std::min(target, tf_follower_.known_until());
         tf_problem = tf_follower_.take_problem();
       }

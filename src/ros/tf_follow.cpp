@@ -1,5 +1,6 @@
 #include "tf_follow.h"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -26,15 +27,21 @@ std::string TfFollower::take_problem() {
   return p;
 }
 
-bool TfFollower::extend(const tf2::BufferCore& buffer, const ros::Time& epoch, double t_max,
+bool TfFollower::extend(const tf2::BufferCore& buffer, const ros::Time& epoch, double t_now, double t_max,
                         const ros::Time& latest, Trajectory* plan) {
-  return extend(buffer, conv::nanoseconds(epoch), t_max, latest, plan);
+  return extend(buffer, conv::nanoseconds(epoch), t_now, t_max, latest, plan);
 }
 
-bool TfFollower::extend(const tf2::BufferCore& buffer, int64_t epoch_ns, double t_max,
+bool TfFollower::extend(const tf2::BufferCore& buffer, int64_t epoch_ns, double t_now, double t_max,
                         const ros::Time& latest, Trajectory* plan) {
   const conv::Epoch epoch{epoch_ns};
   bool extended = false;
+  // The session is at t_now: samples before the last one at or before it
+  // are behind it for good. The rest are the plan it steps through; keeping
+  // fewer would make the bucket jump to the newest ones.
+  while (samples_.size() > 1 && samples_[1].t <= t_now) samples_.pop_front();
+  // A session far behind the clock gets its plan a bounded stretch at a time.
+  t_max = std::min(t_max, t_now + kAhead);
   while (known_until_ + period_ <= t_max + 1e-9) {
     const double t = known_until_ + period_;
     const ros::Time stamp = conv::stamp_of(epoch, t);
@@ -79,7 +86,6 @@ bool TfFollower::extend(const tf2::BufferCore& buffer, int64_t epoch_ns, double 
       problem_ = why;
     }
     samples_.push_back({t, pose});
-    while (samples_.size() > 3) samples_.pop_front();
     known_until_ = t;
     extended = true;
   }

@@ -32,14 +32,18 @@ class TfFollower {
   // Samples tf up to sim time t_max. `epoch` is the ROS time of sim time 0;
   // a sample not yet in the buffer is waited for (the call stops there) until
   // `latest` is `timeout` past it, then the pose is held. Sets *plan and
-  // returns true when new samples were added.
-  bool extend(const tf2::BufferCore& buffer, const ros::Time& epoch, double t_max,
+  // returns true when new samples were added; the plan holds every sample
+  // from the last one at or before t_now (the session's time, which the
+  // plan must cover from) on.
+  bool extend(const tf2::BufferCore& buffer, const ros::Time& epoch, double t_now, double t_max,
               const ros::Time& latest, Trajectory* plan);
   // The same with the epoch in signed nanoseconds (conv::Epoch: it may lie
   // before ROS time 0 after the clock restarted).
-  bool extend(const tf2::BufferCore& buffer, int64_t epoch_ns, double t_max, const ros::Time& latest,
-              Trajectory* plan);
+  bool extend(const tf2::BufferCore& buffer, int64_t epoch_ns, double t_now, double t_max,
+              const ros::Time& latest, Trajectory* plan);
   double known_until() const { return known_until_; }  // sim time [s]
+  // Sampled at most this far past t_now, so the plan stays short [s].
+  static constexpr double kAhead = 0.5;
   uint32_t problems() const { return problems_; }       // held or limited samples [-]
   // The last problem since the previous call, then cleared; empty if none.
   std::string take_problem();

@@ -339,7 +339,7 @@ int run(int argc, char** argv) {
         // tf is known for the whole bag: extend the plan one chunk ahead.
         const double t_chunk = std::min(t, session.time() + 0.05);
         Trajectory plan;
-        if (follower.extend(tf_buffer, epoch, t_chunk, ros::TIME_MAX, &plan)) session.set_plan(plan);
+        if (follower.extend(tf_buffer, epoch, session.time(), t_chunk, ros::TIME_MAX, &plan)) session.set_plan(plan);
         chunk = std::min(t, follower.known_until());
         if (chunk <= session.time() + 0.5 * dt) chunk = t;  // past the last sample: hold
       }

@@ -99,12 +99,12 @@ TEST(TfFollower, SamplesLimitsAndHolds) {
   TfFollower f("pile", "bucket", 100.0, 0.25, lim);
   f.restart(0.0, BucketPose{-0.05, 0.0, 0.0});
   Trajectory plan;
-  ASSERT_TRUE(f.extend(buffer, epoch, 0.5, epoch + ros::Duration(0.5), &plan));
+  ASSERT_TRUE(f.extend(buffer, epoch, 0.0, 0.5, epoch + ros::Duration(0.5), &plan));
   EXPECT_NEAR(f.known_until(), 0.5, 1e-9);
   EXPECT_NEAR(plan.pose_at(0.5).x, -0.05 + 0.05, 1e-9);
   EXPECT_NEAR(plan.pose_at(0.5).y, 0.02, 1e-9);
   // Data beyond the buffer: waits while within the timeout ...
-  EXPECT_TRUE(f.extend(buffer, epoch, 1.2, epoch + ros::Duration(1.1), &plan));
+  EXPECT_TRUE(f.extend(buffer, epoch, 0.7, 1.2, epoch + ros::Duration(1.1), &plan));
   const double waited = f.known_until();
   EXPECT_LT(waited, 1.05);
   // the glitch is rate-limited to max_speed
@@ -112,8 +112,34 @@ TEST(TfFollower, SamplesLimitsAndHolds) {
   EXPECT_GT(f.problems(), 0u);
   EXPECT_NE(f.take_problem(), "");
   // ... and holds once it has passed
-  EXPECT_TRUE(f.extend(buffer, epoch, 1.2, epoch + ros::Duration(5.0), &plan));
+  EXPECT_TRUE(f.extend(buffer, epoch, 1.0, 1.2, epoch + ros::Duration(5.0), &plan));
   EXPECT_NEAR(f.known_until(), 1.2, 1e-9);
+}
+
+// A session stepping a long chunk at a time (bag_predict's 50 ms, a live
+// node behind its clock) gets every sample between its time and the newest:
+// the bucket follows tf through the chunk instead of jumping to its end.
+TEST(TfFollower, PlanCoversTheSessionsTimeToTheNewestSample) {
+  tf2::BufferCore buffer(ros::Duration(100));
+  const ros::Time epoch(50);
+  for (int k = 0; k <= 300; ++k)
+    buffer.setTransform(conv::transform_from_pose(BucketPose{-0.05 + 0.0005 * k, 0.0, 0.0},
+                                                  epoch + ros::Duration(0.01 * k), "pile", "bucket"),
+                        "test");  // 0.05 m/s
+  TfFollower f("pile", "bucket", 200.0, 0.0, CommandLimits{});
+  f.restart(0.0, BucketPose{-0.05, 0.0, 0.0});
+  Trajectory plan;
+  for (double t_now = 0.0; t_now < 2.0; t_now += 0.05) {
+    ASSERT_TRUE(f.extend(buffer, epoch, t_now, t_now + 0.05, ros::TIME_MAX, &plan));
+    ASSERT_NEAR(f.known_until(), t_now + 0.05, 1e-9);
+    // Every pose the session asks for in the chunk is tf's, to rounding.
+    for (double t = t_now; t <= t_now + 0.05 + 1e-12; t += 1e-3)
+      ASSERT_NEAR(plan.pose_at(t).x, -0.05 + 0.05 * t, 1e-9) << "t = " << t << " from " << t_now;
+  }
+  // Far behind the clock: sampled kAhead past the session, not to the end.
+  EXPECT_TRUE(f.extend(buffer, epoch, 2.0, 100.0, ros::TIME_MAX, &plan));
+  EXPECT_NEAR(f.known_until(), 2.0 + TfFollower::kAhead, 1e-9);
+  EXPECT_LE(plan.points().size(), std::size_t(TfFollower::kAhead * 200.0) + 2);
 }
 
 }  // namespace
