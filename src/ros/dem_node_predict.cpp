@@ -254,8 +254,8 @@ void DemNode::predict_batch_body(loader_dem::PredictBatch::Request& req, loader_
   res.success = true;
   std::ostringstream o;
   o << "predicted " << ran << " of " << k << " candidates (" << res.predicted_seconds << " s) in "
-    << res.wall_seconds << " s wall on " << res.threads << " threads (" << res.candidate_seconds_per_wall_second
-    << " candidate seconds per wall second)";
+    << res.wall_seconds << " s wall on " << res.threads << (res.threads == 1 ? " thread (" : " threads (")
+    << res.candidate_seconds_per_wall_second << " candidate seconds per wall second)";
   if (ran < k) o << "; " << (k - ran) << " rejected";
   res.message = o.str();
   {
