@@ -226,7 +226,8 @@ loader_dem::ResistiveForce force_msg(const Sample& s, const ForceContext& c) {
   m.contacts = uint32_t(std::max(0, s.contacts));
   m.bucket_contacts = uint32_t(std::max(0, s.bucket_contacts));
   m.active_particles = uint32_t(std::max(0, s.awake));
-  m.sleeping_particles = uint32_t(std::max(0, c.sleeping));
+  // At the sample's step, as active_particles: the two add up to its particles.
+  m.sleeping_particles = uint32_t(std::max(0, s.particles - s.awake));
   m.real_time_factor = c.real_time_factor;
   return m;
 }

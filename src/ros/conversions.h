@@ -119,7 +119,6 @@ struct ForceContext {
   double filter_cutoff = 0;  // [Hz]
   double real_time_factor = 0;
   double lag = 0;            // [s]
-  int sleeping = 0;
 };
 loader_dem::ResistiveForce force_msg(const Sample& s, const ForceContext& ctx);
 

@@ -264,7 +264,6 @@ void DemNode::sim_loop() {
     std::vector<Sample> samples;
     conv::Epoch epoch;
     double rtf = 0, lag = 0, scale = 1;
-    int sleeping = 0;
     bool idle = false, diverged = false;
     double jumped = 0;
     std::string tf_problem, recovery, stop_message;
@@ -327,13 +326,12 @@ void DemNode::sim_loop() {
       lag = lag_;
       scale = session_.width_scale();
       if (!samples.empty()) {
-        sleeping = session_.sleeping();
         for (const Sample& s : samples) window_overlap_ = std::max(window_overlap_, s.max_overlap_ratio);
         filtered_fx_ = samples.back().ffx * session_.width_scale();
         filtered_fz_ = samples.back().ffy * session_.width_scale();
       }
     }
-    publish(samples, epoch, rtf, sleeping, scale);
+    publish(samples, epoch, rtf, scale);
     if (!tf_problem.empty())
       ROS_WARN_THROTTLE(params_.warn_period, "loader_dem: tf %s -> %s: %s (pose held or limited)",
                         params_.pile_frame.c_str(), params_.bucket_frame.c_str(), tf_problem.c_str());
@@ -360,14 +358,13 @@ void DemNode::sim_loop() {
 }
 
 void DemNode::publish(const std::vector<Sample>& samples, const conv::Epoch& epoch, double rtf,
-                      int sleeping, double width_scale) {
+                      double width_scale) {
   if (samples.empty()) return;
   conv::ForceContext ctx;
   ctx.pile_frame = params_.pile_frame;
   ctx.width_scale = width_scale;
   ctx.filter_cutoff = params_.filter_cutoff;
   ctx.real_time_factor = rtf;
-  ctx.sleeping = sleeping;
   const bool broadcast = params_.pose_source == PoseSource::kTrajectory;
   const ros::Time now = ros::Time::now();
   for (const Sample& s : samples) {

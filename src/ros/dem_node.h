@@ -84,8 +84,7 @@ class DemNode {
   void check_tf_future(const ros::Time& now);
   void check_master();
   void sim_loop();
-  void publish(const std::vector<Sample>& samples, const conv::Epoch& epoch, double rtf, int sleeping,
-               double width_scale);
+  void publish(const std::vector<Sample>& samples, const conv::Epoch& epoch, double rtf, double width_scale);
   void reject(const std::string& why);
   // The session lock for callbacks: the simulation thread lets them in
   // between batches.

@@ -347,7 +347,6 @@ int run(int argc, char** argv) {
       session.advance(chunk, 0.0, &samples);
       const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
       ctx.real_time_factor = wall > 0 ? session.time() / wall : 0.0;
-      ctx.sleeping = session.sleeping();
       for (const Sample& s : samples) {
         ros::Time stamp;
         if (!s.finite() || !conv::checked_stamp(epoch, s.time, &stamp)) continue;

@@ -334,7 +334,6 @@ TEST(Conversions, ForceMessageScalesAndStamps) {
   c.width_scale = 0.2 / 0.012;
   c.filter_cutoff = 10;
   c.real_time_factor = 0.5;
-  c.sleeping = 3;
   const auto m = conv::force_msg(s, c);
   EXPECT_EQ(m.header.frame_id, "pile");
   EXPECT_NEAR((m.header.stamp - ros::Time(10)).toSec(), 1.25, 1e-9);
@@ -352,7 +351,14 @@ TEST(Conversions, ForceMessageScalesAndStamps) {
   EXPECT_EQ(m.contacts, 40u);
   EXPECT_EQ(m.bucket_contacts, 5u);
   EXPECT_EQ(m.active_particles, 60u);
-  EXPECT_EQ(m.sleeping_particles, 3u);
+  EXPECT_EQ(m.sleeping_particles, 0u);
+  // Both counts are the sample's own step's.
+  Sample t = s;
+  t.awake = 57;
+  t.particles = 63;
+  const auto n = conv::force_msg(t, c);
+  EXPECT_EQ(n.active_particles, 57u);
+  EXPECT_EQ(n.sleeping_particles, 6u);
   EXPECT_DOUBLE_EQ(m.real_time_factor, 0.5);
 }
 
