@@ -46,6 +46,9 @@ limits:                     # a bucket_trajectory (or predict request) breaking 
                             #   the live sim time to its last waypoint plus extra_time) [s], default 120; a request
                             #   over it is refused whole, before anything runs, with both numbers. Each
                             #   candidate alone is also held to max_predict_time (rejected by its index)
+  max_response_samples: 1000000  # most samples one ~predict or ~predict_batch response holds (simulated seconds
+                            #   over the sample period, summed over the candidates) [-], default 1e6 (about
+                            #   100 MB of response); a request over it is refused whole, before anything runs
   max_horizon: 3600         # a command's header.stamp may lie at most this far before or after the
                             #   simulation's current time, and its last waypoint at most this far after;
                             #   beyond, it is rejected (a wrong clock or a corrupted stamp) [s], default 3600

@@ -23,6 +23,13 @@ namespace loader_dem {
 
 namespace {
 
+// Empty when a response of `samples` samples is within `max`; else why not.
+std::string response_size_check(double samples, double max) {
+  if (samples <= max) return {};
+  return "the response would hold " + conv::num(samples) + " samples, more than limits/max_response_samples (" +
+         conv::num(max) + "); ask for a lower sample_rate or less time";
+}
+
 // Runs f() on a thread of its own, `nice` steps of Linux niceness below
 // the caller (threads f starts inherit it), and waits for it; f's
 // exception is rethrown here. A thread of its own, because an unprivileged
@@ -95,13 +102,16 @@ void DemNode::predict_body(loader_dem::Predict::Request& req, loader_dem::Predic
                   conv::num(PredictOptions{}.max_total_steps) + " steps of dt " + conv::num(dt) + " s";
     return;
   }
+  double period = 0;
   try {
-    copy.set_sample_period(sample_period(req.sample_rate > 0 ? req.sample_rate : params_.force_rate, dt,
-                                         "sample_rate"));
+    period = sample_period(req.sample_rate > 0 ? req.sample_rate : params_.force_rate, dt, "sample_rate");
+    copy.set_sample_period(period);
   } catch (const std::exception& e) {
     res.message = e.what();
     return;
   }
+  res.message = response_size_check((end - copy.time()) / period, params_.max_response_samples);
+  if (!res.message.empty()) return;
   res.start_time = copy.time();
   res.start_hash = copy.state().hash();
   std::vector<Sample> samples;
@@ -213,6 +223,11 @@ void DemNode::predict_batch_body(loader_dem::PredictBatch::Request& req, loader_
     res.message = "refused: the candidates would simulate " + conv::num(total) +
                   " s together, more than limits/max_batch_seconds (" + conv::num(params_.max_batch_seconds) +
                   " s); send fewer or shorter ones";
+    return;
+  }
+  res.message = response_size_check(total / options.sample_period, params_.max_response_samples);
+  if (!res.message.empty()) {
+    res.message = "refused: " + res.message;
     return;
   }
   res.start_time = start.time();

@@ -44,6 +44,7 @@ constexpr const char* kParamMaxAngularRate = "limits/max_angular_rate";  // [rad
 constexpr const char* kParamMaxWaypoints = "limits/max_waypoints";     // [-]
 constexpr const char* kParamMaxPredict = "limits/max_predict_time";    // [s]
 constexpr const char* kParamMaxBatchSeconds = "limits/max_batch_seconds";      // [s] sim time, whole batch
+constexpr const char* kParamMaxResponseSamples = "limits/max_response_samples";  // [-] ~predict, ~predict_batch
 constexpr const char* kParamMaxBatchCandidates = "limits/max_batch_candidates";  // [-]
 constexpr const char* kParamPredictThreads = "predict_threads";  // [-] ~predict_batch workers
 constexpr const char* kParamPredictNice = "predict_nice";        // [-] niceness added to prediction threads

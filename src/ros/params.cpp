@@ -183,7 +183,7 @@ std::vector<std::string> unknown_params(const ros::NodeHandle& nh) {
       n::kParamWorkspaceXMin, n::kParamWorkspaceXMax, n::kParamWorkspaceZMin, n::kParamWorkspaceZMax,
       n::kParamWorkspacePitchMin, n::kParamWorkspacePitchMax, n::kParamMaxLag, n::kParamMaxClockJump,
       n::kParamStepBudget, n::kParamWarnPeriod, n::kParamMarkerSpeedMax, n::kParamMarkerForceScale,
-      n::kParamStateDir, n::kParamMaxStateBytes, n::kParamMaxBatchSeconds, n::kParamMaxBatchCandidates,
+      n::kParamStateDir, n::kParamMaxStateBytes, n::kParamMaxBatchSeconds, n::kParamMaxResponseSamples, n::kParamMaxBatchCandidates,
       n::kParamPredictThreads, n::kParamPredictNice};
   std::vector<std::string> all, out;
   if (!ros::param::getParamNames(all)) return out;
@@ -245,6 +245,7 @@ NodeParams read_params(const ros::NodeHandle& nh, ParamScope scope) {
     throw ParamError(n::kParamWorkspacePitchMax, "must exceed workspace/pitch_min");
   p.max_predict_time = positive(nh, n::kParamMaxPredict, p.max_predict_time);
   p.max_batch_seconds = positive(nh, n::kParamMaxBatchSeconds, p.max_batch_seconds);
+  p.max_response_samples = positive(nh, n::kParamMaxResponseSamples, p.max_response_samples);
   p.max_batch_candidates = integer(nh, n::kParamMaxBatchCandidates, p.max_batch_candidates);
   if (p.max_batch_candidates < 1 || std::size_t(p.max_batch_candidates) > kMaxPredictCandidates)
     throw ParamError(n::kParamMaxBatchCandidates,

@@ -31,6 +31,7 @@ struct NodeParams {
   CommandLimits limits;            // in DEM terms (converted from the ROS workspace)
   double max_predict_time = 30.0;  // longest prediction [s] sim time
   double max_batch_seconds = 120.0;  // ~predict_batch: simulated seconds over all candidates [s]
+  double max_response_samples = 1e6;  // ~predict, ~predict_batch: samples in one response [-]
   int max_batch_candidates = 64;     // ~predict_batch: most candidates in one request [-]
   int predict_threads = 2;           // ~predict_batch: worker threads [-]
   int predict_nice = 10;             // niceness added to the threads ~predict and ~predict_batch step on [-]

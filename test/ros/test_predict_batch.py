@@ -152,6 +152,16 @@ class PredictBatchTest(unittest.TestCase):
         self.assertIn('limits/max_batch_seconds', res.message)
         self.assertIn('%g' % MAX_SECONDS, res.message)
         self.assertEqual(len(res.candidates), 0)
+        # Within the seconds, over the samples a response may hold (at 1e5 Hz, 4 x 3 s and more):
+        # refused whole before anything runs, and so is ~predict's one candidate.
+        res = self.batch(trajectories=[self.scoop(0.05, 0.0)] * 4, ids=[], extra_time=3.0, sample_rate=1e5)
+        self.assertFalse(res.success)
+        self.assertIn('limits/max_response_samples', res.message)
+        self.assertEqual(len(res.candidates), 0)
+        one = self.predict(trajectory=self.scoop(0.05, 0.0), extra_time=MAX_PREDICT - 15.0, sample_rate=1e5)
+        self.assertFalse(one.success)
+        self.assertIn('limits/max_response_samples', one.message)
+        self.assertEqual(len(one.time), 0)
         # One over max_predict_time alone: rejected by its index, the other runs.
         res = self.batch(trajectories=[self.scoop(0.05, 0.0), self.scoop(0.05, 0.0, t=MAX_PREDICT + 1.0)],
                          ids=[], extra_time=0.0, sample_rate=0.0)
