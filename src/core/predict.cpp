@@ -164,26 +164,13 @@ class TreeBuilder {
     // The plans part after waypoint level - 1: they move alike until its
     // time, and the steps that end a step before it see the same poses.
     const double until = level > 0 ? plans_[set[0]].points()[level - 1].t - dt_ : -INFINITY;
-    int base = parent;
-    if (until >= from + dt_) {
-      Node n;
-      n.to = until;
-      n.members = set;
-      base = add(std::move(n), parent);
-      from = until;
-    }
+    const int base = shared_span(set, until, &from, parent);
     // Classes by waypoint `level` (none: the plan ended; those are one plan).
-    std::vector<std::vector<std::size_t>> classes;
-    for (std::size_t k : set) {
+    auto classes = classes_of(set, [&](std::size_t lead, std::size_t k) {
       const auto& p = plans_[k].points();
-      auto it = std::find_if(classes.begin(), classes.end(), [&](const std::vector<std::size_t>& c) {
-        const auto& q = plans_[c[0]].points();
-        return p.size() == level ? q.size() == level
-                                 : q.size() > level && same_waypoint(p[level], q[level]);
-      });
-      if (it == classes.end()) classes.push_back({k});
-      else it->push_back(k);
-    }
+      const auto& q = plans_[lead].points();
+      return p.size() == level ? q.size() == level : q.size() > level && same_waypoint(p[level], q[level]);
+    });
     for (auto& c : classes) build(std::move(c), level, from, base);
   }
 
@@ -198,28 +185,38 @@ class TreeBuilder {
     for (std::size_t k = 1; k < set.size(); ++k) split = std::min(split, agreement(set[0], set[k], from, split));
     if (split == INFINITY) return leaf(std::move(set), parent);  // one motion to one end
     const double until = split - dt_;
-    int base = parent;
-    if (until >= from + dt_) {
-      Node n;
-      n.to = until;
-      n.members = set;
-      base = add(std::move(n), parent);
-      from = until;
-    }
+    const int base = shared_span(set, until, &from, parent);
     // Each class's leader agrees with the set's past `split` with none of
     // the members that stopped there, so every class is smaller than `set`.
-    std::vector<std::vector<std::size_t>> classes;
-    for (std::size_t k : set) {
-      auto it = std::find_if(classes.begin(), classes.end(), [&](const std::vector<std::size_t>& c) {
-        return agreement(c[0], k, from, split) > split;
-      });
-      if (it == classes.end()) classes.push_back({k});
-      else it->push_back(k);
-    }
+    auto classes =
+        classes_of(set, [&](std::size_t lead, std::size_t k) { return agreement(lead, k, from, split) > split; });
     for (auto& c : classes) build_within(std::move(c), from, base);
   }
 
  private:
+  // A node stepping `set` from *from to `until` under `parent`, when that is
+  // at least a step; moves *from to its end. Returns the children's parent.
+  int shared_span(const std::vector<std::size_t>& set, double until, double* from, int parent) {
+    if (!(until >= *from + dt_)) return parent;
+    Node n;
+    n.to = until;
+    n.members = set;
+    *from = until;
+    return add(std::move(n), parent);
+  }
+  // `set` split into classes in order: each member joins the first class
+  // whose first member `same(lead, k)` accepts, else starts one.
+  template <class Same>
+  static std::vector<std::vector<std::size_t>> classes_of(const std::vector<std::size_t>& set, Same same) {
+    std::vector<std::vector<std::size_t>> classes;
+    for (std::size_t k : set) {
+      auto it = std::find_if(classes.begin(), classes.end(),
+                             [&](const std::vector<std::size_t>& c) { return same(c[0], k); });
+      if (it == classes.end()) classes.push_back({k});
+      else it->push_back(k);
+    }
+    return classes;
+  }
   int add(Node n, int parent) {
     n.parent = parent;
     nodes_.push_back(std::move(n));
