@@ -19,9 +19,15 @@
 #include "fixtures.h"
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
 
 #include "geometry.h"
+#include "loader_dem/scene.h"
+#include "loader_dem/scene_file.h"
 #include "stages.h"
 
 namespace loader_dem {
@@ -391,6 +397,394 @@ TEST(BucketReaction, RotatingPlateDashpotSeesWallVelocity) {
   EXPECT_LT(r.fy, 0.0);  // pushed down by the disc
   EXPECT_NEAR(r.torque, q.x() * r.fy - q.y() * r.fx, 1e-4 * std::abs(q.x() * r.fy));
   EXPECT_NEAR(r.torque, -0.05 * -fn, 1e-4 * 0.05 * fn);
+}
+
+// ------------------------------------------------------------ unequal pair
+
+// Head-on collision of unequal discs (radii 6 and 9 mm, so the masses
+// differ by (3/2)^3 for spheres, (3/2)^2 for discs): the closed forms of
+// the header with the reduced mass m* = m0 m1 / (m0 + m1). Disc 1 starts at
+// rest and disc 0 approaches at v0; e is the relative separation speed over
+// v0 (1 %, as for equal discs), t_c the time disc 0 felt a force (1 %).
+// Momentum m0 v0 + m1 v1 is conserved to rounding (1e-12 of m0 v0: each
+// disc gets the same slot with opposite signs). No tension: in every step
+// the pair impulse pushes the discs apart, so the relative velocity
+// v1 - v0 never decreases (exact, 1e-15 m/s of rounding); the literal rule's
+// dashpot pulls them together in the last steps of the contact, which the
+// same check sees.
+struct UnequalResult {
+  double e, t_force, momentum_error;
+  int pulled_steps;  // steps in which v1 - v0 decreased
+};
+
+UnequalResult unequal_head_on(bool no_tension, MassModel mm) {
+  Model model = free_model(no_tension);
+  model.material.mass_model = mm;
+  State s = empty_state();
+  const double r0 = kR, r1 = 1.5 * kR, v0 = 0.5;
+  s.add_particle(model, -r0 - 5e-8, 0.0, r0, v0, 0.0);
+  s.add_particle(model, r1, 0.0, r1, 0.0, 0.0);
+  const double m0 = model.mass(r0), m1 = model.mass(r1), p0 = m0 * v0;
+  Scratch sc;
+  UnequalResult out{0, 0, 0, 0};
+  for (int n = 0; n < 200000; ++n) {
+    const double u = s.vx[1] - s.vx[0], vx0 = s.vx[0];
+    step(model, s, sc, s.bucket);
+    if (s.vx[0] != vx0) out.t_force += model.dt;
+    if (s.vx[1] - s.vx[0] < u - 1e-15) ++out.pulled_steps;
+    out.momentum_error = std::max(out.momentum_error, std::abs(m0 * s.vx[0] + m1 * s.vx[1] - p0));
+    if (s.time > 1e-6 && s.x[1] - s.x[0] > r0 + r1 + 1e-6) break;
+  }
+  out.e = (s.vx[1] - s.vx[0]) / v0;
+  out.momentum_error /= p0;
+  return out;
+}
+
+TEST(PairCollision, UnequalDiscsUseTheReducedMass) {
+  for (MassModel mm : {MassModel::kSphere, MassModel::kDisc}) {
+    for (bool no_tension : {true, false}) {
+      SCOPED_TRACE(std::string(mm == MassModel::kSphere ? "sphere" : "disc") +
+                   (no_tension ? " no_tension" : " literal"));
+      Model model = free_model(no_tension);
+      model.material.mass_model = mm;
+      const double m0 = model.mass(kR), m1 = model.mass(1.5 * kR);
+      const Prediction p = predict(model.material, m0 * m1 / (m0 + m1));
+      const UnequalResult r = unequal_head_on(no_tension, mm);
+      EXPECT_NEAR(r.e, p.e, 0.01 * p.e);
+      EXPECT_NEAR(r.t_force, p.t_contact, 0.01 * p.t_contact);
+      EXPECT_LT(r.momentum_error, 1e-12);
+      if (no_tension) {
+        EXPECT_EQ(r.pulled_steps, 0);
+      } else {
+        EXPECT_GT(r.pulled_steps, 10);
+      }
+      // The reduced mass matters: with m0 alone (a wall) e differs by more than the tolerance.
+      EXPECT_GT(std::abs(predict(model.material, m0).e - p.e), 0.02 * p.e);
+    }
+  }
+}
+
+// ------------------------------------------------------------ at rest
+
+// A column of discs of mixed radii stacked on the floor, centres on one
+// vertical line (so no tangential force ever arises): at rest every
+// contact carries the weight of the discs above it, so the floor's overlap
+// is g sum(m) / k_n and the overlap of discs k and k + 1 (from the bottom)
+// is g sum_{j > k} m_j / k_n. The discrete equilibrium is exact (v = 0
+// makes every force balance), and after 0.3 s the slowest mode of the
+// column has decayed by e^-20 through the dashpots and the drag, so each
+// overlap is within 1e-6 of its closed form; N = 1 is the static overlap
+// m g / k_n of one disc.
+TEST(Stack, ContactsCarryTheWeightAbove) {
+  for (int n : {1, 8}) {
+    SCOPED_TRACE(n);
+    Model model = floor_model(true);
+    model.gravity = Vec2(0.0, -9.81);
+    model.material.air_drag = 0.1;
+    model.dt = 1e-5;
+    State s = empty_state();
+    double y = 0.0;
+    for (int k = 0; k < n; ++k) {
+      const double r = kR * (1.0 + 0.15 * (k % 3));
+      s.add_particle(model, 0.0, y + r, r);  // touching, no overlap
+      y += 2.0 * r;
+    }
+    Scratch sc;
+    for (int k = 0; k < 30000; ++k) step(model, s, sc, s.bucket);
+    const double g = 9.81, kn = model.material.k_n;
+    auto above = [&](int k) {  // weight of the discs above disc k, k excluded [N]
+      double w = 0.0;
+      for (int j = k + 1; j < n; ++j) w += g / s.inv_mass[j];
+      return w;
+    };
+    const double floor_load = above(-1);
+    EXPECT_NEAR(s.radius[0] - s.y[0], floor_load / kn, 1e-6 * floor_load / kn);
+    for (int k = 0; k + 1 < n; ++k) {
+      const double overlap = s.radius[k] + s.radius[k + 1] - (s.y[k + 1] - s.y[k]);
+      EXPECT_NEAR(overlap, above(k) / kn, 1e-6 * above(k) / kn) << "contact " << k << "-" << k + 1;
+    }
+    for (int k = 0; k < n; ++k) {
+      EXPECT_EQ(s.x[k], 0.0);
+      EXPECT_EQ(s.omega[k], 0.0);
+    }
+  }
+}
+
+// A disc dropped from a gap h onto the floor (gravity, no drag) rebounds to
+// e^2 h, e the no-tension restitution of m* = m: the impact speed
+// v = sqrt(2 g h) comes back as e v. Gravity acting through the 0.14 ms
+// contact and the static overlap m g / k_n it shifts the oscillator by make
+// the ratio of apexes differ from e^2 by O(g t_c / v): 1.3e-3 at the first
+// impact from h = 5 cm, growing as 1 / v, so 1 % for the first three
+// bounces, each from the apex before.
+TEST(WallCollision, DropReboundsToESquaredTimesTheHeight) {
+  Model model = floor_model(true);
+  model.gravity = Vec2(0.0, -9.81);
+  model.dt = 1e-7;
+  const double h = 0.05, e = predict(model.material, model.mass(kR)).e;
+  State s = empty_state();
+  s.add_particle(model, 0.0, kR + h, kR);
+  Scratch sc;
+  std::vector<double> apex;
+  double top = -1.0;
+  bool rising = false;
+  for (int n = 0; n < 6000000 && apex.size() < 3; ++n) {
+    step(model, s, sc, s.bucket);
+    if (s.vy[0] > 0.0 && s.y[0] > kR) {
+      rising = true;
+      top = std::max(top, s.y[0] - kR);
+    } else if (rising && s.vy[0] <= 0.0) {
+      apex.push_back(top);
+      rising = false;
+      top = -1.0;
+    }
+  }
+  ASSERT_EQ(apex.size(), 3u);
+  double before = h;
+  for (double a : apex) {
+    std::printf("rebound: apex ratio / e^2 - 1 = %.3g\n", a / before / (e * e) - 1.0);
+    EXPECT_NEAR(a / before, e * e, 0.01 * e * e);
+    before = a;
+  }
+}
+
+// ------------------------------------------------------------ oblique impacts
+
+// Angular momentum about the contact point, L = I omega - m r v_x (the floor
+// normal is +y, the contact r below the centre), is conserved through an
+// oblique impact in both regimes: the floor's force acts at the contact
+// point, and the engine applies the friction force f_t to v_x and the
+// torque r f_t to omega from the same number, so L changes only by
+// rounding (1e-11 of m r v_x over the ~1500 steps of contact).
+TEST(ObliqueImpact, AngularMomentumAboutTheContactPointIsConserved) {
+  for (MassModel mm : {MassModel::kSphere, MassModel::kDisc}) {
+    Model model = floor_model(true);
+    model.material.mass_model = mm;
+    const double m = model.mass(kR), inertia = model.inertia(kR);
+    for (double vx : {1.0, 0.02}) {  // gross sliding, sticking
+      const Oblique o = oblique_impact(model, vx, 0.2);
+      const double l0 = -m * kR * vx, l1 = inertia * o.omega - m * kR * o.vx;
+      EXPECT_NEAR(l1, l0, 1e-11 * std::abs(l0)) << "v_x " << vx;
+      EXPECT_NE(o.omega, 0.0);  // friction did act
+    }
+  }
+}
+
+// Two discs (6 and 9 mm) in an oblique impact with gross sliding throughout,
+// the pair friction mu_p = 0.93 (Table 1). Disc 0 approaches disc 1 (at
+// rest) along the line of centres at v_n with a tangential v_t. Each step's
+// force on disc 0 is read from its velocity change (no gravity, no drag)
+// and split along that step's contact normal n (from disc 1 to disc 0, at
+// the positions the force was computed from) and t = perp(n):
+//   - every step slides: |F . t| = mu_p F . n (1e-9 relative plus the
+//     rounding of a force read back from a velocity change, 8 ulp of m |v| / dt),
+//     and F . t opposes the contact's slip;
+//   - the impulses: J_n = m* (1 + e) v_n (1 %, e of m*), J_t = mu_p J_n;
+//     the discs slide past each other by v_t t_c = 5 um, which opens the
+//     gap by (v_t t_c)^2 / (2 d) = 0.3 % of the largest overlap, so the
+//     speeds are kept small (the effect grows as v_t^2 / v_n);
+//   - the torques r f_t on each disc: I_0 dw_0 / r_0 = I_1 dw_1 / r_1 = J_t
+//     in magnitude (1e-8), with the same sign (the contact drags both
+//     rims the same way);
+//   - momentum conserved to rounding (1e-12 of m0 |v|).
+// Gross sliding needs v_t > mu_p (1 + e) v_n (1 + 1/f) (the slip's change
+// over the impact), true by construction.
+TEST(ObliqueImpact, PairGrossSlidingTransfersMuTimesTheNormalImpulse) {
+  for (MassModel mm : {MassModel::kSphere, MassModel::kDisc}) {
+    SCOPED_TRACE(mm == MassModel::kSphere ? "sphere" : "disc");
+    Model model = free_model(true);
+    model.material.mass_model = mm;
+    const double mu = model.material.friction_particle, f = model.inertia_factor();
+    const double r0 = kR, r1 = 1.5 * kR, vn = 0.005, vt = 0.04;
+    const double m0 = model.mass(r0), m1 = model.mass(r1), ms = m0 * m1 / (m0 + m1);
+    const double e = predict(model.material, ms).e;
+    ASSERT_GT(vt, mu * (1 + e) * vn * (1 + 1 / f));
+    State s = empty_state();
+    s.add_particle(model, -r0 - 5e-8, 0.0, r0, vn, vt);
+    s.add_particle(model, r1, 0.0, r1, 0.0, 0.0);
+    Scratch sc;
+    // The rounding of a force read back from one step's velocity change [N].
+    const double eps = 8 * m0 * std::numeric_limits<double>::epsilon() * std::hypot(vn, vt) / model.dt;
+    double jn = 0, jt = 0, worst = 0, p_err = 0;
+    int force_steps = 0, stuck = 0, wrong_way = 0;
+    for (int n = 0; n < 200000; ++n) {
+      const double x0 = s.x[0], y0 = s.y[0], x1 = s.x[1], y1 = s.y[1];
+      const double vx = s.vx[0], vy = s.vy[0];
+      const double ux = vx - s.vx[1], uy = vy - s.vy[1], w = s.omega[0] * r0 + s.omega[1] * r1;
+      step(model, s, sc, s.bucket);
+      const double fx = m0 * (s.vx[0] - vx) / model.dt, fy = m0 * (s.vy[0] - vy) / model.dt;
+      p_err = std::max(p_err, std::hypot(m0 * s.vx[0] + m1 * s.vx[1] - m0 * vn, m0 * s.vy[0] + m1 * s.vy[1] - m0 * vt));
+      if (fx != 0.0 || fy != 0.0) {
+        ++force_steps;
+        const double d = std::hypot(x0 - x1, y0 - y1), nx = (x0 - x1) / d, ny = (y0 - y1) / d;
+        const double f_n = fx * nx + fy * ny, f_t = -fx * ny + fy * nx;
+        const double slip = -ux * ny + uy * nx - w;  // the contact's slip along t [m/s]
+        jn += f_n * model.dt;
+        jt += std::abs(f_t) * model.dt;
+        const double off = std::abs(std::abs(f_t) - mu * f_n);
+        worst = std::max(worst, off / (1e-9 * mu * f_n + eps));
+        if (std::abs(f_t) < mu * f_n && off > 1e-9 * mu * f_n + eps) ++stuck;
+        if (!(f_t * slip < 0.0)) ++wrong_way;
+      }
+      if (s.time > 1e-6 && std::hypot(s.x[1] - s.x[0], s.y[1] - s.y[0]) > r0 + r1 + 1e-6) break;
+    }
+    ASSERT_GT(force_steps, 500);
+    EXPECT_EQ(stuck, 0);
+    EXPECT_EQ(wrong_way, 0);
+    EXPECT_LE(worst, 1.0);
+    EXPECT_NEAR(jn, ms * (1 + e) * vn, 0.01 * ms * (1 + e) * vn);
+    EXPECT_NEAR(jt, mu * jn, 1e-9 * mu * jn);
+    const double spin0 = model.inertia(r0) * s.omega[0] / r0, spin1 = model.inertia(r1) * s.omega[1] / r1;
+    EXPECT_NEAR(spin0, spin1, 1e-8 * jt);
+    EXPECT_NEAR(std::abs(spin0), jt, 1e-8 * jt);
+    EXPECT_LT(p_err, 1e-12 * m0 * std::hypot(vn, vt));
+  }
+}
+
+// ------------------------------------------------------------ bucket: carrying, Newton's third law
+
+// A bucket lifting at constant speed v carries the disc resting on its
+// bottom plate: once the start's transient has died (0.1 s, e^-170), the
+// disc moves with the plate (v_y = v, 1e-9 relative) and the plate holds
+// its weight and its drag, so the force on the bucket is (0, -(m g + c v))
+// (1e-9 of m g) and its torque about the tip x_p (-(m g + c v)), x_p the
+// contact's offset from the tip.
+TEST(BucketReaction, LiftingBucketCarriesARestingDisc) {
+  Model model;
+  model.sleep.enabled = false;
+  model.domain = Domain{-1.0, 2.0, -0.5, 2.0};
+  model.bucket.outline.points = {Vec2(0, 0), Vec2(-0.1, 0), Vec2(-0.1, 0.08)};
+  const double m = model.mass(kR), g = 9.81, c = model.material.air_drag, v = 0.05;
+  BucketPose pose{0.3, 0.2, 0.0};
+  State s;
+  s.bucket = s.bucket_prev = pose;
+  const double xp = -0.05;
+  s.add_particle(model, pose.x + xp, pose.y + kR - m * g / model.material.k_n, kR);
+  Scratch sc;
+  StepReport r;
+  const int steps = 10000;
+  for (int n = 1; n <= steps; ++n) {
+    pose.y = 0.2 + v * model.dt * n;
+    r = step(model, s, sc, pose);
+  }
+  ASSERT_EQ(r.bucket_contacts, 1);
+  const double load = m * g + c * v;
+  EXPECT_NEAR(s.vy[0], v, 1e-9 * v);
+  EXPECT_NEAR(r.fy, -load, 1e-9 * m * g);
+  EXPECT_NEAR(r.fx, 0.0, 1e-9 * m * g);
+  EXPECT_NEAR(r.torque, xp * -load, 1e-9 * m * g * std::abs(xp));
+  EXPECT_NEAR(s.x[0], pose.x + xp, 1e-12);  // carried straight up
+}
+
+// Newton's third law for the bucket: the discs' other external forces are
+// gravity and the drag -c v (at the step's start velocities), so over every
+// step the discs' momentum changes by those less the reported force:
+//   sum m_i dv_i = (sum (m_i g - c v_i) - F_bucket) dt
+// (1e-9 of the largest |F_bucket| dt; the forces are read back from
+// velocity changes, which carries rounding). Frictionless, the same holds
+// for the angular momentum about the tip,
+//   sum ((c_i - tip) x m_i dv_i + I_i dw_i) = (sum (c_i - tip) x (m_i g - c v_i) - T_bucket) dt,
+// c_i at the step's start (where the forces were computed), the tip at the
+// step's end (where the contacts were); pair forces are central and cancel.
+// With friction the engine applies each tangential force with the lever
+// r_i (the paper's), not |c - p| = r_i - delta, so the angular balance is
+// off by delta f_t per contact, delta / r ~ 1e-5 of the contact's torque
+// here; the linear balance stays exact. Nine discs resting on the bottom
+// plate against the back wall, the bucket driven into them at 0.2 m/s and
+// rocking by 0.02 rad for 20 ms.
+void third_law(bool friction, double* worst_f, double* worst_t, int* contact_steps) {
+  Model model = free_model(true);
+  model.has_bucket = true;
+  model.dt = 1e-6;
+  model.gravity = Vec2(0.0, -9.81);
+  model.material.air_drag = 0.1;
+  if (!friction) model.material.friction_particle = model.material.friction_bucket = 0.0;
+  model.bucket.outline.points = {Vec2(0, 0), Vec2(-0.1, 0), Vec2(-0.1, 0.08)};
+  BucketPose pose{0.3, 0.2, 0.0};
+  State s;
+  s.bucket = s.bucket_prev = pose;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      s.add_particle(model, pose.x - 0.1 + kR + 2 * kR * i + 1e-4 * j, pose.y + kR + 2 * kR * j + 1e-6, kR,
+                     0.01 * (j - 1), 0.02 * (i - 1));
+  Scratch sc;
+  const double g = 9.81, c = model.material.air_drag;
+  double fmax = 0, tmax = 0;
+  *worst_f = *worst_t = 0;
+  *contact_steps = 0;
+  for (int n = 1; n <= 20000; ++n) {
+    pose.x += 0.2 * model.dt;
+    pose.angle = 0.02 * std::sin(100.0 * n * model.dt);
+    const State before = s;
+    const StepReport r = step(model, s, sc, pose);
+    if (r.bucket_contacts == 0) continue;
+    ++*contact_steps;
+    const double dt = model.dt;
+    double px = 0, py = 0, l = 0;
+    for (int i = 0; i < s.size(); ++i) {
+      const double m = 1.0 / s.inv_mass[i], inertia = 1.0 / s.inv_inertia[i];
+      const double ex = -c * before.vx[i], ey = -m * g - c * before.vy[i];  // gravity and drag [N]
+      const double dpx = m * (s.vx[i] - before.vx[i]) - ex * dt, dpy = m * (s.vy[i] - before.vy[i]) - ey * dt;
+      px += dpx;
+      py += dpy;
+      l += (before.x[i] - pose.x) * dpy - (before.y[i] - pose.y) * dpx + inertia * (s.omega[i] - before.omega[i]);
+    }
+    fmax = std::max(fmax, std::hypot(r.fx, r.fy) * dt);
+    tmax = std::max(tmax, std::abs(r.torque) * dt);
+    *worst_f = std::max(*worst_f, std::hypot(px + r.fx * dt, py + r.fy * dt));
+    *worst_t = std::max(*worst_t, std::abs(l + r.torque * dt));
+  }
+  *worst_f /= fmax;
+  *worst_t /= tmax;
+}
+
+TEST(BucketReaction, DiscsFeelMinusTheBucketForce) {
+  double wf, wt;
+  int steps;
+  third_law(false, &wf, &wt, &steps);
+  EXPECT_GT(steps, 2000);
+  EXPECT_LT(wf, 1e-9);
+  EXPECT_LT(wt, 1e-9);
+  third_law(true, &wf, &wt, &steps);
+  EXPECT_GT(steps, 2000);
+  EXPECT_LT(wf, 1e-9);
+  std::printf("third law with friction: angular balance off by %.3g of the largest torque\n", wt);
+  EXPECT_LT(wt, 1e-4);
+}
+
+// ------------------------------------------------------------ through a scene file
+
+// The same closed forms through the path dem_run takes: a scene's YAML
+// (listed discs, no walls, no bucket, motion none), prepare_scene and the
+// guarded stepper. Two equal discs head on at 0.5 m/s relative, dt 1e-7:
+// e of the no-tension rule with m* = m / 2 (1 %), momentum conserved
+// (1e-12 of m v0), nothing else touched (no spin, no vertical motion).
+TEST(SceneFile, HeadOnPairFromAListedScene) {
+  const std::string yaml = R"(
+gravity: 0
+material: {air_drag: 0}
+walls: []
+bucket: {enabled: false}
+motion: {plan: none}
+time: {dt: 1.0e-7, duration: 4.0e-4}
+sleep: {enabled: false}
+particles:
+  source: list
+  list: [[0.2, 0.5, 0.006, 0.25, 0, 0], [0.21200005, 0.5, 0.006, -0.25, 0, 0]]
+)";
+  const Scene scene = load_scene_text(yaml);
+  PreparedScene p = prepare_scene(scene);
+  ASSERT_EQ(p.state.size(), 2);
+  ASSERT_FALSE(p.relax.relaxed);
+  GuardedStepper g(p.model, scene.guard);
+  ASSERT_TRUE(g.advance(p.state, p.duration, p.trajectory));
+  const State& s = p.state;
+  EXPECT_NEAR(s.time, 4e-4, 1e-9);
+  const double v0 = 0.5, e = predict(p.model.material, 0.5 * p.model.mass(kR)).e;
+  EXPECT_NEAR((s.vx[1] - s.vx[0]) / v0, e, 0.01 * e);
+  EXPECT_NEAR(s.vx[0] + s.vx[1], 0.0, 1e-12 * v0);
+  EXPECT_EQ(s.vy[0], 0.0);
+  EXPECT_EQ(s.omega[0], 0.0);
 }
 
 }  // namespace

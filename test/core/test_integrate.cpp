@@ -7,12 +7,15 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <random>
 #include <string>
 #include <utility>
 
 #include "loader_dem/energy.h"
+#include "loader_dem/scene.h"
+#include "loader_dem/scene_file.h"
 #include "pair_kernel.h"
 #include "stages.h"
 
@@ -308,6 +311,217 @@ TEST(Incline, SlippingAtCoulombLimit) {
     EXPECT_NEAR(r.alpha, alpha, 0.01 * std::abs(alpha)) << "f = " << f;
     EXPECT_GT(r.v, -r.omega_r * 1.1);  // it really slips
   }
+}
+
+// At the roll/slip threshold: a free disc on an incline rolls without
+// slipping while the friction rolling needs, m g sin(theta) f / (1 + f),
+// stays under the Coulomb cap mu m g cos(theta), i.e. below
+//   tan(theta*) = mu (1 + f) / f
+// (64.2 deg for spheres, 60.5 deg for discs at mu = 0.59), and slips above.
+// 2 deg either side, the same tolerances as above (1 %); at the threshold
+// the two accelerations meet, so the spin tells the regimes apart.
+TEST(Incline, RollsBelowAndSlipsAboveTheThreshold) {
+  for (MassModel mm : {MassModel::kSphere, MassModel::kDisc}) {
+    Model model;
+    model.material.mass_model = mm;
+    const double f = model.inertia_factor(), mu = 0.59;
+    const double star = std::atan(mu * (1 + f) / f), two = 2.0 * M_PI / 180.0;
+    const InclineResult roll = incline(mm, mu, star - two);
+    EXPECT_NEAR(roll.a, kG * std::sin(star - two) / (1 + f), 0.01 * kG) << "f = " << f;
+    EXPECT_NEAR(roll.omega_r, -roll.v, 0.01 * roll.v) << "f = " << f;
+    const double up = star + two;
+    const InclineResult slip = incline(mm, mu, up);
+    EXPECT_NEAR(slip.a, kG * (std::sin(up) - mu * std::cos(up)), 0.01 * kG) << "f = " << f;
+    const double alpha = -mu * kG * std::cos(up) / (f * kR);
+    EXPECT_NEAR(slip.alpha, alpha, 0.01 * std::abs(alpha)) << "f = " << f;
+    EXPECT_GT(slip.v, -slip.omega_r * 1.05) << "f = " << f;  // it really slips
+  }
+}
+
+// A disc that cannot turn (inv_inertia = 0, as a block would) on an incline
+// at theta, wall friction mu = 0.59, released at its static normal overlap:
+//   below atan(mu) = 30.5 deg it sticks: from 0.05 s on it does not move
+//   (1e-12 m) and the tangential spring holds the weight's component,
+//   k_s |s| = m g sin(theta) (1e-6; the transient is gone, e^-350). Where
+//   even the release's overshoot stays under the cap (the underdamped
+//   tangential spring peaks at 1 + exp(-pi zeta / sqrt(1 - zeta^2)) times
+//   its static load, zeta = eta_s / (2 sqrt(k_s m))), it never slips, so the
+//   disc crept exactly m g sin(theta) / k_s down the slope (1e-3); nearer
+//   atan(mu) the overshoot slips it a little further first.
+//   Above atan(mu) it slides with a = g (sin(theta) - mu cos(theta)): while
+//   it slides f_t is the cap mu f_n exactly and f_n = m g cos(theta), so a is
+//   measured between 0.05 and 0.2 s to 1e-6 of g.
+// At 10 deg, atan(mu) -+ 1 deg and atan(mu) + 10 deg.
+struct BlockResult {
+  double creep;   // displacement down the slope [m]
+  double moved;   // from 0.05 s to 0.2 s [m]
+  double v, a;    // speed [m/s] and acceleration [m/s^2] down the slope
+  double spring;  // the wall contact's tangential spring at the end [m]
+};
+
+BlockResult block_on_incline(double theta) {
+  Model model = no_bucket_model();
+  model.material.air_drag = 0.0;
+  const Vec2 dir(std::cos(theta), -std::sin(theta)), nrm(std::sin(theta), std::cos(theta));
+  model.walls = {Polyline{{Vec2(0.0, 0.0), Vec2(dir * 0.6)}}};
+  State s = empty_state();
+  const double m = model.mass(kR);
+  const Vec2 c0 = dir * 0.02 + nrm * (kR - m * kG * std::cos(theta) / model.material.k_n);
+  s.add_particle(model, c0.x(), c0.y(), kR);
+  s.inv_inertia[0] = 0.0;
+  Scratch sc;
+  double v1 = 0;
+  Vec2 c1;
+  for (int n = 1; n <= 20000; ++n) {
+    step(model, s, sc, s.bucket);
+    if (n == 5000) {
+      v1 = Vec2(s.vx[0], s.vy[0]).dot(dir);
+      c1 = Vec2(s.x[0], s.y[0]);
+    }
+  }
+  EXPECT_EQ(s.omega[0], 0.0);
+  EXPECT_EQ(s.wall_pairs.size(), 1u);
+  const Vec2 c(s.x[0], s.y[0]);
+  const double v2 = Vec2(s.vx[0], s.vy[0]).dot(dir);
+  return {(c - c0).dot(dir), (c - c1).norm(), v2, (v2 - v1) / 0.15, s.wall_pairs[0].spring_t};
+}
+
+TEST(Incline, ABlockSticksBelowAtanMuAndSlidesAbove) {
+  const Model model = no_bucket_model();
+  const Material& mat = model.material;
+  const double mu = mat.friction_wall, m = model.mass(kR);
+  const double limit = std::atan(mu), deg = M_PI / 180.0;
+  const double zeta = mat.eta_s / (2 * std::sqrt(mat.k_s * m));
+  const double overshoot = 1 + std::exp(-M_PI * zeta / std::sqrt(1 - zeta * zeta));
+  for (double theta : {10 * deg, limit - deg}) {
+    SCOPED_TRACE(theta / deg);
+    const BlockResult b = block_on_incline(theta);
+    const double load = m * kG * std::sin(theta);
+    EXPECT_LT(b.moved, 1e-12);
+    EXPECT_LT(std::abs(b.v), 1e-9);
+    EXPECT_NEAR(mat.k_s * std::abs(b.spring), load, 1e-6 * load);
+    if (overshoot * std::tan(theta) < mu) {
+      EXPECT_NEAR(b.creep, load / mat.k_s, 1e-3 * load / mat.k_s);
+    } else {
+      EXPECT_GT(b.creep, load / mat.k_s);
+    }
+  }
+  ASSERT_LT(overshoot * std::tan(10 * deg), mu);  // the first case never slips
+  ASSERT_GT(overshoot * std::tan(limit - deg), mu);  // the second slips in the transient
+  for (double theta : {limit + deg, limit + 10 * deg}) {
+    SCOPED_TRACE(theta / deg);
+    const BlockResult b = block_on_incline(theta);
+    const double a = kG * (std::sin(theta) - mu * std::cos(theta));
+    EXPECT_NEAR(b.a, a, 1e-6 * kG);
+    EXPECT_GT(b.creep, 0.4 * a * 0.2 * 0.2);  // it really moved
+  }
+}
+
+// A disc rolling on a level floor with no rolling resistance and no drag
+// rolls on forever: v = -omega r is kept and nothing slows it, so after
+// 1 s its speed and spin are the start's to 1e-9 (rounding of the contact's
+// ~1e-17 m/s slip) and it travelled v t (1e-9 m). With air drag c on the
+// centre, the rolling contact makes the whole inertia m (1 + f) resist it:
+//   v(t) = v0 exp(-c t / (m (1 + f))),  f = I / (m r^2),
+// still rolling (omega r = -v); 1e-3 at t = 0.02 s (0.6 to 0.9 time
+// constants): the scheme's O(c dt / m) per unit of c t / m, and the
+// tangential spring's lag (c v f / (1 + f) / k_s).
+TEST(Rolling, RollsForeverWithoutDragAndDecaysWithTheRollingMass) {
+  for (MassModel mm : {MassModel::kSphere, MassModel::kDisc}) {
+    for (double c : {0.0, 0.1}) {
+      Model model = test_fixtures::floor_model();
+      model.material.mass_model = mm;
+      model.material.air_drag = c;
+      const double m = model.mass(kR), f = model.inertia_factor(), v0 = 0.2;
+      State s = empty_state();
+      s.add_particle(model, -0.3, kR - m * kG / model.material.k_n, kR, v0, 0.0, -v0 / kR);
+      Scratch sc;
+      const double t = c == 0.0 ? 1.0 : 0.02;
+      const int n = int(std::llround(t / model.dt));
+      for (int k = 0; k < n; ++k) step(model, s, sc, s.bucket);
+      SCOPED_TRACE(std::string("f = ") + std::to_string(f) + ", c = " + std::to_string(c));
+      if (c == 0.0) {
+        EXPECT_NEAR(s.vx[0], v0, 1e-9 * v0);
+        EXPECT_NEAR(s.omega[0] * kR, -v0, 1e-9 * v0);
+        EXPECT_NEAR(s.x[0], -0.3 + v0 * t, 1e-9);
+      } else {
+        const double v = v0 * std::exp(-c * t / (m * (1 + f)));
+        EXPECT_NEAR(s.vx[0], v, 1e-3 * v);
+        EXPECT_NEAR(s.omega[0] * kR, -s.vx[0], 1e-3 * v);
+        // Not the sliding disc's decay exp(-c t / m): the rolling mass matters.
+        EXPECT_GT(std::abs(v0 * std::exp(-c * t / m) - v), 0.05 * v);
+      }
+    }
+  }
+}
+
+// The scheme's own answers. Air drag alone (no gravity, no contact):
+// v_{n+1} = v_n + (-c v_n / m) dt, so v_n = v0 (1 - c dt / m)^n (1e-11:
+// rounding of n steps), which approaches v0 exp(-c t / m) with the
+// relative error -n a^2 / 2, a = c dt / m (to 2e-3 of itself: the next
+// orders add n a^2 / 4 + 2 a / 3 = 8e-4 of it): the decay's time constant
+// is m / c. Gravity alone: v_n = -g n dt and x += v dt with the new v gives
+// y_n = y0 - g dt^2 n (n + 1) / 2, ahead of the exact y0 - g t^2 / 2 by
+// g t dt / 2 (first order); both to 1e-12 m, n ulps of y0.
+TEST(Integrate, DragAndGravityFollowTheSchemesExactAnswer) {
+  Model model = no_bucket_model();
+  model.gravity = Vec2(0.0, 0.0);
+  model.material.air_drag = 0.1;
+  const double v0 = 0.3, dt = model.dt;
+  State s = empty_state();
+  s.add_particle(model, 0.0, 0.5, kR, v0, 0.0);
+  Scratch sc;
+  const int n = 10000;
+  for (int k = 0; k < n; ++k) step(model, s, sc, s.bucket);
+  const double m = model.mass(kR), c = model.material.air_drag, a = c * s.inv_mass[0] * dt;
+  const double discrete = v0 * std::pow(1.0 - a, n), exact = v0 * std::exp(-c * s.time / m);
+  EXPECT_NEAR(s.vx[0], discrete, 1e-11 * v0);
+  EXPECT_NEAR((discrete - exact) / exact, -n * a * a / 2, 2e-3 * n * a * a / 2);
+  EXPECT_GT(c * s.time / m, 4.0);  // over four time constants
+  // x_n = x0 + dt sum_{k=1..n} v_k = dt v0 (1 - a) (1 - (1 - a)^n) / a.
+  EXPECT_NEAR(s.x[0], dt * v0 * (1 - a) * (1 - std::pow(1 - a, n)) / a, 1e-12);
+
+  model.gravity = Vec2(0.0, -kG);
+  model.material.air_drag = 0.0;
+  State f = empty_state();
+  const double y0 = 1.0;
+  f.add_particle(model, 0.0, y0, kR);
+  Scratch sf;
+  for (int k = 0; k < n; ++k) step(model, f, sf, f.bucket);
+  const double t = f.time;
+  EXPECT_NEAR(f.y[0], y0 - kG * dt * dt * double(n) * (n + 1) / 2, 1e-12);
+  EXPECT_NEAR((y0 - kG * t * t / 2) - f.y[0], kG * t * dt / 2, 2e-12);
+}
+
+// Through the path dem_run takes (a scene's YAML with a listed disc and a
+// listed wall, prepare_scene, the guarded stepper): a sphere released at
+// rest on a 20 deg incline rolls down it at a = g sin(theta) / (1 + 2/5),
+// so after 0.2 s its speed is a t (1 %: the start's contact transient lasts
+// a millisecond) and its spin -v / r (1 %).
+TEST(Incline, RollingThroughASceneFile) {
+  const double theta = 20.0 * M_PI / 180.0;
+  const Vec2 dir(std::cos(theta), -std::sin(theta)), nrm(std::sin(theta), std::cos(theta));
+  const Vec2 end = dir * 0.6, c = dir * 0.02 + nrm * kR;
+  char yaml[1024];
+  std::snprintf(yaml, sizeof yaml, R"(
+material: {air_drag: 0}
+walls: [[[0, 0], [%.17g, %.17g]]]
+bucket: {enabled: false}
+motion: {plan: none}
+time: {duration: 0.2}
+sleep: {enabled: false}
+particles: {source: list, list: [[%.17g, %.17g, %.17g, 0, 0, 0]]}
+)",
+                end.x(), end.y(), c.x(), c.y(), kR);
+  const Scene scene = load_scene_text(yaml);
+  PreparedScene p = prepare_scene(scene);
+  GuardedStepper g(p.model, scene.guard);
+  ASSERT_TRUE(g.advance(p.state, p.duration, p.trajectory));
+  const State& s = p.state;
+  const double a = kG * std::sin(theta) / 1.4, v = Vec2(s.vx[0], s.vy[0]).dot(dir);
+  EXPECT_NEAR(s.time, 0.2, 1e-9);
+  EXPECT_NEAR(v, a * 0.2, 0.01 * a * 0.2);
+  EXPECT_NEAR(s.omega[0] * kR, -v, 0.01 * v);
 }
 
 // Elastic (eta = 0), frictionless (mu = 0), drag-free discs bouncing in a
