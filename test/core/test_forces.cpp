@@ -19,9 +19,16 @@
 #include "fixtures.h"
 #include <gtest/gtest.h>
 
+#include <stdlib.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -674,6 +681,105 @@ TEST(BucketReaction, LiftingBucketCarriesARestingDisc) {
   EXPECT_NEAR(r.fx, 0.0, 1e-9 * m * g);
   EXPECT_NEAR(r.torque, xp * -load, 1e-9 * m * g * std::abs(xp));
   EXPECT_NEAR(s.x[0], pose.x + xp, 1e-12);  // carried straight up
+}
+
+// A turned bucket (0.3 rad about its tip) and a disc pressed delta into
+// the interior of its back wall (heel to back top): the force is k_n delta
+// along that wall's normal, here the bucket frame's +x turned by the angle,
+// acting at the foot of the perpendicular p (heel + 0.04 m up the wall), so
+// the torque about the tip is (p - tip) x F (1e-9 relative: delta is a
+// difference of nearly equal lengths). A disc pressed onto the tip vertex
+// from in front and below feels k_n delta along (centre - tip), and its
+// force has no torque about the tip (exactly 0: the contact point is the tip).
+TEST(BucketReaction, BackWallAndTipPushAlongTheirNormals) {
+  Model model = free_model(true);
+  model.has_bucket = true;
+  model.bucket.outline.points = {Vec2(0, 0), Vec2(-0.1, 0), Vec2(-0.1, 0.08)};
+  const double a = 0.3, delta = 1e-5, k = model.material.k_n;
+  const BucketPose pose{0.3, 0.2, a};
+  const Vec2 tip(pose.x, pose.y);
+  auto world = [&](double bx, double by) {
+    return Vec2(tip.x() + std::cos(a) * bx - std::sin(a) * by, tip.y() + std::sin(a) * bx + std::cos(a) * by);
+  };
+  {
+    State s;
+    s.bucket = s.bucket_prev = pose;
+    const Vec2 c = world(-0.1 + kR - delta, 0.04), p = world(-0.1, 0.04);
+    s.add_particle(model, c.x(), c.y(), kR);
+    Scratch sc;
+    const StepReport r = step(model, s, sc, pose);
+    ASSERT_EQ(r.bucket_contacts, 1);
+    const Vec2 n(std::cos(a), std::sin(a));  // the back wall's normal towards the opening
+    const Vec2 f = -k * delta * n;           // on the bucket
+    EXPECT_NEAR(r.fx, f.x(), 1e-9 * k * delta);
+    EXPECT_NEAR(r.fy, f.y(), 1e-9 * k * delta);
+    const Vec2 q = p - tip;
+    EXPECT_NEAR(r.torque, q.x() * f.y() - q.y() * f.x(), 1e-9 * k * delta * q.norm());
+  }
+  {
+    State s;
+    s.bucket = s.bucket_prev = pose;
+    const double phi = a - 0.5;  // in front of the tip and below the plate's line
+    const Vec2 u(std::cos(phi), std::sin(phi)), c = tip + (kR - delta) * u;
+    s.add_particle(model, c.x(), c.y(), kR);
+    Scratch sc;
+    const StepReport r = step(model, s, sc, pose);
+    ASSERT_EQ(r.bucket_contacts, 1);
+    EXPECT_NEAR(r.fx, -k * delta * u.x(), 1e-9 * k * delta);
+    EXPECT_NEAR(r.fy, -k * delta * u.y(), 1e-9 * k * delta);
+    EXPECT_EQ(r.torque, 0.0);
+  }
+}
+
+// What dem_run writes for it: a disc resting on the bottom plate of a
+// parked bucket (a scene file with one listed disc, no walls, default sleep
+// and guard) puts its weight on the bucket, so forces.csv's last row has
+// fy = -m g, fx = 0 and torque = x_p (-m g) about the tip (x_p the contact's
+// offset, -0.05 m), and the width-scaled columns are those times W / t,
+// t = the listed discs' mean diameter (slice_thickness auto). 1e-6 of m g:
+// the file's 9 digits, and the settling (0.2 s, e^-350) is long over.
+TEST(SceneFile, DemRunReportsARestingDiscsWeightWidthScaled) {
+  const double m = 2500.0 * 4.0 / 3.0 * M_PI * kR * kR * kR, g = 9.81, k = 5e5;
+  char yaml[1024];
+  std::snprintf(yaml, sizeof yaml, R"(
+walls: []
+bucket: {shape: [[0, 0], [-0.1, 0], [-0.1, 0.08]], width: 0.2}
+motion: {plan: waypoints, waypoints: [[0, 0.3, 0.2, 0]]}
+time: {duration: 0.2}
+particles: {source: list, list: [[0.25, %.17g, %.17g, 0, 0, 0]]}
+)",
+                0.2 + kR - m * g / k, kR);
+  char dir[] = "/tmp/loader_dem_phys_XXXXXX";
+  ASSERT_NE(mkdtemp(dir), nullptr);
+  const std::string scene = std::string(dir) + "/scene.yaml", out = std::string(dir) + "/out";
+  std::FILE* fp = std::fopen(scene.c_str(), "w");
+  ASSERT_NE(fp, nullptr);
+  std::fputs(yaml, fp);
+  std::fclose(fp);
+  const std::string cmd = std::string(LOADER_DEM_DEM_RUN) + " " + scene + " --out " + out + " > /dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::ifstream csv(out + "/forces.csv");
+  std::string header, line, last;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "t,x_over_L,bucket_x,bucket_y,bucket_angle,fx,fy,torque,fx_width,fy_width");
+  int rows = 0;
+  while (std::getline(csv, line)) {
+    last = line;
+    ++rows;
+  }
+  EXPECT_GE(rows, 199);
+  std::vector<double> v;
+  std::stringstream ss(last);
+  for (std::string cell; std::getline(ss, cell, ',');) v.push_back(std::stod(cell));
+  ASSERT_EQ(v.size(), 10u);
+  const double w = m * g, scale = 0.2 / (2 * kR);
+  EXPECT_NEAR(v[0], 0.2, 1e-6);
+  EXPECT_NEAR(v[5], 0.0, 1e-6 * w);
+  EXPECT_NEAR(v[6], -w, 1e-6 * w);
+  EXPECT_NEAR(v[7], -0.05 * -w, 1e-6 * w * 0.05);
+  EXPECT_NEAR(v[8], 0.0, 1e-6 * w * scale);
+  EXPECT_NEAR(v[9], -w * scale, 1e-6 * w * scale);
+  std::filesystem::remove_all(dir);
 }
 
 // Newton's third law for the bucket: the discs' other external forces are
