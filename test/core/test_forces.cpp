@@ -70,6 +70,13 @@ Model free_model(bool no_tension) {
 
 using test_fixtures::empty_state;
 
+// Prints a closed-form check's measured value next to its formula's: the
+// numbers docs/physics.md's Validation table quotes.
+void report(const std::string& what, double measured, double formula) {
+  std::printf("closed form: %s: measured %.6g, formula %.6g, relative error %.2g\n", what.c_str(), measured, formula,
+              measured / formula - 1.0);
+}
+
 struct Measured {
   double t_force;    // time during which the velocity changed (force acted) [s]
   double t_overlap;  // time with an active contact [s]
@@ -101,6 +108,9 @@ void head_on(bool no_tension) {
   });
   const double e = (s.vx[1] - s.vx[0]) / v0;
   const Prediction p = predict(model.material, 0.5 * model.mass(kR));
+  const std::string rule = no_tension ? "no_tension" : "literal";
+  report("equal pair head-on e, " + rule, e, p.e);
+  report("equal pair head-on t_c, " + rule, t.t_force, p.t_contact);
   // Restitution and contact time within 1 % of the closed form.
   EXPECT_NEAR(e, p.e, 0.01 * p.e) << "no_tension " << no_tension;
   EXPECT_NEAR(t.t_force, p.t_contact, 0.01 * p.t_contact) << "no_tension " << no_tension;
@@ -147,6 +157,7 @@ void wall_hit(bool no_tension) {
     return st.time > 1e-6 && st.y[0] > kR + 1e-6;
   });
   const Prediction p = predict(model.material, model.mass(kR));
+  report(std::string("wall hit e, ") + (no_tension ? "no_tension" : "literal"), s.vy[0] / v0, p.e);
   // m* = m for a wall; within 1 %.
   EXPECT_NEAR(s.vy[0] / v0, p.e, 0.01 * p.e) << "no_tension " << no_tension;
   EXPECT_NEAR(t.t_force, p.t_contact, 0.01 * p.t_contact) << "no_tension " << no_tension;
@@ -256,6 +267,8 @@ TEST(ObliqueImpact, GrossSlidingMatchesImpulseTheory) {
     ASSERT_GT(vx, mu * (1 + e) * vn * (1 + 1 / f));  // sliding regime by construction
     const Oblique o = oblique_impact(model, vx, vn);
     const double dv = mu * (1 + e) * vn;
+    report(std::string("oblique floor gross sliding v_x loss, f = ") + std::to_string(f), vx - o.vx, dv);
+    report(std::string("oblique floor gross sliding omega r, f = ") + std::to_string(f), o.omega * kR, -dv / f);
     EXPECT_NEAR(o.vy, e * vn, 0.01 * e * vn);
     EXPECT_NEAR(vx - o.vx, dv, 0.01 * dv);
     EXPECT_LT(o.omega, 0.0);
@@ -284,6 +297,7 @@ TEST(ObliqueImpact, StickingReversesContactVelocity) {
   const double gt = model.material.eta_s / (2 * mt);
   const double wt = std::sqrt(model.material.k_s / mt - gt * gt);
   const double t0 = std::atan(wt / gt) / wt;
+  report("oblique floor sticking: first reversal time", o.t_first_reversal, t0);
   EXPECT_LT(o.u_min, -0.1 * u0);  // the contact point really runs backwards
   EXPECT_NEAR(o.t_first_reversal, t0, 0.02 * t0);
   EXPECT_LE(o.max_ratio, 1.0 + 1e-6);
@@ -312,6 +326,7 @@ TEST(BucketReaction, RestingDiscWeighsOnBucket) {
   StepReport r;
   for (int n = 0; n < 5000; ++n) r = step(model, s, sc, pose);
   EXPECT_EQ(r.bucket_contacts, 1);
+  report("disc resting on the bucket plate: force on it", -r.fy, m * g);
   EXPECT_NEAR(r.fy, -m * g, 1e-4 * m * g);
   EXPECT_NEAR(r.fx, 0.0, 1e-4 * m * g);
   EXPECT_NEAR(r.torque, xp * -m * g, 1e-4 * m * g * std::abs(xp));
@@ -369,6 +384,7 @@ TEST(BucketReaction, MovingBucketSetsDiscRolling) {
     if (n < 100 && r.fx < 0.0) dragged = true;
   }
   EXPECT_TRUE(dragged);
+  report("moving bucket sets a disc rolling: v_x", s.vx[0], v * f / (1 + f));
   EXPECT_NEAR(s.vx[0], v * f / (1 + f), 0.01 * v * f / (1 + f));
   EXPECT_NEAR(s.omega[0] * kR, v / (1 + f), 0.01 * v / (1 + f));
 }
@@ -412,7 +428,9 @@ TEST(BucketReaction, RotatingPlateDashpotSeesWallVelocity) {
 // differ by (3/2)^3 for spheres, (3/2)^2 for discs): the closed forms of
 // the header with the reduced mass m* = m0 m1 / (m0 + m1). Disc 1 starts at
 // rest and disc 0 approaches at v0; e is the relative separation speed over
-// v0 (1 %, as for equal discs), t_c the time disc 0 felt a force (1 %).
+// v0 and t_c the time disc 0 felt a force, both to 3e-3: the discrete
+// oscillator's O(omega dt) = 1.7e-3 at dt = 1e-7, and t_c counted in whole
+// steps (two steps are 1.2e-3 of it).
 // Momentum m0 v0 + m1 v1 is conserved to rounding (1e-12 of m0 v0: each
 // disc gets the same slot with opposite signs). No tension: in every step
 // the pair impulse pushes the discs apart, so the relative velocity
@@ -457,16 +475,20 @@ TEST(PairCollision, UnequalDiscsUseTheReducedMass) {
       const double m0 = model.mass(kR), m1 = model.mass(1.5 * kR);
       const Prediction p = predict(model.material, m0 * m1 / (m0 + m1));
       const UnequalResult r = unequal_head_on(no_tension, mm);
-      EXPECT_NEAR(r.e, p.e, 0.01 * p.e);
-      EXPECT_NEAR(r.t_force, p.t_contact, 0.01 * p.t_contact);
+      const std::string what = std::string(mm == MassModel::kSphere ? "sphere" : "disc") +
+                               (no_tension ? " no_tension" : " literal");
+      report("unequal pair e, " + what, r.e, p.e);
+      report("unequal pair t_c, " + what, r.t_force, p.t_contact);
+      EXPECT_NEAR(r.e, p.e, 3e-3 * p.e);
+      EXPECT_NEAR(r.t_force, p.t_contact, 3e-3 * p.t_contact);
       EXPECT_LT(r.momentum_error, 1e-12);
       if (no_tension) {
         EXPECT_EQ(r.pulled_steps, 0);
       } else {
         EXPECT_GT(r.pulled_steps, 10);
       }
-      // The reduced mass matters: with m0 alone (a wall) e differs by more than the tolerance.
-      EXPECT_GT(std::abs(predict(model.material, m0).e - p.e), 0.02 * p.e);
+      // The reduced mass matters: with m0 alone (a wall) e differs by far more than the tolerance.
+      EXPECT_GT(std::abs(predict(model.material, m0).e - p.e), 0.01 * p.e);
     }
   }
 }
@@ -505,6 +527,7 @@ TEST(Stack, ContactsCarryTheWeightAbove) {
       return w;
     };
     const double floor_load = above(-1);
+    report("column of " + std::to_string(n) + ": floor overlap", s.radius[0] - s.y[0], floor_load / kn);
     EXPECT_NEAR(s.radius[0] - s.y[0], floor_load / kn, 1e-6 * floor_load / kn);
     for (int k = 0; k + 1 < n; ++k) {
       const double overlap = s.radius[k] + s.radius[k + 1] - (s.y[k + 1] - s.y[k]);
@@ -549,7 +572,7 @@ TEST(WallCollision, DropReboundsToESquaredTimesTheHeight) {
   ASSERT_EQ(apex.size(), 3u);
   double before = h;
   for (double a : apex) {
-    std::printf("rebound: apex ratio / e^2 - 1 = %.3g\n", a / before / (e * e) - 1.0);
+    report("drop rebound apex ratio", a / before, e * e);
     EXPECT_NEAR(a / before, e * e, 0.01 * e * e);
     before = a;
   }
@@ -571,6 +594,7 @@ TEST(ObliqueImpact, AngularMomentumAboutTheContactPointIsConserved) {
     for (double vx : {1.0, 0.02}) {  // gross sliding, sticking
       const Oblique o = oblique_impact(model, vx, 0.2);
       const double l0 = -m * kR * vx, l1 = inertia * o.omega - m * kR * o.vx;
+      report("oblique impact L about the contact point, v_x " + std::to_string(vx), l1, l0);
       EXPECT_NEAR(l1, l0, 1e-11 * std::abs(l0)) << "v_x " << vx;
       EXPECT_NE(o.omega, 0.0);  // friction did act
     }
@@ -641,6 +665,10 @@ TEST(ObliqueImpact, PairGrossSlidingTransfersMuTimesTheNormalImpulse) {
     EXPECT_LE(worst, 1.0);
     EXPECT_NEAR(jn, ms * (1 + e) * vn, 0.01 * ms * (1 + e) * vn);
     EXPECT_NEAR(jt, mu * jn, 1e-9 * mu * jn);
+    report(std::string("pair gross sliding J_n, ") + (mm == MassModel::kSphere ? "sphere" : "disc"), jn,
+           ms * (1 + e) * vn);
+    report(std::string("pair gross sliding J_t / J_n, ") + (mm == MassModel::kSphere ? "sphere" : "disc"), jt / jn,
+           mu);
     const double spin0 = model.inertia(r0) * s.omega[0] / r0, spin1 = model.inertia(r1) * s.omega[1] / r1;
     EXPECT_NEAR(spin0, spin1, 1e-8 * jt);
     EXPECT_NEAR(std::abs(spin0), jt, 1e-8 * jt);
@@ -676,6 +704,7 @@ TEST(BucketReaction, LiftingBucketCarriesARestingDisc) {
   }
   ASSERT_EQ(r.bucket_contacts, 1);
   const double load = m * g + c * v;
+  report("lifting bucket: force on it", -r.fy, load);
   EXPECT_NEAR(s.vy[0], v, 1e-9 * v);
   EXPECT_NEAR(r.fy, -load, 1e-9 * m * g);
   EXPECT_NEAR(r.fx, 0.0, 1e-9 * m * g);
@@ -773,6 +802,7 @@ particles: {source: list, list: [[0.25, %.17g, %.17g, 0, 0, 0]]}
   for (std::string cell; std::getline(ss, cell, ',');) v.push_back(std::stod(cell));
   ASSERT_EQ(v.size(), 10u);
   const double w = m * g, scale = 0.2 / (2 * kR);
+  report("dem_run forces.csv fy_width", -v[9], w * scale);
   EXPECT_NEAR(v[0], 0.2, 1e-6);
   EXPECT_NEAR(v[5], 0.0, 1e-6 * w);
   EXPECT_NEAR(v[6], -w, 1e-6 * w);
@@ -854,7 +884,7 @@ TEST(BucketReaction, DiscsFeelMinusTheBucketForce) {
   third_law(true, &wf, &wt, &steps);
   EXPECT_GT(steps, 2000);
   EXPECT_LT(wf, 1e-9);
-  std::printf("third law with friction: angular balance off by %.3g of the largest torque\n", wt);
+  std::printf("closed form: third law with friction: angular balance off by %.3g of the largest torque\n", wt);
   EXPECT_LT(wt, 1e-4);
 }
 
@@ -887,6 +917,7 @@ particles:
   const State& s = p.state;
   EXPECT_NEAR(s.time, 4e-4, 1e-9);
   const double v0 = 0.5, e = predict(p.model.material, 0.5 * p.model.mass(kR)).e;
+  report("scene file head-on e", (s.vx[1] - s.vx[0]) / v0, e);
   EXPECT_NEAR((s.vx[1] - s.vx[0]) / v0, e, 0.01 * e);
   EXPECT_NEAR(s.vx[0] + s.vx[1], 0.0, 1e-12 * v0);
   EXPECT_EQ(s.vy[0], 0.0);

@@ -27,6 +27,13 @@ constexpr double kG = 9.81;
 
 using test_fixtures::empty_state;
 
+// Prints a closed-form check's measured value next to its formula's: the
+// numbers docs/physics.md's Validation table quotes.
+void report(const std::string& what, double measured, double formula) {
+  std::printf("closed form: %s: measured %.6g, formula %.6g, relative error %.2g\n", what.c_str(), measured, formula,
+              measured / formula - 1.0);
+}
+
 Model no_bucket_model() {
   Model m;
   m.has_bucket = false;
@@ -231,6 +238,7 @@ TEST(Integrate, FreeFallWithLinearDrag) {
     ++checks;
   }
   EXPECT_EQ(checks, 10);
+  report("free fall with drag: v(0.1 s)", s.vy[0], -vt * (1.0 - std::exp(-c * s.time / m)));
   // The drag really matters here: at 0.1 s the disc is near terminal speed,
   // far below the drag-free g t.
   EXPECT_LT(std::abs(s.vy[0]), 0.25 * kG * 0.1);
@@ -291,6 +299,7 @@ TEST(Incline, RollingWithoutSlip) {
     ASSERT_GE(mu, f * std::tan(theta) / (1 + f));
     const InclineResult r = incline(mm, mu, theta);
     const double a = kG * std::sin(theta) / (1 + f);
+    report("incline 20 deg rolling a, f = " + std::to_string(f), r.a, a);
     EXPECT_NEAR(r.a, a, 0.01 * a) << "f = " << f;
     EXPECT_NEAR(r.omega_r, -r.v, 0.01 * r.v) << "f = " << f;
   }
@@ -307,6 +316,7 @@ TEST(Incline, SlippingAtCoulombLimit) {
     const InclineResult r = incline(mm, mu, theta);
     const double a = kG * (std::sin(theta) - mu * std::cos(theta));
     const double alpha = -mu * kG * std::cos(theta) / (f * kR);
+    report("incline 20 deg slipping a, f = " + std::to_string(f), r.a, a);
     EXPECT_NEAR(r.a, a, 0.01 * a) << "f = " << f;
     EXPECT_NEAR(r.alpha, alpha, 0.01 * std::abs(alpha)) << "f = " << f;
     EXPECT_GT(r.v, -r.omega_r * 1.1);  // it really slips
@@ -318,8 +328,11 @@ TEST(Incline, SlippingAtCoulombLimit) {
 // stays under the Coulomb cap mu m g cos(theta), i.e. below
 //   tan(theta*) = mu (1 + f) / f
 // (64.2 deg for spheres, 60.5 deg for discs at mu = 0.59), and slips above.
-// 2 deg either side, the same tolerances as above (1 %); at the threshold
-// the two accelerations meet, so the spin tells the regimes apart.
+// 2 deg either side. At the threshold the two accelerations meet, so the
+// spin tells the regimes apart. Tolerance 1e-6 (of g, of v): measured from
+// 0.05 s on, when the start's tangential transient has decayed (e^-300),
+// rolling keeps the spring's deflection constant (omega r = -v) and sliding
+// holds f_t at mu f_n.
 TEST(Incline, RollsBelowAndSlipsAboveTheThreshold) {
   for (MassModel mm : {MassModel::kSphere, MassModel::kDisc}) {
     Model model;
@@ -327,13 +340,16 @@ TEST(Incline, RollsBelowAndSlipsAboveTheThreshold) {
     const double f = model.inertia_factor(), mu = 0.59;
     const double star = std::atan(mu * (1 + f) / f), two = 2.0 * M_PI / 180.0;
     const InclineResult roll = incline(mm, mu, star - two);
-    EXPECT_NEAR(roll.a, kG * std::sin(star - two) / (1 + f), 0.01 * kG) << "f = " << f;
-    EXPECT_NEAR(roll.omega_r, -roll.v, 0.01 * roll.v) << "f = " << f;
+    EXPECT_NEAR(roll.a, kG * std::sin(star - two) / (1 + f), 1e-6 * kG) << "f = " << f;
+    EXPECT_NEAR(roll.omega_r, -roll.v, 1e-6 * roll.v) << "f = " << f;
     const double up = star + two;
     const InclineResult slip = incline(mm, mu, up);
-    EXPECT_NEAR(slip.a, kG * (std::sin(up) - mu * std::cos(up)), 0.01 * kG) << "f = " << f;
+    report("incline threshold - 2 deg rolling omega r / -v, f = " + std::to_string(f), -roll.omega_r, roll.v);
+    report("incline threshold + 2 deg slipping a, f = " + std::to_string(f), slip.a,
+           kG * (std::sin(up) - mu * std::cos(up)));
+    EXPECT_NEAR(slip.a, kG * (std::sin(up) - mu * std::cos(up)), 1e-6 * kG) << "f = " << f;
     const double alpha = -mu * kG * std::cos(up) / (f * kR);
-    EXPECT_NEAR(slip.alpha, alpha, 0.01 * std::abs(alpha)) << "f = " << f;
+    EXPECT_NEAR(slip.alpha, alpha, 1e-6 * std::abs(alpha)) << "f = " << f;
     EXPECT_GT(slip.v, -slip.omega_r * 1.05) << "f = " << f;  // it really slips
   }
 }
@@ -400,7 +416,9 @@ TEST(Incline, ABlockSticksBelowAtanMuAndSlidesAbove) {
     EXPECT_LT(b.moved, 1e-12);
     EXPECT_LT(std::abs(b.v), 1e-9);
     EXPECT_NEAR(mat.k_s * std::abs(b.spring), load, 1e-6 * load);
+    report("block at " + std::to_string(theta / deg) + " deg: friction force", mat.k_s * std::abs(b.spring), load);
     if (overshoot * std::tan(theta) < mu) {
+      report("block at " + std::to_string(theta / deg) + " deg: creep", b.creep, load / mat.k_s);
       EXPECT_NEAR(b.creep, load / mat.k_s, 1e-3 * load / mat.k_s);
     } else {
       EXPECT_GT(b.creep, load / mat.k_s);
@@ -412,6 +430,7 @@ TEST(Incline, ABlockSticksBelowAtanMuAndSlidesAbove) {
     SCOPED_TRACE(theta / deg);
     const BlockResult b = block_on_incline(theta);
     const double a = kG * (std::sin(theta) - mu * std::cos(theta));
+    report("block at " + std::to_string(theta / deg) + " deg: sliding a", b.a, a);
     EXPECT_NEAR(b.a, a, 1e-6 * kG);
     EXPECT_GT(b.creep, 0.4 * a * 0.2 * 0.2);  // it really moved
   }
@@ -441,17 +460,50 @@ TEST(Rolling, RollsForeverWithoutDragAndDecaysWithTheRollingMass) {
       for (int k = 0; k < n; ++k) step(model, s, sc, s.bucket);
       SCOPED_TRACE(std::string("f = ") + std::to_string(f) + ", c = " + std::to_string(c));
       if (c == 0.0) {
+        report("rolling 1 s without drag: v, f = " + std::to_string(f), s.vx[0], v0);
         EXPECT_NEAR(s.vx[0], v0, 1e-9 * v0);
         EXPECT_NEAR(s.omega[0] * kR, -v0, 1e-9 * v0);
         EXPECT_NEAR(s.x[0], -0.3 + v0 * t, 1e-9);
       } else {
         const double v = v0 * std::exp(-c * t / (m * (1 + f)));
+        report("rolling with drag: v(0.02 s), f = " + std::to_string(f), s.vx[0], v);
         EXPECT_NEAR(s.vx[0], v, 1e-3 * v);
         EXPECT_NEAR(s.omega[0] * kR, -s.vx[0], 1e-3 * v);
         // Not the sliding disc's decay exp(-c t / m): the rolling mass matters.
         EXPECT_GT(std::abs(v0 * std::exp(-c * t / m) - v), 0.05 * v);
       }
     }
+  }
+}
+
+// Rolling resistance (Ai et al. 2011, model C) on a disc rolling on the
+// floor, no drag: once the rolling spring has reached its plastic limit
+// (within a fraction of a millisecond) the floor resists the spin with the
+// constant torque M = mu_r r m g, and with the contact sticking (v = -omega r)
+//   (m + I / r^2) dv/dt = -M / r,  so  dv/dt = -mu_r g / (1 + f),
+// a constant deceleration until it stops at t = v0 (1 + f) / (mu_r g).
+// Measured between 10 and 40 ms (v0 = 0.1 m/s, mu_r = 0.2: it stops after
+// 71 ms for a sphere); 1e-3: the rolling spring's oscillation about the
+// limit and the friction contact's lag are far smaller than the torque.
+TEST(Rolling, RollingResistanceDeceleratesAtMuRGOverOnePlusF) {
+  for (MassModel mm : {MassModel::kSphere, MassModel::kDisc}) {
+    Model model = test_fixtures::floor_model();
+    model.material.mass_model = mm;
+    model.material.air_drag = 0.0;
+    model.material.rolling_friction = 0.2;
+    const double m = model.mass(kR), f = model.inertia_factor(), v0 = 0.1, mu_r = 0.2;
+    State s = empty_state();
+    s.add_particle(model, -0.3, kR - m * kG / model.material.k_n, kR, v0, 0.0, -v0 / kR);
+    Scratch sc;
+    double v1 = 0;
+    for (int n = 1; n <= 4000; ++n) {
+      step(model, s, sc, s.bucket);
+      if (n == 1000) v1 = s.vx[0];
+    }
+    const double a = (s.vx[0] - v1) / 0.03, want = -mu_r * kG / (1 + f);
+    report("rolling resistance deceleration, f = " + std::to_string(f), a, want);
+    EXPECT_NEAR(a, want, 1e-3 * std::abs(want)) << "f = " << f;
+    EXPECT_NEAR(s.omega[0] * kR, -s.vx[0], 1e-3 * v0) << "f = " << f;  // still rolling
   }
 }
 
@@ -475,6 +527,7 @@ TEST(Integrate, DragAndGravityFollowTheSchemesExactAnswer) {
   for (int k = 0; k < n; ++k) step(model, s, sc, s.bucket);
   const double m = model.mass(kR), c = model.material.air_drag, a = c * s.inv_mass[0] * dt;
   const double discrete = v0 * std::pow(1.0 - a, n), exact = v0 * std::exp(-c * s.time / m);
+  report("drag decay v(0.1 s) against exp(-c t / m)", s.vx[0], exact);
   EXPECT_NEAR(s.vx[0], discrete, 1e-11 * v0);
   EXPECT_NEAR((discrete - exact) / exact, -n * a * a / 2, 2e-3 * n * a * a / 2);
   EXPECT_GT(c * s.time / m, 4.0);  // over four time constants
@@ -520,6 +573,7 @@ particles: {source: list, list: [[%.17g, %.17g, %.17g, 0, 0, 0]]}
   const State& s = p.state;
   const double a = kG * std::sin(theta) / 1.4, v = Vec2(s.vx[0], s.vy[0]).dot(dir);
   EXPECT_NEAR(s.time, 0.2, 1e-9);
+  report("scene file incline rolling v(0.2 s)", v, a * 0.2);
   EXPECT_NEAR(v, a * 0.2, 0.01 * a * 0.2);
   EXPECT_NEAR(s.omega[0] * kR, -v, 0.01 * v);
 }
