@@ -32,6 +32,23 @@ inline State lattice(const Model& m, int cols, int rows, double f = 0.0) {
   return s;
 }
 
+// The linear spring-dashpot's normal collision with reduced mass m_star
+// [kg] from touching at some approach speed: contact time [s] and
+// restitution [-], for the literal rule (force until the overlap closes)
+// and for no tension (until f_n = 0, Schwager & Poschel 2007), whichever
+// m.no_tension says. test_forces.cpp derives both.
+struct Collision {
+  double t_contact, e;
+};
+
+inline Collision predict_collision(const Material& m, double m_star) {
+  const double g = m.eta_n / (2.0 * m_star), w0sq = m.k_n / m_star;
+  const double w = std::sqrt(w0sq - g * g);
+  if (!m.no_tension) return {M_PI / w, std::exp(-g * M_PI / w)};
+  const double tf = (M_PI - std::atan(2.0 * g * w / (w0sq - 2.0 * g * g))) / w;
+  return {tf, std::exp(-g * tf) * std::abs(std::cos(w * tf) - g / w * std::sin(w * tf))};
+}
+
 inline Model floor_model() {
   Model m;
   m.has_bucket = false;

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "bucket.h"
@@ -179,6 +180,53 @@ TEST(Bucket, WorkOnTheDiscs) {
   EXPECT_NEAR(bucket_work(s, dt, -20.0, 5.0, 0.0), 20.0 * 1e-6, 1e-15);
   s.bucket = BucketPose{0.0, 2e-6, 1e-5};
   EXPECT_NEAR(bucket_work(s, dt, 0.0, -10.0, -0.5), 10.0 * 2e-6 + 0.5 * 1e-5, 1e-15);
+}
+
+// The bucket's walls move: a contact's dashpot and friction see the
+// velocity of the bucket's material point at the contact. A bottom plate
+// hitting a free disc at rest (no gravity, no drag) is a disc hitting a
+// wall in the plate's frame, so the disc leaves at (1 + e) times the
+// plate's normal speed there, e the no-tension restitution of m* = m
+// (fixtures.h; 1 %, as the static-wall collisions at dt = 1e-7). Translating
+// up at V = 0.5 m/s: (1 + e) V straight up. Turning about the tip at
+// omega_b = -5 rad/s under a disc 5 cm from it: the plate point there moves
+// normal to the plate at |omega_b| 0.05 m/s (it turns 1e-3 rad in the
+// contact), so the disc leaves at (1 + e) |omega_b| 0.05 m/s along the
+// plate's normal, with next to no spin (no slip to resist: 1e-3 of the
+// speed over r). The bucket's reaction then pushed it: the force on the
+// bucket points down in both.
+TEST(Bucket, MovingPlateHitsADiscAtOnePlusETimesItsSpeed) {
+  Model m = bucket_model();
+  m.sleep.enabled = false;
+  m.domain = Domain{-1.0, 2.0, -0.5, 2.0};
+  m.gravity = Vec2(0.0, 0.0);
+  m.material.air_drag = 0.0;
+  m.dt = 1e-7;
+  const double r = test_fixtures::kR, e = test_fixtures::predict_collision(m.material, m.mass(r)).e;
+  for (const bool turn : {false, true}) {
+    SCOPED_TRACE(turn ? "turning" : "translating");
+    State s = test_fixtures::empty_state();
+    BucketPose pose{0.3, 0.2, 0.0};
+    s.bucket = s.bucket_prev = pose;
+    s.add_particle(m, pose.x - 0.05, pose.y + r + 1e-7, r);
+    const double speed = turn ? 5.0 * 0.05 : 0.5;
+    Stepper stepper;
+    bool pushed_down = false;
+    for (int n = 1; n <= 10000; ++n) {
+      if (turn) pose.angle = -5.0 * n * m.dt;
+      else pose.y = 0.2 + 0.5 * n * m.dt;
+      const StepReport rep = stepper.step(m, s, pose);
+      if (rep.bucket_contacts > 0 && rep.fy < 0.0) pushed_down = true;
+    }
+    EXPECT_TRUE(pushed_down);
+    const Vec2 normal(-std::sin(pose.angle), std::cos(pose.angle));  // the plate's, at the end
+    const Vec2 v(s.vx[0], s.vy[0]);
+    std::printf("closed form: moving plate hits a disc, %s: measured %.6g, formula %.6g, relative error %.2g\n",
+                turn ? "turning" : "translating", v.norm(), (1 + e) * speed, v.norm() / ((1 + e) * speed) - 1.0);
+    EXPECT_NEAR(v.norm(), (1 + e) * speed, 0.01 * (1 + e) * speed);
+    EXPECT_NEAR(v.normalized().dot(normal), 1.0, 1e-4);
+    EXPECT_LT(std::abs(s.omega[0]) * r, 1e-3 * speed);
+  }
 }
 
 }  // namespace

@@ -42,17 +42,10 @@ namespace {
 
 constexpr double kR = 0.006;  // d = 12 mm
 
-struct Prediction {
-  double t_contact, e;
-};
+using Prediction = test_fixtures::Collision;
 
-Prediction predict(const Material& m, double m_star) {
-  const double g = m.eta_n / (2.0 * m_star), w0sq = m.k_n / m_star;
-  const double w = std::sqrt(w0sq - g * g);
-  if (!m.no_tension) return {M_PI / w, std::exp(-g * M_PI / w)};
-  const double tf = (M_PI - std::atan(2.0 * g * w / (w0sq - 2.0 * g * g))) / w;
-  return {tf, std::exp(-g * tf) * std::abs(std::cos(w * tf) - g / w * std::sin(w * tf))};
-}
+// The closed forms above (fixtures.h).
+Prediction predict(const Material& m, double m_star) { return test_fixtures::predict_collision(m, m_star); }
 
 // Paper material (k = 5e5 N/m, eta = 8 N*s/m, rho = 2500) with no gravity,
 // no drag and no bucket, dt small enough that discretization is < 0.2 %.
