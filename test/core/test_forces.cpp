@@ -778,7 +778,7 @@ particles: {source: list, list: [[0.25, %.17g, %.17g, 0, 0, 0]]}
   ASSERT_NE(fp, nullptr);
   std::fputs(yaml, fp);
   std::fclose(fp);
-  const std::string cmd = std::string(LOADER_DEM_DEM_RUN) + " " + scene + " --out " + out + " > /dev/null 2>&1";
+  const std::string cmd = "'" + std::string(LOADER_DEM_DEM_RUN) + "' " + scene + " --out " + out + " > /dev/null 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   std::ifstream csv(out + "/forces.csv");
   std::string header, line, last;
