@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <string>
 #include <utility>
@@ -519,6 +520,77 @@ TEST(Contacts, WallAndBucketContactsAreTheExhaustiveSearchs) {
     EXPECT_GT(woken, 0);
     EXPECT_GT(slept, 0);
   }
+}
+
+// Pair friction at rest (mu_p = 0.93, Table 1): disc A stands on disc B,
+// B on the floor, both unable to turn (inv_inertia = 0), gravity tilted by
+// theta from -y so that the pair contact (normal straight up) is an incline
+// of angle theta; the floor's friction is set far above any load (5).
+// Below atan(mu_p) = 42.9 deg, where even the release's overshoot (1.69 x
+// the static load, the underdamped tangential spring) stays under the cap,
+// A sticks: from 0.05 s on nothing moves (1e-12 m) and the pair's
+// tangential spring holds A's weight along the contact's tangent t,
+// k_s |s| = m_A |g . t| (1e-9 of m g: the transient is gone, e^-300), which
+// is m_A g sin(theta) but for the tilt of the contact by the springs' own
+// deflection (offset / d, ~1e-6 rad: 1e-5 relative); the floor's spring
+// holds both weights, (m_A + m_B) g sin(theta) (1e-6). Above atan(mu_p) A
+// slides off B: 1 mm in 0.1 s (g (sin - mu_p cos) alone gives 3 mm).
+struct Stacked {
+  double moved;        // A and B from 0.05 s to the end [m]
+  double offset;       // A's centre past B's, across the contact [m]
+  double pair_spring;  // the pair's tangential spring [m]
+  double floor_spring; // B's floor contact's [m]
+  Vec2 tangent;        // the pair contact's t = perp(n), n from B to A [-]
+};
+
+Stacked stacked_pair(double theta, double t_end) {
+  Model model = quiet_model();
+  model.gravity = 9.81 * Vec2(std::sin(theta), -std::cos(theta));
+  model.material.friction_wall = 5.0;
+  model.walls = {Polyline{{Vec2(-1.0, 0.0), Vec2(1.0, 0.0)}}};
+  const double m = model.mass(kR), g = 9.81, k = model.material.k_n;
+  State s = empty_state();
+  const double yb = kR - 2 * m * g * std::cos(theta) / k;
+  s.add_particle(model, 0.0, yb, kR);
+  s.add_particle(model, 0.0, yb + 2 * kR - m * g * std::cos(theta) / k, kR);
+  s.inv_inertia[0] = s.inv_inertia[1] = 0.0;
+  Scratch sc;
+  std::vector<double> at;
+  const int n = int(std::llround(t_end / model.dt));
+  for (int k2 = 1; k2 <= n; ++k2) {
+    step(model, s, sc, s.bucket);
+    if (k2 == 5000) at = {s.x[0], s.y[0], s.x[1], s.y[1]};
+  }
+  Stacked out{};
+  out.moved = std::max(std::hypot(s.x[0] - at[0], s.y[0] - at[1]), std::hypot(s.x[1] - at[2], s.y[1] - at[3]));
+  out.offset = s.x[1] - s.x[0];
+  const Vec2 nrm = Vec2(s.x[1] - s.x[0], s.y[1] - s.y[0]).normalized();
+  out.tangent = Vec2(-nrm.y(), nrm.x());
+  for (const PairContact& c : s.pairs)
+    if (c.i == 0 && c.j == 1) out.pair_spring = c.spring_t;
+  for (const WallContact& c : s.wall_pairs)
+    if (c.i == 0) out.floor_spring = c.spring_t;
+  return out;
+}
+
+TEST(Contacts, PairFrictionHoldsADiscBelowAtanMuAndNotAbove) {
+  const Model model = quiet_model();
+  const double mu = model.material.friction_particle, m = model.mass(kR), g = 9.81, k_s = model.material.k_s;
+  const double deg = M_PI / 180.0, theta = 25 * deg;
+  const double zeta = model.material.eta_s / (2 * std::sqrt(k_s * m));
+  ASSERT_LT((1 + std::exp(-M_PI * zeta / std::sqrt(1 - zeta * zeta))) * std::tan(theta), mu);
+  const Stacked st = stacked_pair(theta, 0.2);
+  EXPECT_LT(st.moved, 1e-12);
+  const Vec2 gravity = g * Vec2(std::sin(theta), -std::cos(theta));
+  EXPECT_NEAR(k_s * std::abs(st.pair_spring), m * std::abs(gravity.dot(st.tangent)), 1e-9 * m * g);
+  EXPECT_NEAR(k_s * std::abs(st.pair_spring), m * g * std::sin(theta), 1e-5 * m * g * std::sin(theta));
+  EXPECT_NEAR(k_s * std::abs(st.floor_spring), 2 * m * g * std::sin(theta), 1e-6 * m * g);
+  std::printf("closed form: pair friction at 25 deg against m g sin(theta): measured %.6g, formula %.6g, relative error %.2g\n",
+              k_s * std::abs(st.pair_spring), m * g * std::sin(theta),
+              k_s * std::abs(st.pair_spring) / (m * g * std::sin(theta)) - 1.0);
+  const double above = std::atan(mu) + 5 * deg;
+  const Stacked sl = stacked_pair(above, 0.1);
+  EXPECT_GT(sl.offset, 1e-3);
 }
 
 }  // namespace
