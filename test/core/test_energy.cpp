@@ -3,7 +3,9 @@
 // pair and of a disc pressed into a wall, and the total as their sum.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "fixtures.h"
 #include "loader_dem/energy.h"
@@ -100,6 +102,55 @@ TEST(Energy, PairSpringsSumTheTouchingCandidatesInListOrder) {
   for (PairContact& c : s.pairs)
     if (!(overlap(c) > 0)) c.spring_t = INFINITY;
   EXPECT_EQ(elastic_energy(m, s), ref);
+}
+
+// An elastic (eta = 0), frictionless disc bouncing on the floor under
+// gravity for 0.53 s (four bounces from 2 cm): the energy kinetic +
+// potential + elastic (energy.h) is conserved to the scheme's order.
+// Semi-implicit Euler is symplectic: E differs from a conserved shadow
+// energy by a bounded O(dt) term (in flight E - E' = g dt v / 2, in contact
+// up to about omega dt / 2 of the spring's energy, omega = sqrt(k_n / m)),
+// so the largest error over the run stays below omega dt / 2 and halves
+// when dt does (ratios 1.6 to 2.5 allowed: where in its step a contact
+// starts varies with dt); and at the fourth bounce's apex (v = 0, where E
+// is the shadow) the height is the drop height to a tenth of that error:
+// no drift.
+double bounce_energy_error(double dt, double* apex_error) {
+  Model m = test_fixtures::floor_model();
+  m.dt = dt;
+  m.material.eta_n = m.material.eta_s = 0.0;
+  m.material.friction_wall = 0.0;
+  m.material.air_drag = 0.0;
+  const double h = 0.02;
+  State s = empty_state();
+  s.add_particle(m, 0.0, kR + h, kR);
+  Stepper stepper;
+  const double e0 = kinetic_energy(s) + potential_energy(m, s);
+  double worst = 0.0, top = 0.0;
+  const int n = int(std::llround(0.53 / dt));
+  for (int k = 0; k < n; ++k) {
+    stepper.step(m, s, s.bucket);
+    const double e = kinetic_energy(s) + potential_energy(m, s) + elastic_energy(m, s);
+    worst = std::max(worst, std::abs(e - e0));
+    if (s.time > 0.46) top = std::max(top, s.y[0] - kR);  // the fourth bounce's apex, at 0.511 s
+  }
+  *apex_error = std::abs(top - h) / h;
+  return worst / e0;
+}
+
+TEST(Energy, ElasticBounceConservesEnergyToFirstOrder) {
+  double apex[3];
+  const double e1 = bounce_energy_error(4e-6, &apex[0]), e2 = bounce_energy_error(2e-6, &apex[1]),
+               e3 = bounce_energy_error(1e-6, &apex[2]);
+  std::printf("closed form: elastic bounce energy error at dt 4e-6, 2e-6, 1e-6: %.3g %.3g %.3g, apex %.3g %.3g %.3g\n",
+              e1, e2, e3, apex[0], apex[1], apex[2]);
+  const double w_dt = std::sqrt(5e5 / Model().mass(kR)) * 4e-6;
+  EXPECT_LT(e1, 0.5 * w_dt);
+  EXPECT_GT(e1 / e2, 1.6);
+  EXPECT_LT(e1 / e2, 2.5);
+  EXPECT_GT(e2 / e3, 1.6);
+  EXPECT_LT(e2 / e3, 2.5);
+  for (int k = 0; k < 3; ++k) EXPECT_LT(apex[k], 0.1 * (k == 0 ? e1 : k == 1 ? e2 : e3)) << k;
 }
 
 }  // namespace
