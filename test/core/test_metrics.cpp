@@ -1,10 +1,11 @@
 // The scoop metrics (include/loader_dem/metrics.h) on scenes whose answer
 // is known by hand: discs placed inside and outside a still bucket (payload,
 // fill ratio), discs that leave it (spilled mass), a force trace with a
-// known peak and mean, and a bucket pushing a disc against a known constant
-// force (work = F d).
+// known peak and mean, a bucket pushing a disc against a known constant
+// force (work = F d) and lifting one (work = (m g + c v) d).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <set>
@@ -16,6 +17,7 @@
 #include "loader_dem/metrics.h"
 #include "loader_dem/scene.h"
 #include "loader_dem/session.h"
+#include "loader_dem/step.h"
 
 namespace loader_dem {
 namespace {
@@ -209,6 +211,77 @@ TEST(Metrics, WorkOfAPushAgainstConstantDragIsForceTimesDistance) {
   s.reset_metrics();
   EXPECT_EQ(s.metrics().work, 0.0);
   EXPECT_EQ(s.metrics().samples, 0);
+}
+
+// A bucket lifting one disc resting on its (flat) bottom plate straight up
+// at constant speed v by a height d, gravity on: the disc starts moving
+// with the plate at its steady overlap (m g + c v) / k_n, so the bucket's
+// force is its weight and drag throughout and the work is
+// (m g + c v) d, width-scaled (1e-4: the interval sums' rounding and the
+// contact's residual oscillation, far smaller); the disc is the payload.
+TEST(Metrics, WorkOfLiftingADiscIsWeightAndDragTimesHeight) {
+  Model m = still_bucket_model();
+  m.gravity = Vec2(0, -9.81);
+  m.walls.clear();
+  m.bucket.outline.points = {Vec2(0, 0), Vec2(-0.1, 0), Vec2(-0.1, 0.08), Vec2(-0.075, 0.095)};
+  const double v = 0.05, d = 0.04, r = 0.006, c = m.material.air_drag;
+  const double load = m.mass(r) * 9.81 + c * v;
+  PreparedScene p;
+  p.model = m;
+  const BucketPose start{0.2, 0.1, 0.0};
+  p.state.bucket = p.state.bucket_prev = start;
+  p.state.add_particle(m, start.x - 0.05, start.y + r - load / m.material.k_n, r, 0.0, v);
+  p.plan.toe_x = 0.0;
+  p.trajectory = Trajectory({{0.0, start}});
+  Session s(p, SamplerConfig{0.01, 0.0});
+  BucketCommand cmd;
+  cmd.waypoints = {{0.0, start}, {d / v, {start.x, start.y + d, 0.0}}};
+  ASSERT_EQ(s.command(cmd, CommandLimits{}), "");
+  s.advance(d / v, 0.0, nullptr);
+  ASSERT_FALSE(s.diverged());
+  const double want = load * d * width_scale(m);
+  const ScoopMetrics sm = s.metrics();
+  std::printf("closed form: work of a lift: measured %.6g, formula %.6g, relative error %.2g\n", sm.work, want,
+              sm.work / want - 1.0);
+  EXPECT_NEAR(sm.work, want, 1e-4 * want);
+  EXPECT_NEAR(sm.payload, payload_mass(m, r), 1e-15);
+  EXPECT_EQ(sm.spilled_mass, 0.0);
+}
+
+// The payload against the weight the bucket carries: three discs of the
+// slice's diameter resting on the flat bottom plate of a parked bucket
+// press on it with their weight, and the force is reported width-scaled,
+// so -fy W / t = g sum(m_i) W / t with m_i from the mass model (1e-6 once
+// settled). The payload counts each disc as the slice's prism,
+// rho pi r^2 W (docs/planning.md). With the disc mass model (m = rho pi r^2
+// t) the two agree: payload g = -fy W / t (1e-6). With the sphere model
+// (m = rho 4/3 pi r^3 in a slice t = 2 r) the payload is 3/2 of the mass
+// whose weight the bucket carries (1e-6): the two definitions differ there.
+TEST(Metrics, PayloadAgainstTheWeightTheBucketCarries) {
+  for (MassModel mm : {MassModel::kDisc, MassModel::kSphere}) {
+    SCOPED_TRACE(mm == MassModel::kDisc ? "disc" : "sphere");
+    Model m = still_bucket_model();
+    m.gravity = Vec2(0, -9.81);
+    m.walls.clear();
+    m.material.mass_model = mm;
+    m.bucket.outline.points = {Vec2(0, 0), Vec2(-0.1, 0), Vec2(-0.1, 0.08), Vec2(-0.075, 0.095)};
+    const double r = 0.006, g = 9.81;
+    m.material.thickness = m.slice_thickness = 2 * r;
+    State s;
+    s.bucket = s.bucket_prev = kPose;
+    for (int k = 0; k < 3; ++k)
+      s.add_particle(m, kPose.x - 0.08 + 0.025 * k, kPose.y + r - m.mass(r) * g / m.material.k_n, r);
+    Stepper stepper;
+    StepReport rep;
+    for (int k = 0; k < 20000; ++k) rep = stepper.step(m, s, kPose);
+    ASSERT_EQ(rep.bucket_contacts, 3);
+    const double carried = -rep.fy * width_scale(m);  // [N]
+    EXPECT_NEAR(carried, 3 * m.mass(r) * g * width_scale(m), 1e-6 * carried);
+    const double payload = bucket_contents(m, s).mass;
+    EXPECT_NEAR(payload, 3 * payload_mass(m, r), 1e-15);
+    const double ratio = mm == MassModel::kDisc ? 1.0 : 1.5;
+    EXPECT_NEAR(payload * g, ratio * carried, 1e-6 * ratio * carried);
+  }
 }
 
 // The one description of the metrics (kMetricFields): each entry reads its
