@@ -20,9 +20,10 @@ struct Accumulate {
   StepReport& rep;
   double dt;
 
-  // Applies a wall contact to disc i; (fx, fy) is the force on the disc [N].
+  // Applies a wall contact to disc i; (fx, fy) is the force on the disc [N]
+  // and `couple` the rolling torque the wall takes back [N*m].
   void wall(const ContactParams& par, const Touch& t, WallContact& h, double wvx, double wvy,
-            double womega, double* fx = nullptr, double* fy = nullptr) {
+            double womega, double* fx = nullptr, double* fy = nullptr, double* couple = nullptr) {
     const int i = h.i;
     const double nx = t.nx, ny = t.ny, tx = -ny, ty = nx, ri = s.radius[i];
     const double w = s.omega[i] * ri;
@@ -42,6 +43,7 @@ struct Accumulate {
       rep.max_overlap_ratio = std::max(rep.max_overlap_ratio, t.overlap / ri);
     if (fx) *fx = gx;
     if (fy) *fy = gy;
+    if (couple) *couple = f.m_roll;
   }
 };
 
@@ -122,12 +124,14 @@ void stage_forces(const Model& model, State& s, Scratch& sc, StepReport& rep) {
     double wvx, wvy;
     bucket.velocity_at(t.px, t.py, dt, &wvx, &wvy);
     WallContact& h = s.bucket_contacts[t.k];
-    double fx, fy;
-    acc.wall(pb, t, h, wvx, wvy, bucket.turn / dt, &fx, &fy);
-    // Reaction on the bucket, torque about its tip.
+    double fx, fy, couple;
+    acc.wall(pb, t, h, wvx, wvy, bucket.turn / dt, &fx, &fy, &couple);
+    // Reaction on the bucket, torque about its tip: the force's moment and,
+    // with rolling resistance, the couple the disc feels as -couple.
     rep.fx -= fx;
     rep.fy -= fy;
     rep.torque -= qx * fy - qy * fx;
+    if (pb.mu_r > 0.0) rep.torque += couple;
   }
   rep.bucket_contacts = int(sc.touch_bucket.size());
   rep.contacts = int(sc.pair_touching + int64_t(sc.touch_walls.size() + sc.touch_bucket.size()));

@@ -818,11 +818,15 @@ particles: {source: list, list: [[0.25, %.17g, %.17g, 0, 0, 0]]}
 // With friction the engine applies each tangential force with the lever
 // r_i (the paper's), not |c - p| = r_i - delta, so the angular balance is
 // off by delta f_t per contact, delta / r ~ 1e-5 of the contact's torque
-// here; the linear balance stays exact. Nine discs resting on the bottom
-// plate against the back wall, the bucket driven into them at 0.2 m/s and
-// rocking by 0.02 rad for 20 ms.
-void third_law(bool friction, double* worst_f, double* worst_t, int* contact_steps) {
+// here; the linear balance stays exact. Rolling resistance (mu_r = 0.2)
+// adds couples: a pair's cancel, and the bucket takes the opposite of each
+// couple it puts on a disc, so the frictionless angular balance holds with
+// it too (1e-9). Nine discs resting on the bottom plate against the back
+// wall, the bucket driven into them at 0.2 m/s and rocking by 0.02 rad for
+// 20 ms.
+void third_law(bool friction, double mu_r, double* worst_f, double* worst_t, int* contact_steps) {
   Model model = free_model(true);
+  model.material.rolling_friction = mu_r;
   model.has_bucket = true;
   model.dt = 1e-6;
   model.gravity = Vec2(0.0, -9.81);
@@ -870,11 +874,15 @@ void third_law(bool friction, double* worst_f, double* worst_t, int* contact_ste
 TEST(BucketReaction, DiscsFeelMinusTheBucketForce) {
   double wf, wt;
   int steps;
-  third_law(false, &wf, &wt, &steps);
+  third_law(false, 0.0, &wf, &wt, &steps);
   EXPECT_GT(steps, 2000);
   EXPECT_LT(wf, 1e-9);
   EXPECT_LT(wt, 1e-9);
-  third_law(true, &wf, &wt, &steps);
+  third_law(false, 0.2, &wf, &wt, &steps);
+  EXPECT_GT(steps, 2000);
+  EXPECT_LT(wf, 1e-9);
+  EXPECT_LT(wt, 1e-9) << "rolling resistance";
+  third_law(true, 0.0, &wf, &wt, &steps);
   EXPECT_GT(steps, 2000);
   EXPECT_LT(wf, 1e-9);
   std::printf("closed form: third law with friction: angular balance off by %.3g of the largest torque\n", wt);
