@@ -14,6 +14,7 @@
 
 #include <gtest/gtest.h>
 
+#include "loader_dem/energy_budget.h"
 #include "loader_dem/metrics.h"
 #include "loader_dem/scene.h"
 #include "loader_dem/session.h"
@@ -246,6 +247,48 @@ TEST(Metrics, WorkOfLiftingADiscIsWeightAndDragTimesHeight) {
   EXPECT_NEAR(sm.work, want, 1e-4 * want);
   EXPECT_NEAR(sm.payload, payload_mass(m, r), 1e-15);
   EXPECT_EQ(sm.spilled_mass, 0.0);
+}
+
+// The work from the reported force and torque, -(F . d + tau dangle),
+// against the energy budget's tally of the bucket's work contact by contact
+// (its force times the material point's velocity, and its rolling couple
+// times the turn rate; energy_budget.h): a bucket rocking by 0.1 rad about
+// its tip while it lifts discs resting on its plate, with rolling
+// resistance (mu_r = 0.2), so the couples do work. The two agree to 1e-4
+// of the work (the tip's displacement plus the turn against each point's
+// rigid displacement differ at O(dangle) = 1e-6 per step), which holds only
+// if the reported torque carries the couples' reaction.
+TEST(Metrics, WorkFromTheReportedTorqueIsTheEnergyBudgetsBucketWork) {
+  Model m = still_bucket_model();
+  m.gravity = Vec2(0, -9.81);
+  m.walls.clear();
+  m.material.rolling_friction = 0.2;
+  m.energy.track = true;
+  m.bucket.outline.points = {Vec2(0, 0), Vec2(-0.1, 0), Vec2(-0.1, 0.08), Vec2(-0.075, 0.095)};
+  const double r = 0.006;
+  PreparedScene p;
+  p.model = m;
+  const BucketPose start{0.2, 0.1, 0.0};
+  p.state.bucket = p.state.bucket_prev = start;
+  for (int k = 0; k < 4; ++k)
+    p.state.add_particle(m, start.x - 0.09 + 0.02 * k, start.y + r - m.mass(r) * 9.81 / m.material.k_n, r);
+  p.plan.toe_x = 0.0;
+  p.trajectory = Trajectory({{0.0, start}});
+  const State first = p.state;
+  Session s(p, SamplerConfig{0.01, 0.0});
+  BucketCommand cmd;
+  cmd.waypoints = {{0.0, start}, {0.1, {start.x, start.y + 0.005, 0.1}}, {0.2, {start.x, start.y + 0.01, -0.1}},
+                   {0.3, {start.x, start.y + 0.015, 0.0}}};
+  ASSERT_EQ(s.command(cmd, CommandLimits{}), "");
+  s.advance(0.3, 0.0, nullptr);
+  ASSERT_FALSE(s.diverged());
+  const EnergyBudget b = energy_budget(m, first, s.state());
+  ASSERT_TRUE(b.tracked);
+  const double work = s.metrics().work / width_scale(m);
+  std::printf("closed form: work from the reported torque: measured %.6g, budget %.6g, relative error %.2g\n", work,
+              b.terms.bucket_work, work / b.terms.bucket_work - 1.0);
+  EXPECT_GT(b.terms.wall.rolling + b.terms.bucket.rolling, 0.0);
+  EXPECT_NEAR(work, b.terms.bucket_work, 1e-4 * std::abs(b.terms.bucket_work));
 }
 
 // The payload against the weight the bucket carries: three discs of the
