@@ -6,9 +6,15 @@
 #include "fixtures.h"
 #include <gtest/gtest.h>
 
+#include <stdlib.h>
+
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <random>
 #include <string>
 #include <utility>
@@ -576,6 +582,54 @@ particles: {source: list, list: [[%.17g, %.17g, %.17g, 0, 0, 0]]}
   report("scene file incline rolling v(0.2 s)", v, a * 0.2);
   EXPECT_NEAR(v, a * 0.2, 0.01 * a * 0.2);
   EXPECT_NEAR(s.omega[0] * kR, -v, 0.01 * v);
+}
+
+// What dem_run writes for a projectile: one listed disc thrown at (1, 2)
+// m/s with spin 3 rad/s, no drag, no walls, no bucket. particles.csv's
+// snapshots every 0.05 s hold the scheme's exact answer: x = v_x t,
+// v_y = v_y0 - g t, y = y0 + v_y0 t - g t^2 / 2 - g t dt / 2 (the first-order
+// lead pinned above), omega unchanged, to 1e-7 (the file's 9 digits).
+TEST(Integrate, DemRunWritesTheProjectilesPath) {
+  const char* yaml = R"(
+material: {air_drag: 0}
+walls: []
+bucket: {enabled: false}
+motion: {plan: none}
+time: {duration: 0.2}
+output: {particle_rate: 20}
+particles: {source: list, list: [[0, 1, 0.006, 1, 2, 3]]}
+)";
+  char dir[] = "/tmp/loader_dem_phys_XXXXXX";
+  ASSERT_NE(mkdtemp(dir), nullptr);
+  const std::string scene = std::string(dir) + "/scene.yaml", out = std::string(dir) + "/out";
+  std::FILE* fp = std::fopen(scene.c_str(), "w");
+  ASSERT_NE(fp, nullptr);
+  std::fputs(yaml, fp);
+  std::fclose(fp);
+  const std::string cmd = "'" + std::string(LOADER_DEM_DEM_RUN) + "' " + scene + " --out " + out + " > /dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::ifstream csv(out + "/particles.csv");
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "t,id,x,y,vx,vy,omega,radius");
+  const double dt = 1e-5;
+  int rows = 0;
+  while (std::getline(csv, line)) {
+    std::vector<double> v;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) v.push_back(std::stod(cell));
+    ASSERT_EQ(v.size(), 8u);
+    const double t = v[0];
+    EXPECT_NEAR(t, 0.05 * rows, 1e-9);
+    EXPECT_NEAR(v[2], 1.0 * t, 1e-7) << "t = " << t;
+    EXPECT_NEAR(v[3], 1.0 + 2.0 * t - kG * t * t / 2 - kG * t * dt / 2, 1e-7) << "t = " << t;
+    EXPECT_NEAR(v[4], 1.0, 1e-7) << "t = " << t;
+    EXPECT_NEAR(v[5], 2.0 - kG * t, 1e-7) << "t = " << t;
+    EXPECT_NEAR(v[6], 3.0, 1e-7) << "t = " << t;
+    ++rows;
+  }
+  EXPECT_EQ(rows, 5);
+  std::filesystem::remove_all(dir);
 }
 
 // Elastic (eta = 0), frictionless (mu = 0), drag-free discs bouncing in a
