@@ -25,11 +25,14 @@ marker_rate: 20             # markers per wall-clock second, built only while su
                             #   within [0.001, 1000]
 diagnostics_rate: 1         # /diagnostics per wall-clock second (also while /clock is paused) [Hz], default 1,
                             #   within [0.001, 1000]; the master is checked at the same rate
-tf_rate: 200                # pose_source tf: tf samples per simulated second [Hz], default 200, within [0.001, 1e5]
+tf_rate: 200                # pose_source tf: tf samples per simulated second [Hz], default 200, within [0.001, 1e5];
+                            #   the simulation steps only as far as tf is known, so at a slow rate it
+                            #   waits for each sample and then steps a whole period
 tf_timeout: 0.25            # pose_source tf: wait this long for a tf sample, then hold the pose [s], default 0.25
-tf_max_future: 1.0          # pose_source tf: a pile -> bucket sample stamped more than this ahead of ROS
-                            #   time would make tf2 drop every later real one (TF_OLD_DATA); the node
-                            #   clears its tf buffer, counts it (tf_future_stamps) and warns [s], default 1.0
+tf_max_future: 1.0          # pose_source tf: a transform stamped more than this ahead of ROS time
+                            #   would make tf2 drop every later real one (TF_OLD_DATA); the node drops
+                            #   it (and clears its tf buffer should one get in), counts it
+                            #   (tf_future_stamps) and warns [s], default 1.0
 filter_cutoff: 10           # cutoff f_c of the first-order low-pass on the force [Hz], default 10;
                             #   0 = no filtering (filtered = raw per step). See msg/ResistiveForce.msg
 
@@ -78,7 +81,7 @@ step_budget: 0.01           # wall time per stepping batch before other callback
                             #   within [1e-4, 1]
 warn_period: 5              # repeated warnings are throttled to one per this period [s], default 5
 marker_speed_max: 0.1       # particle speed drawn fully red (slow ones are sand) [m/s], default 0.1
-marker_force_scale: 0.002   # force arrow length per newton of width-scaled force [m/N], default 0.002
+marker_force_scale: 0.002   # force arrow length per newton of width-scaled force [m/N], default 0.002, at most 1e3
 
 # Checkpoints. ~save_state and ~load_state take a NAME (the srv field `path`), a
 # plain file name inside state_dir: absolute paths, '/', '.', '..' and control

@@ -1,5 +1,6 @@
 #include "conversions.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -66,6 +67,31 @@ bool pose_from_transform(const geometry_msgs::Transform& t, BucketPose* pose, st
   pose->y = tr.z;
   pose->angle = std::atan2(az, ax);  // DEM angle: counter-clockwise from x towards z
   return true;
+}
+
+std::string tf_input_problem(const geometry_msgs::TransformStamped& t, bool is_static, const ros::Time& now,
+                             double max_future, double cache_seconds, bool* future) {
+  *future = false;
+  const auto& tr = t.transform.translation;
+  const auto& q = t.transform.rotation;
+  if (t.header.frame_id.empty() || t.child_frame_id.empty() || t.header.frame_id == t.child_frame_id)
+    return "empty or equal frame ids";
+  for (double v : {tr.x, tr.y, tr.z, q.x, q.y, q.z, q.w})
+    if (!std::isfinite(v)) return "non-finite transform";
+  if (std::abs(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w - 1.0) > 0.01) return "rotation is not a unit quaternion";
+  const ros::Time& stamp = t.header.stamp;
+  if (stamp.nsec >= 1000000000u) return "stamp with nsec >= 1e9 (not a normalised time)";
+  if (is_static) return "";  // a static transform's stamp takes part in no arithmetic
+  if (double(stamp.sec) + cache_seconds + 1.0 > 4294967295.0)
+    return "stamp " + num(double(stamp.sec)) + " s is within the tf cache time of the end of ROS time";
+  if (now.isZero()) return "";
+  const double ahead = seconds_between(now, stamp);
+  if (ahead > std::min(max_future, kTfMaxPast)) {
+    *future = true;
+    return "stamped " + num(ahead) + " s ahead of ROS time (more than tf_max_future)";
+  }
+  if (ahead < -kTfMaxPast) return "stamped " + num(-ahead) + " s before ROS time (more than 2^30 s)";
+  return "";
 }
 
 double seconds_between(const ros::Time& from, const ros::Time& to) {

@@ -59,6 +59,20 @@ geometry_msgs::TransformStamped transform_from_pose(const BucketPose& pose, cons
 // Returns false (and says why) for a non-finite or degenerate transform.
 bool pose_from_transform(const geometry_msgs::Transform& t, BucketPose* pose, std::string* why);
 
+// Why a transform from /tf or /tf_static must not go into the node's tf2
+// buffer, or "" when it may. tf2 adds its cache time (`cache_seconds`) to
+// stamps and subtracts them in 32-bit ros::Time / ros::Duration, which throw
+// out of their range and end the process from the listener's callback: so
+// a stamp must be normalised (nsec < 1e9), at least cache_seconds + 1 s
+// before the end of ros::Time, and (once `now` is not zero) no more than
+// `max_future` [s] ahead of now (*future set: it would make tf2 drop every
+// later, real sample) nor more than kTfMaxPast behind. Also refused: empty
+// or equal frame ids, a non-finite number, a rotation that is not a unit
+// quaternion (tf2's own tolerance, 0.01 on its squared norm).
+constexpr double kTfMaxPast = 1073741824.0;  // 2^30 s: differences stay inside ros::Duration [s]
+std::string tf_input_problem(const geometry_msgs::TransformStamped& t, bool is_static, const ros::Time& now,
+                             double max_future, double cache_seconds, bool* future);
+
 // A BucketTrajectory -> BucketCommand. The header stamp becomes a sim time
 // through `epoch`, the ROS time of sim time 0; a zero stamp means "now".
 // Returns false (and why) for the wrong frame.

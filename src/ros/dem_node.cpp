@@ -94,7 +94,16 @@ DemNode::DemNode(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
       std::lock_guard<std::mutex> lock(mutex_);
       tf_follower_.restart(session_.time(), session_.state().bucket);
     }
-    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(tf_buffer_, nh_);
+    tf_sub_ = nh_.subscribe<tf2_msgs::TFMessage>(
+        n::kTfTopic, 100,
+        boost::function<void(const ros::MessageEvent<const tf2_msgs::TFMessage>&)>(
+            [this](const ros::MessageEvent<const tf2_msgs::TFMessage>& e) { on_tf(e, false); }),
+        ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
+    tf_static_sub_ = nh_.subscribe<tf2_msgs::TFMessage>(
+        n::kTfStaticTopic, 100,
+        boost::function<void(const ros::MessageEvent<const tf2_msgs::TFMessage>&)>(
+            [this](const ros::MessageEvent<const tf2_msgs::TFMessage>& e) { on_tf(e, true); }),
+        ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
     ROS_INFO("loader_dem: following tf %s -> %s", params_.pile_frame.c_str(),
              params_.bucket_frame.c_str());
   } else {
@@ -211,8 +220,8 @@ void DemNode::check_tf_future(const ros::Time& now) {
   ros::Time latest;
   try {
     latest = tf_buffer_.lookupTransform(params_.pile_frame, params_.bucket_frame, ros::Time(0)).header.stamp;
-  } catch (const tf2::TransformException&) {
-    return;  // nothing there yet
+  } catch (const std::exception&) {
+    return;  // nothing there yet (or nothing tf2 can compute)
   }
   const double ahead = conv::seconds_between(now, latest);
   if (!(ahead > params_.tf_max_future)) return;
@@ -434,6 +443,52 @@ bool DemNode::on_get_state(loader_dem::GetState::Request&, loader_dem::GetState:
   return guarded("get_state", [&] { get_state_body(res); }).empty();
 }
 
+void DemNode::on_tf(const ros::MessageEvent<const tf2_msgs::TFMessage>& event, bool is_static) {
+  guarded("tf", [&] {
+    const ros::Time now = ros::Time::now();
+    const std::string authority = event.getPublisherName();
+    std::string why;
+    uint32_t rejected = 0;
+    {
+      std::lock_guard<std::mutex> lock(tf_mutex_);
+      // As tf2_ros::TransformListener: a clock gone back (a bag loop)
+      // leaves samples from the future in the buffer.
+      if (now < tf_last_update_) {
+        ROS_WARN("loader_dem: ROS time went back; tf buffer cleared");
+        tf_buffer_.clear();
+      }
+      tf_last_update_ = now;
+    }
+    for (const geometry_msgs::TransformStamped& t : event.getConstMessage()->transforms) {
+      bool future = false;
+      std::string problem = conv::tf_input_problem(t, is_static, now, params_.tf_max_future,
+                                                   tf_buffer_.getCacheLength().toSec(), &future);
+      if (future) {
+        ++tf_future_;
+        tf_future_ahead_ = conv::seconds_between(now, t.header.stamp);
+      }
+      if (problem.empty()) {
+        try {
+          // false: old or repeated data, which tf2 logs itself; counted only
+          if (tf_buffer_.setTransform(t, authority, is_static)) continue;
+          std::lock_guard<std::mutex> lock(tf_mutex_);
+          ++tf_rejected_;
+          continue;
+        } catch (const std::exception& e) {
+          problem = std::string("tf2: ") + e.what();
+        }
+      }
+      why = "'" + conv::printable(t.header.frame_id, 100) + "' -> '" + conv::printable(t.child_frame_id, 100) +
+            "' from " + conv::printable(authority, 100) + ": " + problem;
+      std::lock_guard<std::mutex> lock(tf_mutex_);
+      rejected = ++tf_rejected_;
+      last_tf_rejection_ = why;
+    }
+    if (!why.empty())
+      ROS_WARN_THROTTLE(params_.warn_period, "loader_dem: transform ignored (%u so far): %s", rejected, why.c_str());
+  });
+}
+
 void DemNode::on_markers(const ros::WallTimerEvent&) {
   guarded("markers", [&] { markers_body(); });
 }
@@ -649,6 +704,11 @@ void DemNode::diagnostics_body() {
     st.values.push_back(kv("predict_batch_candidate_seconds_per_wall_second", last_batch_throughput_));
     st.values.push_back(kv("tf_future_stamps", tf_future_.load()));
     st.values.push_back(kv("tf_last_future_ahead_s", tf_future_ahead_.load()));
+    {
+      std::lock_guard<std::mutex> tf_lock(tf_mutex_);
+      st.values.push_back(kv("tf_rejected", tf_rejected_));
+      st.values.push_back(kv("last_tf_rejection", last_tf_rejection_));
+    }
     st.values.push_back(kv("plan_end_time_s", session_.plan().end_time()));
   }
   {

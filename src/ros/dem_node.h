@@ -38,8 +38,8 @@
 #include <ros/ros.h>
 #include <std_srvs/Trigger.h>
 #include <tf2_ros/buffer.h>
+#include <tf2_msgs/TFMessage.h>
 #include <tf2_ros/transform_broadcaster.h>
-#include <tf2_ros/transform_listener.h>
 
 #include "loader_dem/BucketTrajectory.h"
 #include "loader_dem/GetState.h"
@@ -99,6 +99,10 @@ class DemNode {
   bool on_predict(loader_dem::Predict::Request&, loader_dem::Predict::Response&);
   bool on_predict_batch(loader_dem::PredictBatch::Request&, loader_dem::PredictBatch::Response&);
   bool on_get_state(loader_dem::GetState::Request&, loader_dem::GetState::Response&);
+  // /tf and /tf_static (pose_source tf): each transform checked by
+  // conv::tf_input_problem before it enters tf_buffer_, as
+  // tf2_ros::TransformListener would add it otherwise.
+  void on_tf(const ros::MessageEvent<const tf2_msgs::TFMessage>& event, bool is_static);
   void on_markers(const ros::WallTimerEvent&);
   void on_diagnostics(const ros::WallTimerEvent&);
 
@@ -124,7 +128,7 @@ class DemNode {
       predict_batch_srv_;
   ros::WallTimer marker_timer_, diag_timer_;
   tf2_ros::Buffer tf_buffer_;
-  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  ros::Subscriber tf_sub_, tf_static_sub_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;
 
   std::mutex mutex_;  // guards everything below
@@ -156,9 +160,13 @@ class DemNode {
   uint32_t callback_errors_ = 0;
   std::string last_callback_error_;
 
-  // tf samples stamped more than tf_max_future ahead of now (buffer cleared)
+  // tf samples stamped more than tf_max_future ahead of now (dropped, or the buffer cleared)
   std::atomic<uint32_t> tf_future_{0};
   std::atomic<double> tf_future_ahead_{0};  // how far ahead the last one was [s]
+  std::mutex tf_mutex_;  // guards the three below
+  uint32_t tf_rejected_ = 0;     // transforms kept out of tf_buffer_ [-]
+  std::string last_tf_rejection_;
+  ros::Time tf_last_update_;     // ROS time of the last /tf message, to see the clock go back
   ros::WallTime last_tf_check_;
   // Master: reachable, and still knows this node (a restarted one does not).
   std::atomic<bool> master_ok_{true}, master_knows_us_{true};

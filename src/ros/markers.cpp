@@ -125,9 +125,14 @@ visualization_msgs::MarkerArray build_markers(const MarkerSnapshot& s, const Mar
     f.scale.z = 0.012;  // head length
     const float green[3] = {0.3f, 1.0f, 0.3f};
     f.color = rgba(green);
+    const double tip_x = s.bucket.x + s.force_x * st.force_scale, tip_z = s.bucket.y + s.force_z * st.force_scale;
     f.points.push_back(conv::point(s.bucket.x, s.bucket.y));
-    f.points.push_back(conv::point(s.bucket.x + s.force_x * st.force_scale,
-                                   s.bucket.y + s.force_z * st.force_scale));
+    f.points.push_back(conv::point(tip_x, tip_z));
+    // A scale times a force past a double's range: no arrow rather than inf.
+    if (!std::isfinite(tip_x) || !std::isfinite(tip_z)) {
+      f.points.clear();
+      f.action = Marker::DELETE;
+    }
     out.markers.push_back(f);
   }
 

@@ -13,6 +13,8 @@ constexpr const char* kWrenchTopic = "wrench";                  // out: geometry
 constexpr const char* kMarkersTopic = "markers";                // out: visualization_msgs/MarkerArray
 constexpr const char* kDiagnosticsTopic = "/diagnostics";       // out: diagnostic_msgs/DiagnosticArray
 constexpr const char* kSceneTrajectoryTopic = "scene_trajectory";  // out, latched: the scene's own plan
+constexpr const char* kTfTopic = "/tf";                         // in (pose_source tf): tf2_msgs/TFMessage
+constexpr const char* kTfStaticTopic = "/tf_static";            // in (pose_source tf), latched
 
 // Services (private, ~name)
 constexpr const char* kResetService = "reset";            // std_srvs/Trigger

@@ -124,6 +124,10 @@ std::string default_scene_path() {
 double sample_period(double rate, double dt, const char* key) {
   if (!(rate > 0) || !std::isfinite(rate)) throw ParamError(key, "must be a positive rate");
   if (rate * dt > 1.0) throw ParamError(key, "faster than the DEM step");
+  // A denormal rate's period 1/rate is inf, which the sampler would refuse
+  // as "below dt".
+  if (!std::isfinite(1.0 / rate))
+    throw ParamError(key, "too slow: its period 1/rate is not a finite number of seconds, got " + conv_num(rate) + " Hz");
   return 1.0 / rate;
 }
 
@@ -264,6 +268,9 @@ NodeParams read_params(const ros::NodeHandle& nh, ParamScope scope) {
   p.warn_period = positive(nh, n::kParamWarnPeriod, p.warn_period);
   p.marker_speed_max = positive(nh, n::kParamMarkerSpeedMax, p.marker_speed_max);
   p.marker_force_scale = positive(nh, n::kParamMarkerForceScale, p.marker_force_scale);
+  if (p.marker_force_scale > kMaxMarkerForceScale)
+    throw ParamError(n::kParamMarkerForceScale, "must be at most " + conv_num(kMaxMarkerForceScale) +
+                                                    " m/N (1 mN drawn 1 m long), got " + conv_num(p.marker_force_scale));
 
   p.state_dir = text(nh, n::kParamStateDir, "");
   if (p.state_dir.empty()) p.state_dir = ros_home() + "/loader_dem/states";

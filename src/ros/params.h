@@ -15,6 +15,9 @@ namespace loader_dem {
 
 enum class PoseSource { kTrajectory, kTf };
 
+// Largest marker_force_scale [m/N]: 1 mN drawn 1 m long.
+constexpr double kMaxMarkerForceScale = 1e3;
+
 struct NodeParams {
   std::string scene_path;                    // scene YAML (default: the package's config/paper.yaml)
   std::vector<std::string> scene_overrides;  // "key=value" applied on top of the scene

@@ -40,8 +40,11 @@ bool TfFollower::extend(const tf2::BufferCore& buffer, int64_t epoch_ns, double 
   // are behind it for good. The rest are the plan it steps through; keeping
   // fewer would make the bucket jump to the newest ones.
   while (samples_.size() > 1 && samples_[1].t <= t_now) samples_.pop_front();
-  // A session far behind the clock gets its plan a bounded stretch at a time.
-  t_max = std::min(t_max, t_now + kAhead);
+  // A session far behind the clock gets its plan a bounded stretch at a
+  // time, of at least one period: a shorter stretch never reaches the next
+  // sample, and the session, which steps only as far as tf is known, would
+  // stand still.
+  t_max = std::min(t_max, t_now + std::max(kAhead, period_));
   while (known_until_ + period_ <= t_max + 1e-9) {
     const double t = known_until_ + period_;
     const ros::Time stamp = conv::stamp_of(epoch, t);
@@ -52,7 +55,9 @@ bool TfFollower::extend(const tf2::BufferCore& buffer, int64_t epoch_ns, double 
     try {
       const auto tr = buffer.lookupTransform(pile_, bucket_, stamp);
       got = conv::pose_from_transform(tr.transform, &pose, &why);
-    } catch (const tf2::TransformException& e) {
+    } catch (const std::exception& e) {
+      // tf2::TransformException, or a std::runtime_error from tf2's 32-bit
+      // time arithmetic: the same as no sample.
       if (conv::seconds_between(stamp, latest) < timeout_) break;  // not there yet: wait for it
       why = e.what();
     }

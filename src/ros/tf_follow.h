@@ -42,7 +42,8 @@ class TfFollower {
   bool extend(const tf2::BufferCore& buffer, int64_t epoch_ns, double t_now, double t_max,
               const ros::Time& latest, Trajectory* plan);
   double known_until() const { return known_until_; }  // sim time [s]
-  // Sampled at most this far past t_now, so the plan stays short [s].
+  // Sampled at most this far (or one period, if longer) past t_now, so the
+  // plan stays short [s].
   static constexpr double kAhead = 0.5;
   uint32_t problems() const { return problems_; }       // held or limited samples [-]
   // The last problem since the previous call, then cleared; empty if none.

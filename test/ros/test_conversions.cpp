@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <tf2/buffer_core.h>
 #include <tf2/LinearMath/Matrix3x3.h>
 #include <tf2/LinearMath/Quaternion.h>
 #include <tf2_geometry_msgs/tf2_geometry_msgs.h>
@@ -594,6 +595,84 @@ TEST(Markers, ParticlesSizedColouredAndBucketOutlined) {
   EXPECT_TRUE(bucket);
   EXPECT_TRUE(arrow);
   EXPECT_TRUE(surface);
+}
+
+// Whatever the style, no marker carries a non-finite number: a force times
+// a scale past a double's range sent inf as the arrow's tip.
+TEST(Markers, NoNonFiniteNumberAtAnyScale) {
+  Model model;
+  model.bucket.outline.points = {Vec2(0, 0), Vec2(-0.1, 0), Vec2(-0.1, 0.08)};
+  State st;
+  st.add_particle(model, 0.10, 0.006, 0.006, 0.2, 0.0);
+  st.bucket = {0.0, 0.0, 0.0};
+  const MarkerSnapshot snap = take_snapshot(model, st, ros::Time(4), -300.0, 50.0);
+  MarkerStyle style;
+  style.force_scale = 1e308;  // 300 N x 1e308 m/N overflows
+  style.speed_max = 5e-324;
+  bool arrow_drawn = false;
+  for (const auto& m : build_markers(snap, style).markers) {
+    for (const auto& p : m.points) {
+      EXPECT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) << m.ns;
+    }
+    for (double v : {m.scale.x, m.scale.y, m.scale.z}) EXPECT_TRUE(std::isfinite(v)) << m.ns;
+    for (const auto& c : m.colors) EXPECT_TRUE(std::isfinite(c.r) && std::isfinite(c.g) && std::isfinite(c.b));
+    if (m.ns == names::kMarkerNsForce) arrow_drawn = m.action == visualization_msgs::Marker::ADD;
+  }
+  EXPECT_FALSE(arrow_drawn);  // no arrow rather than one to infinity
+}
+
+geometry_msgs::TransformStamped tf_at(const ros::Time& stamp) {
+  return conv::transform_from_pose(BucketPose{0.1, 0.02, 0.3}, stamp, "pile", "bucket");
+}
+
+// The transforms tf2's 32-bit time arithmetic cannot hold are refused before
+// they reach a buffer (from the listener's callback tf2's exception ended the
+// node); a good one passes.
+TEST(Conversions, TfInputsTf2CannotHoldAreRefused) {
+  const ros::Time now(1000);
+  const double cache = 30.0, future = 1.0;
+  bool ahead = true;
+  EXPECT_EQ(conv::tf_input_problem(tf_at(now), false, now, future, cache, &ahead), "");
+  EXPECT_FALSE(ahead);
+  // What the check saves the node from: tf2 adds the cache time in ros::Time.
+  tf2::BufferCore core{ros::Duration(cache)};
+  core.setTransform(tf_at(ros::Time(100)), "test");
+  EXPECT_ANY_THROW(core.setTransform(tf_at(ros::Time(4294967280)), "test"));
+
+  // near the end of ros::Time, whatever now is
+  for (const ros::Time& t : {ros::Time(4294967295, 999999999), ros::Time(4294967280)}) {
+    EXPECT_NE(conv::tf_input_problem(tf_at(t), false, ros::Time(4294967290), 1e300, cache, &ahead), "");
+    EXPECT_NE(conv::tf_input_problem(tf_at(t), false, ros::Time(0), future, cache, &ahead), "");
+  }
+  EXPECT_EQ(conv::tf_input_problem(tf_at(ros::Time(4294967263)), false, ros::Time(4294967263), future, cache, &ahead),
+            "");
+  // an unnormalised stamp
+  geometry_msgs::TransformStamped t = tf_at(now);
+  t.header.stamp.nsec = 4294967295u;
+  EXPECT_NE(conv::tf_input_problem(t, false, now, future, cache, &ahead).find("nsec"), std::string::npos);
+  // from the future: refused and flagged; far in the past: refused
+  EXPECT_NE(conv::tf_input_problem(tf_at(now + ros::Duration(1.5)), false, now, future, cache, &ahead), "");
+  EXPECT_TRUE(ahead);
+  EXPECT_EQ(conv::tf_input_problem(tf_at(now + ros::Duration(0.5)), false, now, future, cache, &ahead), "");
+  EXPECT_NE(conv::tf_input_problem(tf_at(ros::Time(4e9)), false, ros::Time(4e9 - 2e9), 1e300, cache, &ahead), "");
+  EXPECT_NE(conv::tf_input_problem(tf_at(ros::Time(10)), false, ros::Time(3e9), future, cache, &ahead), "");
+  EXPECT_FALSE(ahead);
+  // before /clock (now zero) only the stamp's own range counts
+  EXPECT_EQ(conv::tf_input_problem(tf_at(ros::Time(3e9)), false, ros::Time(0), future, cache, &ahead), "");
+  // a static transform's stamp is never used in arithmetic
+  EXPECT_EQ(conv::tf_input_problem(tf_at(ros::Time(4294967295)), true, now, future, cache, &ahead), "");
+  // what tf2 would refuse with a message of its own
+  t = tf_at(now);
+  t.transform.rotation.w = 7.0;
+  EXPECT_NE(conv::tf_input_problem(t, false, now, future, cache, &ahead), "");
+  t = tf_at(now);
+  t.transform.translation.x = std::nan("");
+  EXPECT_NE(conv::tf_input_problem(t, true, now, future, cache, &ahead), "");
+  t = tf_at(now);
+  t.child_frame_id = "pile";
+  EXPECT_NE(conv::tf_input_problem(t, false, now, future, cache, &ahead), "");
+  t.child_frame_id = "";
+  EXPECT_NE(conv::tf_input_problem(t, false, now, future, cache, &ahead), "");
 }
 
 }  // namespace

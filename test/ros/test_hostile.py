@@ -298,6 +298,10 @@ class HostileTest(unittest.TestCase):
             ('huge_rate', [], {'marker_rate': 1e300}, 'marker_rate'),
             ('tiny_jump', [], {'max_clock_jump': 1e-9}, 'max_clock_jump'),
             ('int_for_list', [], {'limits/max_waypoints': 2.5}, 'limits/max_waypoints'),
+            # an arrow of 1e308 m/N times a force is inf in the markers
+            ('huge_arrow', [], {'marker_force_scale': 1e308}, 'marker_force_scale'),
+            # a denormal rate: its period 1/rate is inf, not "below dt"
+            ('denormal_rate', [], {'force_rate': 5e-324}, 'force_rate'),
             # 3e9 settling steps: refused before the pile is built, not hours of settling
             ('long_settle', [], {'scene_overrides': ['time.dt=1e-9']}, 'pile.settle_time'),
         ]

@@ -142,5 +142,41 @@ TEST(TfFollower, PlanCoversTheSessionsTimeToTheNewestSample) {
   EXPECT_LE(plan.points().size(), std::size_t(TfFollower::kAhead * 200.0) + 2);
 }
 
+// A tf_rate whose period is longer than kAhead: the session steps only as
+// far as tf is known, so a stretch shorter than one period never reached the
+// next sample and the node stood still.
+TEST(TfFollower, SlowRateStillReachesTheNextSample) {
+  tf2::BufferCore buffer(ros::Duration(100));
+  const ros::Time epoch(50);
+  for (int k = 0; k <= 10; ++k)
+    buffer.setTransform(conv::transform_from_pose(BucketPose{-0.05 + 0.001 * k, 0.0, 0.0},
+                                                  epoch + ros::Duration(0.5 * k), "pile", "bucket"),
+                        "test");
+  TfFollower f("pile", "bucket", 1.0, 0.25, CommandLimits{});  // 1 Hz: a period of 1 s > kAhead
+  f.restart(0.0, BucketPose{-0.05, 0.0, 0.0});
+  Trajectory plan;
+  ASSERT_TRUE(f.extend(buffer, epoch, 0.0, 3.0, epoch + ros::Duration(3.0), &plan));
+  EXPECT_NEAR(f.known_until(), 1.0, 1e-9);  // one period, not kAhead's 0.5 s short of it
+  EXPECT_NEAR(plan.pose_at(1.0).x, -0.05 + 0.002, 1e-12);
+  ASSERT_TRUE(f.extend(buffer, epoch, 1.0, 3.0, epoch + ros::Duration(3.0), &plan));
+  EXPECT_NEAR(f.known_until(), 2.0, 1e-9);
+}
+
+// A rate whose period 1/rate is not finite (a denormal) is refused by its
+// key as too slow, not passed on for the sampler to call "below dt".
+TEST(SamplePeriod, RefusesRatesWithoutAFinitePeriod) {
+  EXPECT_DOUBLE_EQ(sample_period(100.0, 1e-5, "force_rate"), 0.01);
+  for (double rate : {5e-324, 1e-310}) {
+    try {
+      sample_period(rate, 1e-5, "sample_rate");
+      ADD_FAILURE() << rate << " accepted";
+    } catch (const ParamError& e) {
+      EXPECT_NE(std::string(e.what()).find("'sample_rate': too slow"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW(sample_period(1e6, 1e-5, "force_rate"), ParamError);  // faster than the step
+  EXPECT_THROW(sample_period(std::nan(""), 1e-5, "force_rate"), ParamError);
+}
+
 }  // namespace
 }  // namespace loader_dem

@@ -119,6 +119,65 @@ class TfFollowTest(unittest.TestCase):
         d = wait_for(counted, 10, 'tf_future_stamps in /diagnostics')
         self.assertAlmostEqual(float(d['tf_last_future_ahead_s']), 1e6, delta=10.0)
 
+    def test_stamps_tf2_cannot_hold_are_ignored(self):
+        """tf2 adds its cache time to a stamp in 32-bit ros::Time, which throws
+        for one within 30 s of 2^32 s, from the listener's callback: the node
+        ended (terminate). It keeps them out of its buffer, counts them, and
+        goes on following the real samples."""
+        get_state()
+        pub = rospy.Publisher('/tf', TFMessage, queue_size=100)
+        forces = []
+        sub = rospy.Subscriber('/resistive_force', ResistiveForce, forces.append, queue_size=1000)
+        wait_for(lambda: pub.get_num_connections() > 0, 10, 'the node to listen to /tf')
+        wait_for(lambda: forces, 10, 'forces')
+
+        def sample(stamp, x, nsecs=None):
+            ts = TransformStamped()
+            ts.header.stamp = stamp
+            if nsecs is not None:
+                ts.header.stamp.nsecs = nsecs  # as sent, not normalised
+            ts.header.frame_id = 'pile'
+            ts.child_frame_id = 'bucket'
+            ts.transform.translation.x = x
+            ts.transform.rotation.w = 1.0
+            return TFMessage(transforms=[ts])
+
+        start_x = forces[-1].bucket_x
+        for stamp, nsecs in ((rospy.Time(4294967295, 999999999), None), (rospy.Time(4294967280), None),
+                             (rospy.Time.now(), 4294967295)):
+            pub.publish(sample(stamp, start_x, nsecs))
+        time.sleep(0.5)
+        s = get_state()  # the node is alive
+        self.assertFalse(s.diverged)
+        target = start_x + 0.02
+        stop = threading.Event()
+
+        def loader():
+            t0 = rospy.Time.now()
+            r = rospy.Rate(100)
+            while not stop.is_set() and not rospy.is_shutdown():
+                now = rospy.Time.now()
+                pub.publish(sample(now, min(target, start_x + 0.05 * max(0.0, (now - t0).to_sec() - 0.3))))
+                r.sleep()
+
+        th = threading.Thread(target=loader)
+        th.start()
+        try:
+            wait_for(lambda: forces and abs(forces[-1].bucket_x - target) < 1e-6, 30, 'the bucket to follow tf')
+        finally:
+            stop.set()
+            th.join()
+            sub.unregister()
+
+        def counted():
+            msg = rospy.wait_for_message('/diagnostics', DiagnosticArray, timeout=10)
+            for st in msg.status:
+                if st.name.startswith('loader_dem'):
+                    d = {kv.key: kv.value for kv in st.values}
+                    return d if int(d['tf_rejected']) >= 3 else None
+        d = wait_for(counted, 10, 'tf_rejected in /diagnostics')
+        self.assertIn("'pile' -> 'bucket'", d['last_tf_rejection'])
+
 
 if __name__ == '__main__':
     rospy.init_node('test_tf_follow')
