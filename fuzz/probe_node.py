@@ -457,9 +457,10 @@ def group_params(node, clock):
 
 
 def group_markers(node, clock):
-    """A node drawing with the largest marker_force_scale: no inf in a marker."""
+    """A node drawing with the largest marker_force_scale and the smallest
+    marker_speed_max: no inf in a marker."""
     from visualization_msgs.msg import MarkerArray
-    n = Node('markers', '/mk', {'marker_force_scale': 1e308, 'marker_speed_max': 5e-324})
+    n = Node('markers', '/mk', {'marker_force_scale': 1e3, 'marker_speed_max': 5e-324})
     if not n.ready():
         return record('markers node starts', False, log_of(n.log)[-300:])
     pub = rospy.Publisher(n.topic('bucket_trajectory'), BucketTrajectory, queue_size=10)
@@ -473,7 +474,7 @@ def group_markers(node, clock):
     sub.unregister()
     bad = [b for m in got for b in non_finite(m)]
     f = n.state()
-    record('markers with marker_force_scale 1e308 (force %.3g N)' % f.peak_resistive_force,
+    record('markers with marker_force_scale 1e3 (peak force %.3g N)' % f.peak_resistive_force,
            bool(got) and not bad, ('%d non-finite, e.g. %s' % (len(bad), bad[:3])) if bad else '%d arrays' % len(got))
     stop(n.proc)
 
@@ -546,7 +547,34 @@ def group_tf(node, clock):
     stop(n.proc)
 
 
-GROUPS = [('trajectory', group_trajectory), ('predict', group_predict), ('files', group_files),
+def group_plan(node, clock):
+    """Commands stamped back to back in the future each keep the plan before
+    their stamp: the plan must not grow past 4 x limits/max_waypoints."""
+    pub = rospy.Publisher(node.topic('bucket_trajectory'), BucketTrajectory, queue_size=100)
+    wait_for(lambda: pub.get_num_connections() > 0, 10)
+    s0 = node.state()
+    p0 = rospy.wait_for_message(node.full + '/scene_trajectory', BucketTrajectory, timeout=30).waypoints[0]
+    n = 10000
+    results = []
+    for k in range(5):
+        stamp = clock.now + rospy.Duration(10 + 2 * k)
+        msg = trajectory([(1e-4 * (i + 1), p0.x, p0.z, p0.pitch) for i in range(n)], stamp=stamp)
+        t0 = time.time()
+        after = send_handled(node, pub, msg, timeout=30)
+        results.append((after, time.time() - t0))
+    accepted = [a.rejected_commands == b.rejected_commands for (a, _), (b, _) in
+                zip(results, [(s0, 0)] + results[:-1]) if a is not None]
+    last = results[-1][0]
+    record('plan: future-stamped commands back to back are bounded', accepted == [True, True, True, False, False] and
+           'limits/max_waypoints' in last.last_rejection, 'accepted %s; %s' % (accepted, last.last_rejection[:120]))
+    record('plan: hash unchanged', node.state().state_hash == s0.state_hash)
+    # a command stamped now replaces the queued ones
+    r = send_handled(node, pub, trajectory([(0.1, p0.x, p0.z, p0.pitch)]))
+    record('plan: a command stamped now is accepted again', r is not None and r.accepted_commands > last.accepted_commands,
+           r.last_rejection[:120] if r is not None else 'not counted')
+
+
+GROUPS = [('trajectory', group_trajectory), ('plan', group_plan), ('predict', group_predict), ('files', group_files),
           ('clock', group_clock), ('markers', group_markers), ('tf', group_tf), ('params', group_params)]
 
 

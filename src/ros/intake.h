@@ -4,6 +4,7 @@
 // (convert, validate, merge, set the plan).
 #pragma once
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -28,10 +29,15 @@ struct BuiltSession {
 BuiltSession build_session(const std::string& scene_path, const std::vector<std::string>& overrides,
                            double rate, const char* rate_key, double filter_cutoff);
 
+// Most waypoints a plan merged from a command may hold [-]: 4 x
+// limits.max_waypoints, the command and what it keeps of the current plan
+// (up to its stamp) with room for a few full commands queued ahead.
+std::size_t max_plan_points(const CommandLimits& limits);
+
 // The command intake: `msg` -> BucketCommand through `epoch` (its frame must
 // be pile_frame), merged into the session's plan at its time under
-// `limits`, and set. Empty when accepted, else the reason; the plan is then
-// untouched.
+// `limits` (merge_command, and at most max_plan_points), and set. Empty
+// when accepted, else the reason; the plan is then untouched.
 std::string take_command(const loader_dem::BucketTrajectory& msg, const conv::Epoch& epoch,
                          const std::string& pile_frame, const CommandLimits& limits, Session* session);
 std::string take_command(const loader_dem::BucketTrajectory& msg, const ros::Time& epoch,
@@ -39,7 +45,8 @@ std::string take_command(const loader_dem::BucketTrajectory& msg, const ros::Tim
 
 // The same intake for a candidate that runs on a copy (~predict_batch):
 // the length first (before any waypoint is converted), then the conversion
-// and the merge into `session`'s plan, checked without changing it. Empty
+// and the merge into `session`'s plan (with take_command's bound), checked
+// without changing it. Empty
 // when acceptable, and *cmd is the command and *plan_end the sim time [s]
 // its merged plan ends; else the reason.
 std::string check_candidate(const loader_dem::BucketTrajectory& msg, const conv::Epoch& epoch,

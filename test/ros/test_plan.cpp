@@ -67,6 +67,61 @@ TEST(Intake, TakesACommandOrLeavesThePlan) {
   EXPECT_NEAR(s.plan().pose_at(s.plan().end_time()).x, p.x + 0.01, 1e-12);
 }
 
+// Commands stamped one after another in the future each keep the plan up to
+// their stamp: without a bound the plan, which every merge and every
+// prediction copies under the session lock, grew by a command's length with
+// each one. The merged plan holds at most max_plan_points (4 x
+// limits/max_waypoints).
+TEST(Intake, ThePlanDoesNotGrowWithoutBound) {
+  BuiltSession b = small_built();
+  Session& s = b.session;
+  const BucketPose p = s.state().bucket;
+  CommandLimits lim;
+  lim.max_waypoints = 50;
+  ASSERT_EQ(max_plan_points(lim), 200u);
+  const conv::Epoch epoch{0};
+  auto future_command = [&](int k) {
+    loader_dem::BucketTrajectory msg;
+    msg.header.frame_id = "pile";
+    msg.header.stamp = ros::Time(1.0 + k);  // back to back, each 1 s long, all ahead of the session
+    for (std::size_t i = 0; i < lim.max_waypoints; ++i) {
+      loader_dem::BucketWaypoint w;
+      w.time_from_start = ros::Duration(0.02 * double(i + 1));
+      w.x = p.x;
+      w.z = p.y;
+      w.pitch = conv::pitch_from_angle(p.angle);
+      msg.waypoints.push_back(w);
+    }
+    return msg;
+  };
+  int accepted = 0;
+  std::string why;
+  for (int k = 0; k < 10 && why.empty(); ++k) {
+    const std::size_t held = s.plan().points().size();
+    const double end = s.plan().end_time();
+    why = take_command(future_command(k), epoch, "pile", lim, &s);
+    if (why.empty()) {
+      ++accepted;
+      EXPECT_LE(s.plan().points().size(), max_plan_points(lim));
+    } else {
+      EXPECT_EQ(s.plan().points().size(), held);  // refused: the plan untouched
+      EXPECT_EQ(s.plan().end_time(), end);
+      // A candidate (~predict_batch) is held to the same bound.
+      BucketCommand cmd;
+      double plan_end = 0;
+      EXPECT_NE(check_candidate(future_command(k), epoch, "pile", lim, s, &cmd, &plan_end)
+                    .find("limits/max_waypoints"), std::string::npos);
+    }
+  }
+  EXPECT_EQ(accepted, 3);  // three full commands queued, the fourth would pass 200 waypoints
+  EXPECT_NE(why.find("4 x limits/max_waypoints (200)"), std::string::npos) << why;
+  // One stamped now replaces what lies ahead and is accepted again.
+  loader_dem::BucketTrajectory now = future_command(0);
+  now.header.stamp = ros::Time(0);
+  EXPECT_EQ(take_command(now, epoch, "pile", lim, &s), "");
+  EXPECT_LE(s.plan().points().size(), lim.max_waypoints + 2);
+}
+
 TEST(SeqGaps, CountsMissingNumbersPerPublisher) {
   SeqGaps g;
   EXPECT_EQ(g.observe("/a", 7), 0u);  // the first one only sets the baseline
