@@ -13,7 +13,8 @@ scene_overrides: []         # "key=value" scene overrides, e.g. ["pile.count=60"
                             # string given as a number or a bool, stops the node naming the key.
                             # Unknown keys in the node's private namespace are warned about by name.
 
-pile_frame: pile            # frame of the DEM plane (its x-z plane; x forward, z up), default pile
+pile_frame: pile            # frame of the DEM plane (its x-z plane; x forward, z up), default pile;
+                            #   no leading '/' (tf2 refuses such frame ids in every lookup)
 bucket_frame: bucket        # frame at the bucket tip, x from heel to tip, default bucket
 pose_source: trajectory     # trajectory | tf, default trajectory:
                             #   trajectory: follow bucket_trajectory and broadcast pile -> bucket on tf;

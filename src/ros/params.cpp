@@ -210,6 +210,13 @@ NodeParams read_params(const ros::NodeHandle& nh, ParamScope scope) {
   if (p.pile_frame.empty()) throw ParamError(n::kParamPileFrame, "empty");
   if (p.bucket_frame.empty() || p.bucket_frame == p.pile_frame)
     throw ParamError(n::kParamBucketFrame, "empty or equal to the pile frame");
+  // tf2 refuses such a frame in every lookup (InvalidArgumentException), so
+  // pose_source tf would hold the bucket for good, warning each period.
+  auto no_slash = [](const char* key, const std::string& f) {
+    if (f[0] == '/') throw ParamError(key, "'" + f + "' starts with '/', which tf2 frame ids may not");
+  };
+  no_slash(n::kParamPileFrame, p.pile_frame);
+  no_slash(n::kParamBucketFrame, p.bucket_frame);
 
   const std::string source = text(nh, n::kParamPoseSource, n::kPoseSourceTrajectory);
   if (source == n::kPoseSourceTrajectory) p.pose_source = PoseSource::kTrajectory;

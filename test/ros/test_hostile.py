@@ -289,6 +289,9 @@ class HostileTest(unittest.TestCase):
             ('str_rate', [], {'force_rate': '50'}, 'force_rate'),
             ('bool_rate', [], {'diagnostics_rate': True}, 'diagnostics_rate'),
             ('int_frame', [], {'pile_frame': 3}, 'pile_frame'),
+            # tf2 refuses a frame id with a leading '/' in every lookup
+            ('slash_frame', [], {'pile_frame': '/pile', 'pose_source': 'tf'}, 'pile_frame'),
+            ('slash_bucket', [], {'bucket_frame': '/pile'}, 'bucket_frame'),
             ('bad_list', [], {'scene_overrides': [1, 2]}, 'scene_overrides'),
             ('not_list', ['_scene_overrides:=pile.count=60'], {}, 'scene_overrides'),
             ('bad_scene', ['_scene:=/nonexistent/scene.yaml'], {}, '/nonexistent/scene.yaml'),
