@@ -16,7 +16,7 @@ tf_rate; commands and services at once. At the end the recorded bag is
 scanned for a non-finite number on any topic. Prints one line per probe and
 exits 1 when any probe fails.
 
-    source scripts/build && fuzz/probe_node.py [--only SUBSTRING] [--keep DIR]
+    source scripts/build && fuzz/probe_node.py [--only GROUP,...] [--keep DIR]
 """
 import argparse
 import math
@@ -56,7 +56,8 @@ def node_binary():
 
 def parse():
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    ap.add_argument('--only', default='', help='run only the probe groups whose name contains this')
+    ap.add_argument('--only', default='', help='run only the probe groups whose name contains one of these '
+                    '(comma-separated)')
     ap.add_argument('--keep', default='', help='keep the bag and node logs in this folder')
     return ap.parse_args()
 
@@ -434,7 +435,7 @@ def group_params(node, clock):
         ('max_state_bytes', '-1'), ('predict_threads', '0'), ('predict_nice', '20'),
         ('pile_frame', "''"), ('bucket_frame', 'pile'), ('pose_source', 'TF'), ('state_dir', '/dev/null'),
         ('scene_overrides', "['time.dt=.nan']", 'time.dt'), ('scene', '/dev/zero'),
-        ('marker_force_scale', '1e308'), ('tf_max_future', '.inf'),
+        ('marker_force_scale', '1e308'), ('tf_max_future', '.inf'), ('pile_frame', "'/pile'"),
     ]
     for k, case in enumerate(cases):
         key, yaml_value, word = (case + (case[0].split('/')[-1],))[:3]
@@ -557,8 +558,9 @@ def group_plan(node, clock):
     n = 10000
     results = []
     for k in range(5):
-        stamp = clock.now + rospy.Duration(10 + 2 * k)
-        msg = trajectory([(1e-4 * (i + 1), p0.x, p0.z, p0.pitch) for i in range(n)], stamp=stamp)
+        # the first waypoint 1 s after the stamp: slow enough from wherever the plan is then
+        stamp = clock.now + rospy.Duration(10 + 3 * k)
+        msg = trajectory([(1.0 + 1e-4 * i, p0.x, p0.z, p0.pitch) for i in range(n)], stamp=stamp)
         t0 = time.time()
         after = send_handled(node, pub, msg, timeout=30)
         results.append((after, time.time() - t0))
@@ -641,7 +643,7 @@ def main():
             sys.exit('dem_node did not start: ' + log_of(node.log)[-500:])
         clock.run(0.05)
         for name, fn in GROUPS:
-            if ARGS.only and ARGS.only not in name:
+            if ARGS.only and not any(o and o in name for o in ARGS.only.split(',')):
                 continue
             try:
                 fn(node, clock)

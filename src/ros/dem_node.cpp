@@ -454,7 +454,7 @@ void DemNode::on_tf(const ros::MessageEvent<const tf2_msgs::TFMessage>& event, b
       // As tf2_ros::TransformListener: a clock gone back (a bag loop)
       // leaves samples from the future in the buffer.
       if (now < tf_last_update_) {
-        ROS_WARN("loader_dem: ROS time went back; tf buffer cleared");
+        ROS_WARN_THROTTLE(params_.warn_period, "loader_dem: ROS time went back; tf buffer cleared");
         tf_buffer_.clear();
       }
       tf_last_update_ = now;
