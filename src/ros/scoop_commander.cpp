@@ -26,6 +26,7 @@
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <XmlRpcClient.h>
@@ -105,6 +106,17 @@ int main(int argc, char** argv) {
   pnh.param<std::string>("watch_node", watch, "");
   bool end_launch = false;
   pnh.param("end_launch", end_launch, false);
+  // A NaN timeout never ran out, a NaN lead failed as "leaves ROS time's range".
+  for (const auto& kv : {std::make_pair("lead", lead), std::make_pair("hold", hold)}) {
+    if (!(std::isfinite(kv.second) && kv.second >= 0)) {
+      ROS_ERROR("scoop_commander: parameter '%s' must be a finite number >= 0 [s], got %g", kv.first, kv.second);
+      return 1;
+    }
+  }
+  if (!(std::isfinite(timeout) && timeout > 0)) {
+    ROS_ERROR("scoop_commander: parameter 'timeout' must be a finite number > 0 [s], got %g", timeout);
+    return 1;
+  }
   // Every way out ends the listed nodes (and the launch, when asked).
   auto finish = [&](int status, const std::string& why) {
     end_nodes(ends, why);

@@ -315,6 +315,19 @@ class HostileTest(unittest.TestCase):
             self.assertIn(key, e, '%s: stderr %r' % (name, e))
             self.assertIn('startup failed', e, name)
 
+    def test_scoop_commander_refuses_bad_times(self):
+        # A NaN timeout never ran out; a NaN lead failed as 'leaves ROS time's range'.
+        exe = os.path.join(os.path.dirname(dem_node_binary()), 'scoop_commander')
+        for key, value in (('timeout', 'nan'), ('lead', 'nan'), ('hold', '-1'), ('timeout', '0')):
+            name = 'commander_%s' % key
+            rospy.set_param('/%s/%s' % (name, key), float(value))
+            p = subprocess.run([exe, '__name:=' + name], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                               timeout=30)
+            text = p.stdout.decode(errors='replace')
+            self.assertEqual(p.returncode, 1, '%s=%s: %s' % (key, value, text))
+            self.assertIn("parameter '%s'" % key, text)
+            rospy.delete_param('/%s/%s' % (name, key))
+
     def test_scene_overrides_as_a_string_and_unknown_params(self):
         name = 'string_overrides'
         p, out, err = self.start_node(name, ['_scene_overrides:=[pile.count=45, pile.settle_time=0.1]',
