@@ -400,7 +400,13 @@ def group_files(node, clock):
     os.makedirs(os.path.join(state_dir, 'dir.ckp'), exist_ok=True)
     if not os.path.lexists(os.path.join(state_dir, 'link.ckp')):
         os.symlink(os.path.join(state_dir, 'good.ckp'), os.path.join(state_dir, 'link.ckp'))
-    for name in ('trunc.ckp', 'empty.ckp', 'foreign.ckp', 'dir.ckp', 'link.ckp', '..', '../good.ckp',
+    # a real checkpoint of another scene (45 discs), saved into the same folder
+    other = Node('other', '/fx', {'state_dir': state_dir}, args=['_scene_overrides:=[pile.count=45, pile.settle_time=0.1]'])
+    if other.ready():
+        r = other.srv('save_state', SaveState)(path='other_scene.ckp')
+        record('save other_scene.ckp from a 45-disc node', r.success, r.message)
+    stop(other.proc)
+    for name in ('other_scene.ckp', 'trunc.ckp', 'empty.ckp', 'foreign.ckp', 'dir.ckp', 'link.ckp', '..', '../good.ckp',
                  '/etc/passwd', '', 'a' * 300, 'x\x00y', 'good.ckp/'):
         r = load(path=name)
         record('load_state %r' % name[:40], not r.success and 'unchanged' in r.message and
