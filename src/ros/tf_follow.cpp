@@ -62,6 +62,10 @@ bool TfFollower::extend(const tf2::BufferCore& buffer, int64_t epoch_ns, double 
       why = e.what();
     }
     if (got) {
+      // tf gives the angle in (-pi, pi]: take the turn nearest the last
+      // pose, so a bucket turning through +-pi turns on instead of being
+      // rate-limited back the long way round.
+      pose.angle = last.angle + std::remainder(pose.angle - last.angle, 2.0 * M_PI);
       const std::string outside = check_pose(pose, limits_);
       if (!outside.empty()) {
         got = false;

@@ -217,6 +217,28 @@ TEST(TfFollower, SlowRateStillReachesTheNextSample) {
   EXPECT_NEAR(f.known_until(), 2.0, 1e-9);
 }
 
+// tf's angle wraps at +-pi: a bucket turning through it (a workspace wider
+// than +-pi) turns on; the raw difference of -2 pi was rate-limited the
+// other way, back the long way round.
+TEST(TfFollower, TurnsOnThroughPlusMinusPi) {
+  tf2::BufferCore buffer(ros::Duration(100));
+  const ros::Time epoch(50);
+  for (int k = 0; k <= 20; ++k)
+    buffer.setTransform(conv::transform_from_pose(BucketPose{0.0, 0.0, 3.0 + 0.02 * k},
+                                                  epoch + ros::Duration(0.01 * k), "pile", "bucket"),
+                        "test");  // 2 rad/s through pi
+  CommandLimits lim;
+  lim.angle_min = -4.0;
+  lim.angle_max = 4.0;
+  lim.max_angular_rate = 10.0;
+  TfFollower f("pile", "bucket", 100.0, 0.25, lim);
+  f.restart(0.0, BucketPose{0.0, 0.0, 3.0});
+  Trajectory plan;
+  ASSERT_TRUE(f.extend(buffer, epoch, 0.0, 0.2, epoch + ros::Duration(0.2), &plan));
+  for (int k = 0; k <= 20; ++k) EXPECT_NEAR(plan.pose_at(0.01 * k).angle, 3.0 + 0.02 * k, 1e-9) << k;
+  EXPECT_EQ(f.problems(), 0u);
+}
+
 // A rate whose period 1/rate is not finite (a denormal) is refused by its
 // key as too slow, not passed on for the sampler to call "below dt".
 TEST(SamplePeriod, RefusesRatesWithoutAFinitePeriod) {
