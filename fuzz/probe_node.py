@@ -432,16 +432,18 @@ def group_files(node, clock):
 
 
 def group_params(node, clock):
-    """Startup with bad parameters: exits 1 naming the key; never hangs."""
+    """Startup with bad parameters: exits 1 naming the key; never hangs.
+    (YAML 1.1, as rosparam reads it: a float needs a '.' and a signed
+    exponent, 1e308 is a string.)"""
     cases = [
-        ('force_rate', '.nan'), ('force_rate', '[1, 2]'), ('force_rate', '-1'), ('force_rate', '5e-324'),
+        ('force_rate', '.nan'), ('force_rate', '[1, 2]'), ('force_rate', '-1'), ('force_rate', '5.0e-324'),
         ('marker_rate', '.inf'), ('tf_rate', '.nan'), ('tf_timeout', '-0.0'), ('filter_cutoff', '.nan'),
-        ('limits/max_speed', "'fast'"), ('limits/max_waypoints', '1e10'), ('limits/max_horizon', '.inf'),
+        ('limits/max_speed', "'fast'"), ('limits/max_waypoints', '1.0e+10'), ('limits/max_horizon', '.inf'),
         ('workspace/x_min', '.nan'), ('workspace/pitch_max', '-10'), ('step_budget', '0'),
         ('max_state_bytes', '-1'), ('predict_threads', '0'), ('predict_nice', '20'),
         ('pile_frame', "''"), ('bucket_frame', 'pile'), ('pose_source', 'TF'), ('state_dir', '/dev/null'),
         ('scene_overrides', "['time.dt=.nan']", 'time.dt'), ('scene', '/dev/zero'),
-        ('marker_force_scale', '1e308'), ('tf_max_future', '.inf'), ('pile_frame', "'/pile'"),
+        ('marker_force_scale', '1.0e+308'), ('tf_max_future', '.inf'), ('pile_frame', "'/pile'"),
     ]
     for k, case in enumerate(cases):
         key, yaml_value, word = (case + (case[0].split('/')[-1],))[:3]
