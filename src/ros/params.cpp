@@ -124,6 +124,10 @@ std::string default_scene_path() {
 double sample_period(double rate, double dt, const char* key) {
   if (!(rate > 0) || !std::isfinite(rate)) throw ParamError(key, "must be a positive rate");
   if (rate * dt > 1.0) throw ParamError(key, "faster than the DEM step");
+  // A denormal rate's period 1/rate is inf, which the sampler would refuse
+  // as "below dt".
+  if (!std::isfinite(1.0 / rate))
+    throw ParamError(key, "too slow: its period 1/rate is not a finite number of seconds, got " + conv_num(rate) + " Hz");
   return 1.0 / rate;
 }
 
@@ -206,6 +210,13 @@ NodeParams read_params(const ros::NodeHandle& nh, ParamScope scope) {
   if (p.pile_frame.empty()) throw ParamError(n::kParamPileFrame, "empty");
   if (p.bucket_frame.empty() || p.bucket_frame == p.pile_frame)
     throw ParamError(n::kParamBucketFrame, "empty or equal to the pile frame");
+  // tf2 refuses such a frame in every lookup (InvalidArgumentException), so
+  // pose_source tf would hold the bucket for good, warning each period.
+  auto no_slash = [](const char* key, const std::string& f) {
+    if (f[0] == '/') throw ParamError(key, "'" + f + "' starts with '/', which tf2 frame ids may not");
+  };
+  no_slash(n::kParamPileFrame, p.pile_frame);
+  no_slash(n::kParamBucketFrame, p.bucket_frame);
 
   const std::string source = text(nh, n::kParamPoseSource, n::kPoseSourceTrajectory);
   if (source == n::kPoseSourceTrajectory) p.pose_source = PoseSource::kTrajectory;
@@ -264,6 +275,9 @@ NodeParams read_params(const ros::NodeHandle& nh, ParamScope scope) {
   p.warn_period = positive(nh, n::kParamWarnPeriod, p.warn_period);
   p.marker_speed_max = positive(nh, n::kParamMarkerSpeedMax, p.marker_speed_max);
   p.marker_force_scale = positive(nh, n::kParamMarkerForceScale, p.marker_force_scale);
+  if (p.marker_force_scale > kMaxMarkerForceScale)
+    throw ParamError(n::kParamMarkerForceScale, "must be at most " + conv_num(kMaxMarkerForceScale) +
+                                                    " m/N (1 mN drawn 1 m long), got " + conv_num(p.marker_force_scale));
 
   p.state_dir = text(nh, n::kParamStateDir, "");
   if (p.state_dir.empty()) p.state_dir = ros_home() + "/loader_dem/states";

@@ -289,6 +289,9 @@ class HostileTest(unittest.TestCase):
             ('str_rate', [], {'force_rate': '50'}, 'force_rate'),
             ('bool_rate', [], {'diagnostics_rate': True}, 'diagnostics_rate'),
             ('int_frame', [], {'pile_frame': 3}, 'pile_frame'),
+            # tf2 refuses a frame id with a leading '/' in every lookup
+            ('slash_frame', [], {'pile_frame': '/pile', 'pose_source': 'tf'}, 'pile_frame'),
+            ('slash_bucket', [], {'bucket_frame': '/pile'}, 'bucket_frame'),
             ('bad_list', [], {'scene_overrides': [1, 2]}, 'scene_overrides'),
             ('not_list', ['_scene_overrides:=pile.count=60'], {}, 'scene_overrides'),
             ('bad_scene', ['_scene:=/nonexistent/scene.yaml'], {}, '/nonexistent/scene.yaml'),
@@ -298,6 +301,10 @@ class HostileTest(unittest.TestCase):
             ('huge_rate', [], {'marker_rate': 1e300}, 'marker_rate'),
             ('tiny_jump', [], {'max_clock_jump': 1e-9}, 'max_clock_jump'),
             ('int_for_list', [], {'limits/max_waypoints': 2.5}, 'limits/max_waypoints'),
+            # an arrow of 1e308 m/N times a force is inf in the markers
+            ('huge_arrow', [], {'marker_force_scale': 1e308}, 'marker_force_scale'),
+            # a denormal rate: its period 1/rate is inf, not "below dt"
+            ('denormal_rate', [], {'force_rate': 5e-324}, 'force_rate'),
             # 3e9 settling steps: refused before the pile is built, not hours of settling
             ('long_settle', [], {'scene_overrides': ['time.dt=1e-9']}, 'pile.settle_time'),
         ]
@@ -307,6 +314,19 @@ class HostileTest(unittest.TestCase):
             self.assertNotEqual(rc, 0, name)
             self.assertIn(key, e, '%s: stderr %r' % (name, e))
             self.assertIn('startup failed', e, name)
+
+    def test_scoop_commander_refuses_bad_times(self):
+        # A NaN timeout never ran out; a NaN lead failed as 'leaves ROS time's range'.
+        exe = os.path.join(os.path.dirname(dem_node_binary()), 'scoop_commander')
+        for key, value in (('timeout', 'nan'), ('lead', 'nan'), ('hold', '-1'), ('timeout', '0')):
+            name = 'commander_%s' % key
+            rospy.set_param('/%s/%s' % (name, key), float(value))
+            p = subprocess.run([exe, '__name:=' + name], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                               timeout=30)
+            text = p.stdout.decode(errors='replace')
+            self.assertEqual(p.returncode, 1, '%s=%s: %s' % (key, value, text))
+            self.assertIn("parameter '%s'" % key, text)
+            rospy.delete_param('/%s/%s' % (name, key))
 
     def test_scene_overrides_as_a_string_and_unknown_params(self):
         name = 'string_overrides'

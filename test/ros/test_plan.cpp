@@ -67,6 +67,61 @@ TEST(Intake, TakesACommandOrLeavesThePlan) {
   EXPECT_NEAR(s.plan().pose_at(s.plan().end_time()).x, p.x + 0.01, 1e-12);
 }
 
+// Commands stamped one after another in the future each keep the plan up to
+// their stamp: without a bound the plan, which every merge and every
+// prediction copies under the session lock, grew by a command's length with
+// each one. The merged plan holds at most max_plan_points (4 x
+// limits/max_waypoints).
+TEST(Intake, ThePlanDoesNotGrowWithoutBound) {
+  BuiltSession b = small_built();
+  Session& s = b.session;
+  const BucketPose p = s.state().bucket;
+  CommandLimits lim;
+  lim.max_waypoints = 50;
+  ASSERT_EQ(max_plan_points(lim), 200u);
+  const conv::Epoch epoch{0};
+  auto future_command = [&](int k) {
+    loader_dem::BucketTrajectory msg;
+    msg.header.frame_id = "pile";
+    msg.header.stamp = ros::Time(1.0 + k);  // back to back, each 1 s long, all ahead of the session
+    for (std::size_t i = 0; i < lim.max_waypoints; ++i) {
+      loader_dem::BucketWaypoint w;
+      w.time_from_start = ros::Duration(0.02 * double(i + 1));
+      w.x = p.x;
+      w.z = p.y;
+      w.pitch = conv::pitch_from_angle(p.angle);
+      msg.waypoints.push_back(w);
+    }
+    return msg;
+  };
+  int accepted = 0;
+  std::string why;
+  for (int k = 0; k < 10 && why.empty(); ++k) {
+    const std::size_t held = s.plan().points().size();
+    const double end = s.plan().end_time();
+    why = take_command(future_command(k), epoch, "pile", lim, &s);
+    if (why.empty()) {
+      ++accepted;
+      EXPECT_LE(s.plan().points().size(), max_plan_points(lim));
+    } else {
+      EXPECT_EQ(s.plan().points().size(), held);  // refused: the plan untouched
+      EXPECT_EQ(s.plan().end_time(), end);
+      // A candidate (~predict_batch) is held to the same bound.
+      BucketCommand cmd;
+      double plan_end = 0;
+      EXPECT_NE(check_candidate(future_command(k), epoch, "pile", lim, s, &cmd, &plan_end)
+                    .find("limits/max_waypoints"), std::string::npos);
+    }
+  }
+  EXPECT_EQ(accepted, 3);  // three full commands queued, the fourth would pass 200 waypoints
+  EXPECT_NE(why.find("4 x limits/max_waypoints (200)"), std::string::npos) << why;
+  // One stamped now replaces what lies ahead and is accepted again.
+  loader_dem::BucketTrajectory now = future_command(0);
+  now.header.stamp = ros::Time(0);
+  EXPECT_EQ(take_command(now, epoch, "pile", lim, &s), "");
+  EXPECT_LE(s.plan().points().size(), lim.max_waypoints + 2);
+}
+
 TEST(SeqGaps, CountsMissingNumbersPerPublisher) {
   SeqGaps g;
   EXPECT_EQ(g.observe("/a", 7), 0u);  // the first one only sets the baseline
@@ -140,6 +195,64 @@ TEST(TfFollower, PlanCoversTheSessionsTimeToTheNewestSample) {
   EXPECT_TRUE(f.extend(buffer, epoch, 2.0, 100.0, ros::TIME_MAX, &plan));
   EXPECT_NEAR(f.known_until(), 2.0 + TfFollower::kAhead, 1e-9);
   EXPECT_LE(plan.points().size(), std::size_t(TfFollower::kAhead * 200.0) + 2);
+}
+
+// A tf_rate whose period is longer than kAhead: the session steps only as
+// far as tf is known, so a stretch shorter than one period never reached the
+// next sample and the node stood still.
+TEST(TfFollower, SlowRateStillReachesTheNextSample) {
+  tf2::BufferCore buffer(ros::Duration(100));
+  const ros::Time epoch(50);
+  for (int k = 0; k <= 10; ++k)
+    buffer.setTransform(conv::transform_from_pose(BucketPose{-0.05 + 0.001 * k, 0.0, 0.0},
+                                                  epoch + ros::Duration(0.5 * k), "pile", "bucket"),
+                        "test");
+  TfFollower f("pile", "bucket", 1.0, 0.25, CommandLimits{});  // 1 Hz: a period of 1 s > kAhead
+  f.restart(0.0, BucketPose{-0.05, 0.0, 0.0});
+  Trajectory plan;
+  ASSERT_TRUE(f.extend(buffer, epoch, 0.0, 3.0, epoch + ros::Duration(3.0), &plan));
+  EXPECT_NEAR(f.known_until(), 1.0, 1e-9);  // one period, not kAhead's 0.5 s short of it
+  EXPECT_NEAR(plan.pose_at(1.0).x, -0.05 + 0.002, 1e-12);
+  ASSERT_TRUE(f.extend(buffer, epoch, 1.0, 3.0, epoch + ros::Duration(3.0), &plan));
+  EXPECT_NEAR(f.known_until(), 2.0, 1e-9);
+}
+
+// tf's angle wraps at +-pi: a bucket turning through it (a workspace wider
+// than +-pi) turns on; the raw difference of -2 pi was rate-limited the
+// other way, back the long way round.
+TEST(TfFollower, TurnsOnThroughPlusMinusPi) {
+  tf2::BufferCore buffer(ros::Duration(100));
+  const ros::Time epoch(50);
+  for (int k = 0; k <= 20; ++k)
+    buffer.setTransform(conv::transform_from_pose(BucketPose{0.0, 0.0, 3.0 + 0.02 * k},
+                                                  epoch + ros::Duration(0.01 * k), "pile", "bucket"),
+                        "test");  // 2 rad/s through pi
+  CommandLimits lim;
+  lim.angle_min = -4.0;
+  lim.angle_max = 4.0;
+  lim.max_angular_rate = 10.0;
+  TfFollower f("pile", "bucket", 100.0, 0.25, lim);
+  f.restart(0.0, BucketPose{0.0, 0.0, 3.0});
+  Trajectory plan;
+  ASSERT_TRUE(f.extend(buffer, epoch, 0.0, 0.2, epoch + ros::Duration(0.2), &plan));
+  for (int k = 0; k <= 20; ++k) EXPECT_NEAR(plan.pose_at(0.01 * k).angle, 3.0 + 0.02 * k, 1e-9) << k;
+  EXPECT_EQ(f.problems(), 0u);
+}
+
+// A rate whose period 1/rate is not finite (a denormal) is refused by its
+// key as too slow, not passed on for the sampler to call "below dt".
+TEST(SamplePeriod, RefusesRatesWithoutAFinitePeriod) {
+  EXPECT_DOUBLE_EQ(sample_period(100.0, 1e-5, "force_rate"), 0.01);
+  for (double rate : {5e-324, 1e-310}) {
+    try {
+      sample_period(rate, 1e-5, "sample_rate");
+      ADD_FAILURE() << rate << " accepted";
+    } catch (const ParamError& e) {
+      EXPECT_NE(std::string(e.what()).find("'sample_rate': too slow"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW(sample_period(1e6, 1e-5, "force_rate"), ParamError);  // faster than the step
+  EXPECT_THROW(sample_period(std::nan(""), 1e-5, "force_rate"), ParamError);
 }
 
 }  // namespace
