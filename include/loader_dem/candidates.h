@@ -1,6 +1,7 @@
 // Candidates files (dem_predict --candidates): a YAML list of candidate
 // bucket motions for predict_batch (predict.h), each
-//   - id: deep_60            # a plain file name (safe_file.h), unique
+//   - id: deep_60            # a plain file name (safe_file.h), unique, UTF-8,
+//                            # without ',' or '"' (a field of candidates.csv)
 //     motion: {plan: scoop, depth: 0.12, lift_angle_deg: 60}
 // where `motion` is a block of the scene schema's motion.* keys
 // (config/paper.yaml); the keys a candidate leaves out take the scene's

@@ -12,6 +12,8 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include <nlohmann/json.hpp>
+
 #include "loader_dem/candidates.h"
 #include "loader_dem/safe_file.h"
 #include "loader_dem/scene_file.h"
@@ -756,6 +758,14 @@ Scene build_scene(const Reader& r) {
     if (!s.allow_unsafe_dt) throw SceneError("time.dt", dt_problem);
     s.dt_warning = "accepted with time.allow_unsafe_dt: " + dt_problem;
   }
+  // A force sample averages whole steps (sampler.h): more than one per step
+  // has nothing to average, and the sampler refuses it only after settling.
+  if (!(1.0 / s.force_rate >= s.model.dt)) {
+    std::ostringstream os;
+    os << "expected at most 1 / time.dt = " << 1.0 / s.model.dt << " Hz (one sample per DEM step), got "
+       << s.force_rate << " Hz";
+    throw SceneError("output.force_rate", os.str());
+  }
   if (fast) {
     g.check_interval = fast_check_interval(s.model.dt);
     double depth = pile_height(p), diameter = p.diameter;
@@ -837,6 +847,21 @@ std::string check_settle_steps(const Scene& scene) {
 
 namespace {
 
+// "" when `id` can name a candidate: a plain file name (its forces.csv's
+// folder), a field of candidates.csv and a JSON string in summary.json.
+std::string check_candidate_id(const std::string& id) {
+  const std::string bad = check_plain_name(id);
+  if (!bad.empty()) return bad;
+  if (id.find_first_of(",\"") != std::string::npos)
+    return "a name may not contain ',' or '\"' (it is a field of candidates.csv)";
+  try {
+    (void)nlohmann::json(id).dump();
+  } catch (const nlohmann::json::exception&) {
+    return "a name must be UTF-8 text (summary.json gives it as JSON)";
+  }
+  return "";
+}
+
 std::string entry_name(std::size_t k, const std::string& id) {
   return "candidates[" + std::to_string(k) + "]" + (id.empty() ? "" : " (id '" + id + "')");
 }
@@ -867,14 +892,14 @@ std::vector<CandidateMotion> load_candidates_text(const std::string& text, const
     std::string id;
     if (!e.IsMap()) throw CandidatesError(entry_name(k, id) + ": expected a mapping {id, motion}");
     // The id names the entry in every message once it is a usable name.
-    if (e["id"] && e["id"].IsScalar() && check_plain_name(e["id"].Scalar()).empty()) id = e["id"].Scalar();
+    if (e["id"] && e["id"].IsScalar() && check_candidate_id(e["id"].Scalar()).empty()) id = e["id"].Scalar();
     for (const auto& kv : e) {
       const std::string key = kv.first.Scalar();
       if (key != "id" && key != "motion")
         throw CandidatesError(entry_name(k, id) + ": unknown key '" + key + "' (an entry has id and motion)");
     }
     if (!e["id"] || !e["id"].IsScalar()) throw CandidatesError(entry_name(k, "") + ": key 'id': expected a name");
-    const std::string bad = check_plain_name(e["id"].Scalar());
+    const std::string bad = check_candidate_id(e["id"].Scalar());
     if (!bad.empty()) throw CandidatesError(entry_name(k, "") + ": key 'id': " + bad);
     if (!ids.insert(id).second) throw CandidatesError(entry_name(k, id) + ": key 'id': given to another candidate");
     if (!e["motion"] || !e["motion"].IsMap())

@@ -79,6 +79,11 @@ TEST(Candidates, BadEntriesAreRefusedByIndexIdAndKey) {
       {"- {id: a, motion: {plan: dig}}", {"candidates[0] (id 'a')", "motion.plan"}},
       {"- {id: a, motion: [1, 2]}", {"candidates[0] (id 'a')", "key 'motion'"}},
       {"- {id: a, motion: {}}\n- [", {"candidates file"}},
+      // An id is a field of candidates.csv and a string of summary.json: a ',' or '"' shifted the
+      // row's columns, and bytes that are not UTF-8 became U+FFFD there, so a rerun refused the folder.
+      {"- {id: \"a,b\", motion: {}}", {"candidates[0]", "key 'id'", "','"}},
+      {"- {id: 'q\"x', motion: {}}", {"candidates[0]", "key 'id'", "'\"'"}},
+      {"- {id: \"a\xff\", motion: {}}", {"candidates[0]", "key 'id'", "UTF-8"}},
   };
   for (const Case& c : cases) {
     const std::string why = refusal(c.yaml);
@@ -88,6 +93,8 @@ TEST(Candidates, BadEntriesAreRefusedByIndexIdAndKey) {
   std::string many;
   for (std::size_t k = 0; k <= kMaxCandidates; ++k) many += "- {id: c" + std::to_string(k) + ", motion: {}}\n";
   EXPECT_NE(refusal(many).find("more than"), std::string::npos);
+  // Spaces and UTF-8 text are plain names.
+  EXPECT_EQ(refusal("- {id: \"deep 60 \u00e9\", motion: {}}"), "");
 }
 
 TEST(Candidates, PlanMotionOfTheScenesOwnMotionIsItsTrajectory) {

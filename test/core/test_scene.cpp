@@ -186,6 +186,10 @@ TEST(Scene, BadValuesNameTheKey) {
   expect_rejected("motion:\n  plan: waypoints\n  waypoints: [[0, 0, 0, 0], [0, 1, 0, 0]]\n",
                   "motion.waypoints");  // non-increasing time
   expect_rejected("domain:\n  x_min: 2\n  x_max: 1\n", "domain.x_max");
+  // More force samples than steps: the sampler refused it only after settling, naming no key.
+  expect_rejected("output:\n  force_rate: 200000\n", "output.force_rate");
+  expect_rejected("numerics:\n  profile: fast\noutput:\n  force_rate: 60000\n", "output.force_rate");
+  EXPECT_NO_THROW(load_scene_text("output:\n  force_rate: 100000\n"));  // one sample per step of 1e-5 s
 }
 
 // config/realistic.yaml loads as the calibrated bidisperse pour
