@@ -41,7 +41,9 @@ enum class Links { kRefuse, kFollow };
 
 // The whole content of a regular file of at most max_bytes [bytes]. Refuses
 // (FileError) anything that is not a regular file, larger files, and with
-// Links::kRefuse a symlink as the last component; never blocks on a FIFO.
+// Links::kRefuse a symlink as the last component, and a path holding a NUL
+// byte (kBadName: the system would open the name up to it); never blocks
+// on a FIFO.
 std::string read_regular_file(const std::string& path, std::size_t max_bytes, Links links = Links::kRefuse);
 
 // "" if `name` is a plain file name usable inside a configured folder, else

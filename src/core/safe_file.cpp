@@ -102,6 +102,8 @@ class FdBuf : public std::streambuf {
 
 std::string read_regular_file(const std::string& path, std::size_t max_bytes, Links links) {
   using K = FileError::Kind;
+  // The system would read the name only up to the NUL: another file.
+  if (path.find('\0') != std::string::npos) throw FileError(K::kBadName, "the path holds a NUL byte");
   const int nofollow = links == Links::kRefuse ? O_NOFOLLOW : 0;
   const int fd = ::open(path.c_str(), O_RDONLY | nofollow | O_NONBLOCK | O_CLOEXEC);
   if (fd < 0) {
@@ -175,6 +177,7 @@ struct AtomicFile::Impl {
 
 AtomicFile::AtomicFile(const std::string& path) : path_(path) {
   using K = FileError::Kind;
+  if (path.find('\0') != std::string::npos) throw FileError(K::kBadName, "the path holds a NUL byte");
   const PathKind kind = path_kind(path);
   if (kind == PathKind::kDirectory) throw FileError(K::kUnwritable, "'" + path + "' is a directory");
   if (kind == PathKind::kSymlink) throw FileError(K::kUnwritable, "'" + path + "' is a symbolic link; not replaced");

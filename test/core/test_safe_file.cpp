@@ -56,6 +56,26 @@ TEST(SafeFile, RefusesLinksDirectoriesDevicesAndLargeFiles) {
   EXPECT_EQ(read_error(d + "/a.txt", 9), FileError::Kind::kTooLarge);
 }
 
+// A NUL ends the name for the system: "a.txt\0junk" would open a.txt.
+TEST(SafeFile, PathWithANulIsRefused) {
+  const std::string d = fresh_dir("nul");
+  write_text(d + "/a.txt", "0123456789");
+  const std::string nul = d + "/a.txt" + std::string(1, '\0') + "junk";
+  EXPECT_EQ(read_error(nul), FileError::Kind::kBadName);
+  try {
+    AtomicFile f(nul);
+    ADD_FAILURE() << "AtomicFile accepted a path with a NUL";
+  } catch (const FileError& e) {
+    EXPECT_EQ(e.kind(), FileError::Kind::kBadName) << e.what();
+  }
+  EXPECT_EQ(read_regular_file(d + "/a.txt", 100), "0123456789");
+}
+
+// /proc/self/mem is a regular file that cannot be read from its start: an error, not a crash or a hang.
+TEST(SafeFile, ProcSelfMemIsAnError) {
+  EXPECT_EQ(read_error("/proc/self/mem"), FileError::Kind::kUnreadable);
+}
+
 TEST(SafeFile, LinksFollowedOnlyWhenAskedAndOnlyToRegularFiles) {
   const std::string d = fresh_dir("follow");
   write_text(d + "/a.txt", "abc");
