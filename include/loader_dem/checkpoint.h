@@ -36,6 +36,7 @@ constexpr double kMaxCheckpointSpeed = 1e4;
 constexpr std::size_t kDefaultMaxCheckpointBytes = std::size_t(1) << 30;
 
 void write_checkpoint(std::ostream& out, const Model& model, const State& state);
+// Reads one checkpoint that ends the stream: bytes after it are refused.
 State read_checkpoint(std::istream& in, const Model& model);
 
 // Writes through an AtomicFile (safe_file.h): the file at `path` is the old

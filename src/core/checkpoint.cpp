@@ -165,6 +165,10 @@ State read_checkpoint(std::istream& in, const Model& model) {
   r.vec(s.anchor_x, L); r.vec(s.anchor_y, L);
   s.bucket = r.pod<BucketPose>();
   s.bucket_prev = r.pod<BucketPose>();
+  // Bytes past the end are another format or two files run together, not
+  // something to ignore.
+  if (in.peek() != std::char_traits<char>::eof())
+    throw CheckpointError("checkpoint has bytes after its end (another version, or a damaged file)");
 
   const size_t n = s.x.size();
   bool same_length = true, finite = true;

@@ -102,6 +102,9 @@ TEST(Checkpoint, EveryTruncationIsRejected) {
   run(p.model, s, sc, p.trajectory, 200);
   const std::string good = checkpoint_bytes(p.model, s);
   for (size_t n = 0; n < good.size(); n += (n < 256 ? 1 : 97)) expect_rejected(p.model, good.substr(0, n), "truncated");
+  // Nor is a longer one: a checkpoint with bytes appended, or two run together, loaded as the first.
+  expect_rejected(p.model, good + std::string(1, '\0'), "one byte appended");
+  expect_rejected(p.model, good + good, "two checkpoints");
 }
 
 TEST(Checkpoint, ForeignOrCorruptFilesAreRejected) {
