@@ -57,8 +57,14 @@ constexpr const char* kRunOutputs[] = {"forces.csv", "particles.csv", "summary.j
 // that each output can be written there (a probe temporary), refuses an
 // output name taken by a directory, link or special file, then removes the
 // previous run's outputs and stale temporaries, so no file from an earlier
-// run is left to be taken for this one. Throws FileError.
-void prepare_output_dir(const std::string& dir);
+// run is left to be taken for this one. Throws FileError. Returns the
+// topmost folder it created ("" when `dir` existed), for remove_created_dirs.
+std::string prepare_output_dir(const std::string& dir);
+
+// Removes the folders prepare_output_dir created for `dir` (from `dir` up
+// to `created`) while they are empty: a run refused after that check
+// leaves no folder behind. Folders that hold anything are left.
+void remove_created_dirs(const std::string& dir, const std::string& created);
 
 // Runs the scene; writes into out_dir when it is not empty. A run that loses
 // more than scene.max_removed_fraction of its discs (or all) stops there,

@@ -75,27 +75,11 @@ std::string fnv1a64_text(const std::string& bytes) {
   return buf;
 }
 
-void prepare_output_dir(const std::string& dir) {
+namespace {
+
+// prepare_output_dir's checks and clean-up inside the existing folder `dir`.
+void clear_output_dir(const std::string& dir) {
   using K = FileError::Kind;
-  if (dir.empty()) throw FileError(K::kBadName, "--out: empty folder name");
-  // The outputs' names are common ones: the root would get them, and lose
-  // its own files of those names (dem_predict's rule too).
-  std::error_code aec;
-  fs::path abs = fs::absolute(dir, aec).lexically_normal();
-  if (!aec && abs.filename().empty()) abs = abs.parent_path();
-  if (aec || abs == abs.root_path())
-    throw FileError(K::kUnwritable, "--out '" + dir + "': give a folder other than the root");
-  const PathKind kind = path_kind(dir);
-  if (kind == PathKind::kSymlink) {
-    // A link planted where the folder should be would take the outputs elsewhere.
-    throw FileError(K::kUnwritable, "--out '" + dir + "' is a symbolic link; give the folder itself");
-  } else if (kind == PathKind::kRegular || kind == PathKind::kOther) {
-    throw FileError(K::kUnwritable, "--out '" + dir + "' exists and is not a folder");
-  } else if (kind == PathKind::kMissing) {
-    std::error_code ec;
-    fs::create_directories(dir, ec);
-    if (ec) throw FileError(K::kUnwritable, "--out: cannot create the folder '" + dir + "': " + ec.message());
-  }
   // Every output must be writable before a pile is built: each probe makes
   // (and removes) the temporary its file would be written through.
   for (const char* name : kRunOutputs) {
@@ -122,6 +106,59 @@ void prepare_output_dir(const std::string& dir) {
                         f == std::string(name) + ".partial";
       if (temp && path_kind(it->path().string()) == PathKind::kRegular) ::unlink(it->path().c_str());
     }
+  }
+}
+
+}  // namespace
+
+std::string prepare_output_dir(const std::string& dir) {
+  using K = FileError::Kind;
+  if (dir.empty()) throw FileError(K::kBadName, "--out: empty folder name");
+  if (dir.find('\0') != std::string::npos) throw FileError(K::kBadName, "--out: the folder name holds a NUL byte");
+  // The outputs' names are common ones: the root would get them, and lose
+  // its own files of those names (dem_predict's rule too).
+  std::error_code aec;
+  fs::path abs = fs::absolute(dir, aec).lexically_normal();
+  if (!aec && abs.filename().empty()) abs = abs.parent_path();
+  if (aec || abs == abs.root_path())
+    throw FileError(K::kUnwritable, "--out '" + dir + "': give a folder other than the root");
+  const PathKind kind = path_kind(dir);
+  if (kind == PathKind::kSymlink) {
+    // A link planted where the folder should be would take the outputs elsewhere.
+    throw FileError(K::kUnwritable, "--out '" + dir + "' is a symbolic link; give the folder itself");
+  } else if (kind == PathKind::kRegular || kind == PathKind::kOther) {
+    throw FileError(K::kUnwritable, "--out '" + dir + "' exists and is not a folder");
+  }
+  std::string created;
+  if (kind == PathKind::kMissing) {
+    // The topmost missing folder on the way, which create_directories makes first.
+    fs::path top = abs;
+    while (top.parent_path() != top && path_kind(top.parent_path().string()) == PathKind::kMissing)
+      top = top.parent_path();
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec) throw FileError(K::kUnwritable, "--out: cannot create the folder '" + dir + "': " + ec.message());
+    created = top.string();
+  }
+  try {
+    clear_output_dir(dir);
+  } catch (...) {
+    remove_created_dirs(dir, created);
+    throw;
+  }
+  return created;
+}
+
+void remove_created_dirs(const std::string& dir, const std::string& created) {
+  if (created.empty()) return;
+  std::error_code ec;
+  fs::path p = fs::absolute(dir, ec).lexically_normal();
+  if (ec) return;
+  if (p.filename().empty()) p = p.parent_path();
+  for (;; p = p.parent_path()) {
+    // rmdir: only an empty folder goes, and never through a link.
+    if (path_kind(p.string()) != PathKind::kDirectory || ::rmdir(p.c_str()) != 0) return;
+    if (p.string() == created || p == p.root_path() || p.parent_path() == p) return;
   }
 }
 

@@ -255,19 +255,25 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  std::string created;  // the folders --out made, removed again by a refusal below
   try {
-    loader_dem::prepare_output_dir(out_dir);
+    created = loader_dem::prepare_output_dir(out_dir);
   } catch (const std::exception& e) {
     std::cerr << "dem_run: " << e.what() << "\n";
     return 2;
   }
+  // Bad input found after --out was made ready writes nothing either.
+  auto refuse = [&] {
+    loader_dem::remove_created_dirs(out_dir, created);
+    return 2;
+  };
 
   if (!engine.engine.empty()) {
     try {
       return loader_dem::run_engine(scene, info, out_dir, engine);
     } catch (const std::invalid_argument& e) {
       std::cerr << "dem_run: " << e.what() << "\n";
-      return 2;
+      return refuse();
     } catch (const std::exception& e) {
       std::cerr << "dem_run: run failed: " << e.what() << "\n";
       return 1;
@@ -284,7 +290,7 @@ int main(int argc, char** argv) {
     std::cerr << "dem_run: " << prepared.state.size() << " particles, slope " << prepared.pile.slope_deg
               << " deg, D " << prepared.plan.depth << " m, " << prepared.duration << " s to simulate\n";
     const StepCount exact{std::round(prepared.duration / prepared.model.dt), 0};
-    if (over_budget(exact, max_steps, force, "after settling:")) return 2;
+    if (over_budget(exact, max_steps, force, "after settling:")) return refuse();
     const double per_step = warmup_per_step(scene, prepared);
     std::cerr << "dem_run: " << (long long)exact.run << " steps of " << prepared.model.dt << " s; about "
               << duration_text(per_step * exact.run) << " of wall time (from " << kWarmupSteps
@@ -305,9 +311,10 @@ int main(int argc, char** argv) {
     }
   } catch (const std::invalid_argument& e) {
     std::cerr << "dem_run: " << e.what() << "\n";
-    return 2;
+    return refuse();
   } catch (const std::exception& e) {
     std::cerr << "dem_run: run failed: " << e.what() << "\n";
+    loader_dem::remove_created_dirs(out_dir, created);  // only what is still empty
     return 1;
   }
   return 0;

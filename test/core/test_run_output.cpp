@@ -443,7 +443,16 @@ TEST_F(DemRunOut, PileOutsideTheDomainIsBadInput) {
     EXPECT_EQ(r.status, 2) << c.set << ": " << r.err;
     EXPECT_NE(r.err.find(c.says), std::string::npos) << c.set << ": " << r.err;
     EXPECT_FALSE(has_outputs(out)) << c.set;
+    // Nor the folder: the last case is refused after settling, once --out was made ready.
+    EXPECT_FALSE(fs::exists(out)) << c.set;
   }
+  // The folders made for a missing --out go again, up to the one that existed; one that already existed stays.
+  const Result nested = run(kPaper, dir_ / "new" / "a" / "b", cases[4].set);
+  EXPECT_EQ(nested.status, 2) << nested.err;
+  EXPECT_FALSE(fs::exists(dir_ / "new"));
+  fs::create_directory(dir_ / "kept");
+  EXPECT_EQ(run(kPaper, dir_ / "kept", cases[4].set).status, 2);
+  EXPECT_TRUE(fs::is_directory(dir_ / "kept"));
   const fs::path list = write("outside.yaml", "particles:\n  source: list\n"
                                               "  list: [[0.0, 0.006, 0.006, 0, 0, 0], [9.0, 0.006, 0.006, 0, 0, 0]]\n");
   const Result r = run(list, dir_ / "out_list");
