@@ -16,7 +16,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -55,6 +57,54 @@ struct PyScene {
 PyScene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
   const std::string text = read_scene_file(path);
   return PyScene{load_scene_text(text, overrides), path, overrides, fnv1a64_text(text)};
+}
+
+// A Session is stepped with the GIL released, so a second Python thread
+// could reach it meanwhile and race on its state. Each call holds its
+// Session for its duration: any number of readers (the properties, copy,
+// predict_batch's start) or one writer (command, advance); a call that
+// finds it held the other way raises instead of waiting or racing.
+class SessionUse {
+ public:
+  SessionUse(const Session& s, bool write, const char* what) : s_(&s), write_(write) {
+    std::lock_guard<std::mutex> lock(mutex());
+    int& n = users()[s_];
+    if (write ? n != 0 : n < 0) {
+      if (n == 0) users().erase(s_);
+      throw std::runtime_error(std::string(what) +
+                               ": this Session is in use by another thread's call (a Session takes one "
+                               "stepping call at a time; give each thread its own copy())");
+    }
+    n = write ? -1 : n + 1;
+  }
+  ~SessionUse() {
+    std::lock_guard<std::mutex> lock(mutex());
+    const auto it = users().find(s_);
+    if (write_ || --it->second == 0) users().erase(it);
+  }
+  SessionUse(const SessionUse&) = delete;
+  SessionUse& operator=(const SessionUse&) = delete;
+
+ private:
+  static std::mutex& mutex() {
+    static std::mutex m;
+    return m;
+  }
+  static std::map<const Session*, int>& users() {  // > 0 readers, -1 a writer
+    static std::map<const Session*, int> u;
+    return u;
+  }
+  const Session* s_;
+  bool write_;
+};
+
+// A read-only Session property, held as a reader while it runs.
+template <class F>
+auto reading(const char* what, F f) {
+  return [what, f](const Session& s) {
+    SessionUse use(s, false, what);
+    return f(s);
+  };
 }
 
 // The longest stepping one call may ask for unless its max_steps says more:
@@ -271,17 +321,21 @@ py::dict run(const PyScene& s, const std::string& out, double max_steps) {
   // dem_run's step budget, before anything is built or written.
   const double planned = planned_duration(s.scene) + (s.scene.use_pile ? s.scene.pile.settle_time : 0.0);
   check_steps("run", planned, s.scene.model.dt, max_steps);
-  prepare_output_dir(dir);
+  const std::string created = prepare_output_dir(dir);
   RunInfo info;
   info.scene_path = s.path;
   info.scene_hash = s.hash;
   info.command = {"loader_dem.run", s.path};
   info.overrides = s.overrides;
   RunSummary sum;
-  {
+  try {
     py::gil_scoped_release release;
     PreparedScene p = prepare_scene(s.scene);
     sum = run_scene(s.scene, p, dir, info);
+  } catch (...) {
+    // A run refused or failed before its outputs: no folder left behind (dem_run's rule).
+    remove_created_dirs(dir, created);
+    throw;
   }
   py::dict d = read_forces((fs::path(dir) / "forces.csv").string());
   d["summary"] = py::module_::import("json").attr("loads")(read_file((fs::path(dir) / "summary.json").string()));
@@ -293,6 +347,7 @@ py::dict run(const PyScene& s, const std::string& out, double max_steps) {
 
 py::dict predict_batch_py(const Session& start, const py::sequence& candidates, int threads, double extra_time,
                           double sample_rate, double share_tolerance) {
+  SessionUse use(start, false, "predict_batch");
   std::vector<Candidate> list;
   // Every candidate is a copy of `start` held at once: a file's limit.
   if (std::size_t(py::len(candidates)) > kMaxCandidates)
@@ -368,21 +423,25 @@ PYBIND11_MODULE(_core, m) {
   py::class_<Session>(m, "Session", py::dynamic_attr(),
                       "One simulation: the pile, the bucket plan and the force sampler (session.h). Copies are "
                       "independent.")
-      .def("copy", [](const Session& s) { return Session(s); })
-      .def_property_readonly("time", &Session::time, "sim time [s]")
-      .def_property_readonly("steps", &Session::steps, "DEM steps taken [-]")
-      .def_property_readonly("particles", [](const Session& s) { return s.state().size(); })
-      .def_property_readonly("state_hash", [](const Session& s) { return s.state().hash(); },
+      .def("copy", reading("copy", [](const Session& s) { return Session(s); }))
+      .def_property_readonly("time", reading("time", [](const Session& s) { return s.time(); }), "sim time [s]")
+      .def_property_readonly("steps", reading("steps", [](const Session& s) { return s.steps(); }),
+                             "DEM steps taken [-]")
+      .def_property_readonly("particles", reading("particles", [](const Session& s) { return s.state().size(); }))
+      .def_property_readonly("state_hash", reading("state_hash", [](const Session& s) { return s.state().hash(); }),
                              "State::hash(): equal hashes mean equal states")
-      .def_property_readonly("width_scale", &Session::width_scale, "W / t [-]")
-      .def_property_readonly("diverged", &Session::diverged)
-      .def_property_readonly("plan_end_time", [](const Session& s) { return s.plan().end_time(); },
+      .def_property_readonly("width_scale", reading("width_scale", [](const Session& s) { return s.width_scale(); }),
+                             "W / t [-]")
+      .def_property_readonly("diverged", reading("diverged", [](const Session& s) { return s.diverged(); }))
+      .def_property_readonly("plan_end_time",
+                             reading("plan_end_time", [](const Session& s) { return s.plan().end_time(); }),
                              "sim time the plan's last waypoint is reached [s]")
-      .def_property_readonly("plan", [](const Session& s) { return plan_array(s.plan()); },
+      .def_property_readonly("plan", reading("plan", [](const Session& s) { return plan_array(s.plan()); }),
                              "the plan as an (N, 4) array of absolute sim time, x, y, angle")
       .def(
           "command",
           [](Session& s, const py::handle& waypoints) {
+            SessionUse use(s, true, "command");
             const std::string why = s.command(command_from(waypoints, "command"), CommandLimits{});
             if (!why.empty()) throw std::invalid_argument(why);
           },
@@ -392,6 +451,7 @@ PYBIND11_MODULE(_core, m) {
       .def(
           "advance",
           [](Session& s, double t, double max_steps) {
+            SessionUse use(s, true, "advance");
             if (!std::isfinite(t)) throw std::invalid_argument("advance: the target time must be finite");
             if (t > s.time()) check_steps("advance", t - s.time(), s.model().dt, max_steps);
             std::vector<Sample> samples;
@@ -404,7 +464,7 @@ PYBIND11_MODULE(_core, m) {
           py::arg("t"), py::arg("max_steps") = kDefaultMaxSteps,
           "Steps to sim time t [s]; returns the samples taken as numpy columns. ValueError, before any step, when "
           "that takes more than max_steps steps.")
-      .def("metrics", [](const Session& s) { return metrics_dict(s.metrics()); },
+      .def("metrics", reading("metrics", [](const Session& s) { return metrics_dict(s.metrics()); }),
            "The run's scoop metrics so far (width-scaled, docs/planning.md).");
 
   m.def("metric_fields", &metric_fields,

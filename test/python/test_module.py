@@ -324,6 +324,85 @@ class HostileArgumentsTest(unittest.TestCase):
         finally:
             shutil.rmtree(out)
 
+    def test_a_run_refused_after_settling_leaves_no_folder(self):
+        # The discs fall through a pile without a floor: refused once settled,
+        # after --out was made ready (the folder stayed before).
+        out = tempfile.mkdtemp(prefix='loader_dem_hostile_')
+        try:
+            floorless = loader_dem.load_scene(SCENE, ['pile.count=30', 'pile.settle_time=1.5',
+                                                      'walls=[[[0.5, 0], [0.5, 1]]]'])
+            with self.assertRaises(ValueError) as e:
+                loader_dem.run(floorless, os.path.join(out, 'a', 'b'))
+            self.assertIn('outside the domain', str(e.exception))
+            self.assertEqual(os.listdir(out), [])
+        finally:
+            shutil.rmtree(out)
+
+    def test_a_path_with_a_nul_is_refused(self):
+        # The system reads a name up to its NUL: paper.yaml\0.bak opened paper.yaml.
+        with self.assertRaises(RuntimeError) as e:
+            loader_dem.load_scene(SCENE + '\0.bak')
+        self.assertIn('NUL', str(e.exception))
+        out = tempfile.mkdtemp(prefix='loader_dem_hostile_')
+        try:
+            with self.assertRaises(RuntimeError):
+                loader_dem.run(loader_dem.load_scene(SCENE, SHORT), os.path.join(out, 'x\0y'))
+            self.assertEqual(os.listdir(out), [])
+        finally:
+            shutil.rmtree(out)
+
+
+class ThreadsTest(unittest.TestCase):
+    """A Session is stepped with the GIL released: a call on it from a
+    second thread meanwhile raised nothing and raced on its state. Now it
+    raises RuntimeError and the first call ends as it would alone; readers
+    (predict_batch from one start) may share it."""
+
+    def test_a_busy_session_refuses_a_second_thread(self):
+        import threading
+        import time
+        s = loader_dem.load_scene(SCENE, SMALL).prepare(sample_rate=200)
+        ref = s.copy()
+        t0, x0, y0, a0 = s.plan[0]
+        w = np.array([[0.05, x0 + 0.01, y0, a0], [0.1, x0 + 0.02, y0, a0]])
+        th = threading.Thread(target=lambda: s.advance(10.0))
+        th.start()
+        deadline = time.monotonic() + 60
+        while True:  # until the stepping is seen under way
+            try:
+                s.time
+            except RuntimeError:
+                break
+            self.assertTrue(th.is_alive() and time.monotonic() < deadline, 'the stepping was never seen')
+            time.sleep(0.001)
+        calls = [lambda: s.advance(4.0), lambda: s.time, lambda: s.command(w), lambda: s.copy(),
+                 lambda: loader_dem.predict_batch(s, [w])]
+        raised = []
+        for call in calls:
+            with self.assertRaises(RuntimeError) as e:
+                call()
+            raised.append('in use' in str(e.exception))
+        th.join()
+        self.assertEqual(raised, [True] * len(calls))
+        ref.advance(10.0)
+        self.assertEqual(s.state_hash, ref.state_hash)
+        s.advance(10.01)  # free again
+
+    def test_two_batches_may_read_one_start(self):
+        import threading
+        s = loader_dem.load_scene(SCENE, SMALL).prepare(sample_rate=200)
+        t0, x0, y0, a0 = s.plan[0]
+        w = np.array([[0.05, x0 + 0.01, y0, a0], [0.1, x0 + 0.02, y0, a0]])
+        out = []
+        ths = [threading.Thread(target=lambda: out.append(loader_dem.predict_batch(s, [w], threads=1)))
+               for _ in range(2)]
+        for t in ths:
+            t.start()
+        for t in ths:
+            t.join()
+        self.assertEqual(len(out), 2)
+        self.assertEqual(out[0]['candidates'][0]['final_hash'], out[1]['candidates'][0]['final_hash'])
+
 
 if __name__ == '__main__':
     unittest.main()
