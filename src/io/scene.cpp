@@ -333,6 +333,10 @@ struct Document {
 // One YAML document (the first, as YAML::Load); an empty text is a null root.
 Document parse_yaml(const std::string& text, bool fast_list, const std::string& what,
                     const std::string& base = "") {
+  // YAML text holds no NUL; yaml-cpp reads one as the end of the stream and
+  // would drop what follows it unread.
+  if (const auto z = text.find('\0'); z != std::string::npos)
+    throw SceneError(what, "not valid YAML: a NUL byte at byte " + std::to_string(z) + " (a binary file?)");
   std::istringstream in(text);
   TreeBuilder b(fast_list, base);
   try {

@@ -93,6 +93,9 @@ TEST(Candidates, BadEntriesAreRefusedByIndexIdAndKey) {
   std::string many;
   for (std::size_t k = 0; k <= kMaxCandidates; ++k) many += "- {id: c" + std::to_string(k) + ", motion: {}}\n";
   EXPECT_NE(refusal(many).find("more than"), std::string::npos);
+  // A NUL ended the file for yaml-cpp: the entry after it went unread.
+  EXPECT_NE(refusal("- {id: a, motion: {}}\n" + std::string(1, '\0') + "- {id: a, motion: {}}\n").find("NUL"),
+            std::string::npos);
   // Spaces and UTF-8 text are plain names.
   EXPECT_EQ(refusal("- {id: \"deep 60 \u00e9\", motion: {}}"), "");
 }

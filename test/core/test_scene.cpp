@@ -312,6 +312,15 @@ TEST(Scene, RootMustBeAMapping) {
   EXPECT_EQ(load_scene_text("{}\n").pile.count, 374);  // an empty mapping: every default
 }
 
+// A NUL byte is no YAML text: yaml-cpp took it for the end of the stream, so
+// what followed it (here a bad value) went unread and the scene ran.
+TEST(Scene, NulByteIsNotYaml) {
+  const std::string nul(1, '\0');
+  expect_rejected("pile:\n  count: 60\n" + nul + "material: {k_n: junk}\n", "<file>");
+  expect_rejected("pile:\n  count: 6" + nul + "\n", "<file>");
+  expect_rejected("{}\n", "pile.count", {"pile.count=60" + nul + "0"});  // an override's value (Python's)
+}
+
 // particles.list read straight to numbers, from the file or an override: the
 // numbers yaml-cpp reads, and each bad row named by its index.
 TEST(Scene, ListRowsAsTheTreeReadsThem) {
