@@ -311,7 +311,7 @@ struct TempDir {
 
 // dem_run's run: run_scene (the same code), its forces.csv as arrays and
 // its summary.json as a dict.
-py::dict run(const PyScene& s, const std::string& out, double max_steps) {
+py::dict run(const PyScene& s, const std::string& out, double max_steps, double max_particle_rows) {
   std::unique_ptr<TempDir> temp;
   std::string dir = out;
   if (dir.empty()) {
@@ -321,6 +321,10 @@ py::dict run(const PyScene& s, const std::string& out, double max_steps) {
   // dem_run's step budget, before anything is built or written.
   const double planned = planned_duration(s.scene) + (s.scene.use_pile ? s.scene.pile.settle_time : 0.0);
   check_steps("run", planned, s.scene.model.dt, max_steps);
+  if (!(max_particle_rows >= 0))
+    throw std::invalid_argument("run: max_particle_rows must be a number >= 0");
+  const std::string rows = check_particle_rows(s.scene, planned_duration(s.scene), max_particle_rows);
+  if (!rows.empty()) throw std::invalid_argument("run: " + rows + "; pass a larger max_particle_rows to write them");
   const std::string created = prepare_output_dir(dir);
   RunInfo info;
   info.scene_path = s.path;
@@ -363,6 +367,12 @@ py::dict predict_batch_py(const Session& start, const py::sequence& candidates, 
     if (!std::isfinite(sample_rate) || sample_rate < 0)
       throw std::invalid_argument("sample_rate must be finite and >= 0 (0 = the session's)");
     o.sample_period = 1.0 / sample_rate;
+    if (!std::isfinite(o.sample_period))
+    {
+      std::ostringstream os;
+      os << "sample_rate " << sample_rate << " Hz: so small its sample period is not a finite time";
+      throw std::invalid_argument(os.str());
+    }
     if (!(o.sample_period >= start.model().dt))
       throw std::invalid_argument("sample_rate above 1 / dt (" + std::to_string(1.0 / start.model().dt) + " Hz)");
   }
@@ -474,11 +484,13 @@ PYBIND11_MODULE(_core, m) {
   m.def("load_scene", &load_scene, py::arg("path"), py::arg("overrides") = std::vector<std::string>{},
         "Loads a scene YAML with 'key=value' overrides; ValueError/RuntimeError with the key on bad input.");
   m.def("run", &run, py::arg("scene"), py::arg("out") = std::string(), py::arg("max_steps") = kDefaultMaxSteps,
+        py::arg("max_particle_rows") = kMaxParticleRows,
         "Runs the scene as dem_run does (the same code): a dict of forces.csv's columns as arrays (the numbers "
         "as forces.csv prints them), 'summary' (summary.json), 'metrics' (the run's scoop metrics) and "
         "'failed'/'error'. out: keep the files in "
         "this folder (default: a temporary one, removed). ValueError, before anything is built or written, when "
-        "the run and its settling may take more than max_steps steps (dem_run's --max-steps).");
+        "the run and its settling may take more than max_steps steps (dem_run's --max-steps), or particles.csv would "
+        "hold more than max_particle_rows rows (output.particle_rate x the run's time x the discs).");
   m.def("predict_batch", &predict_batch_py, py::arg("start"), py::arg("candidates"), py::arg("threads") = 2,
         py::arg("extra_time") = 0.0, py::arg("sample_rate") = 0.0, py::arg("share_tolerance") = 0.0,
         "Runs each candidate (an (N, 4) array of t from the fork, x, y, angle, or a dict {'id', 'waypoints'}) on "

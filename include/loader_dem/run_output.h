@@ -74,6 +74,19 @@ RunSummary run_scene(const Scene& scene, PreparedScene& prepared, const std::str
 RunSummary run_scene(const Scene& scene, PreparedScene& prepared, const std::string& out_dir,
                      const std::string& scene_path);
 
+// Most particles.csv rows a run writes unless told otherwise (dem_run
+// --force, loader_dem.run's max_particle_rows): about 7 GB at the 60 to 80
+// bytes of a row, so a mistyped output.particle_rate does not fill the disk [-].
+constexpr double kMaxParticleRows = 1e8;
+
+// The rows particles.csv takes for `scene` over `duration` [s]: every disc
+// at the start and every 1 / output.particle_rate after.
+double particle_rows(const Scene& scene, double duration);
+
+// "" when particle_rows(scene, duration) <= max_rows, else why, naming
+// output.particle_rate.
+std::string check_particle_rows(const Scene& scene, double duration, double max_rows);
+
 // FNV-1a, 64 bit, of `bytes`, as "fnv1a64:" and 16 hex digits.
 std::string fnv1a64_text(const std::string& bytes);
 

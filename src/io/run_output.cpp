@@ -111,6 +111,23 @@ void clear_output_dir(const std::string& dir) {
 
 }  // namespace
 
+double particle_rows(const Scene& scene, double duration) {
+  if (!(scene.particle_rate > 0)) return 0;
+  const double discs = scene.use_pile ? double(scene.pile.count) : double(scene.particles.size());
+  return (std::floor(duration * scene.particle_rate + 1e-9) + 1) * discs;
+}
+
+std::string check_particle_rows(const Scene& scene, double duration, double max_rows) {
+  const double rows = particle_rows(scene, duration);
+  if (!(rows > max_rows)) return "";
+  std::ostringstream os;
+  os.precision(6);
+  os << "scene key 'output.particle_rate': " << scene.particle_rate << " Hz over " << duration << " s of "
+     << (scene.use_pile ? scene.pile.count : int(scene.particles.size())) << " discs writes " << rows
+     << " particles.csv rows (tens of bytes each), more than " << max_rows;
+  return os.str();
+}
+
 std::string prepare_output_dir(const std::string& dir) {
   using K = FileError::Kind;
   if (dir.empty()) throw FileError(K::kBadName, "--out: empty folder name");

@@ -36,7 +36,7 @@ void usage() {
                "               [--progress-every S]\n"
                "  Keys and defaults: config/paper.yaml\n"
                "  --max-steps N  refuse runs of more than N time steps (settling included), default 1e8\n"
-               "  --force        run even above --max-steps\n"
+               "  --force        run even above --max-steps, or writing more than 1e8 particles.csv rows\n"
                "  --progress-every S  seconds between progress lines when stderr is not a terminal, default 5\n"
                "  --engine liggghts [--np N] [--dimension 2|3] [--engine-time-limit S]\n"
                "                 run the scene on LIGGGHTS under mpirun -np N (default 1) instead of the own\n"
@@ -246,6 +246,16 @@ int main(int argc, char** argv) {
   // The step budget, as far as the scene tells it before anything is built.
   const StepCount planned = planned_steps(scene, loader_dem::planned_duration(scene));
   if (over_budget(planned, max_steps, force, "before building:")) return 2;
+  // particles.csv's size, as bounded as the steps: a mistyped rate would fill the disk.
+  const std::string rows = loader_dem::check_particle_rows(scene, loader_dem::planned_duration(scene),
+                                                           loader_dem::kMaxParticleRows);
+  if (!rows.empty()) {
+    if (!force) {
+      std::cerr << "dem_run: " << scene_path << ": " << rows << "; lower it (0 = no snapshots), or pass --force\n";
+      return 2;
+    }
+    std::cerr << "dem_run: " << rows << "; writing them anyway (--force)\n";
+  }
 
   // The previous outputs are removed before the run: never the scene itself.
   for (const char* name : loader_dem::kRunOutputs) {

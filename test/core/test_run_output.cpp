@@ -536,6 +536,26 @@ TEST_F(DemRunOut, LongRunsAreRefusedUnlessForced) {
   }
 }
 
+// particles.csv is bounded as the steps are: 2000 discs at 1e5 Hz for 1 s
+// is 2e8 rows (about 14 GB), which a run within its step budget wrote.
+TEST_F(DemRunOut, HugeParticleOutputIsRefusedUnlessForced) {
+  const fs::path out = dir_ / "out";
+  const Result r = run(kPaper, out, "--set output.particle_rate=1e5 --set pile.count=2000 --set time.duration=1");
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("output.particle_rate"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--force"), std::string::npos) << r.err;
+  EXPECT_LT(r.seconds, 10);
+  EXPECT_FALSE(fs::exists(out));
+  // The count: a snapshot of every disc at the start and every 1 / rate after.
+  Scene s = load_scene_text(tiny_scene(0.05));
+  s.particle_rate = 100;
+  EXPECT_EQ(particle_rows(s, 0.05), (5 + 1) * 2.0);
+  EXPECT_EQ(check_particle_rows(s, 0.05, 12), "");
+  EXPECT_NE(check_particle_rows(s, 0.05, 11).find("output.particle_rate"), std::string::npos);
+  s.particle_rate = 0;
+  EXPECT_EQ(particle_rows(s, 1e6), 0.0);
+}
+
 // ------------------------------------------------------- slice thickness
 
 // The width scale divides by the slice the run stands for: a listed pile's

@@ -338,6 +338,19 @@ class HostileArgumentsTest(unittest.TestCase):
         finally:
             shutil.rmtree(out)
 
+    def test_a_run_writing_over_max_particle_rows_is_refused_before_anything(self):
+        out = tempfile.mkdtemp(prefix='loader_dem_hostile_')
+        try:
+            big = loader_dem.load_scene(SCENE, ['pile.count=2000', 'output.particle_rate=1e5', 'time.duration=1'])
+            with self.assertRaises(ValueError) as e:
+                loader_dem.run(big, os.path.join(out, 'run'))  # 2e8 rows
+            self.assertIn('output.particle_rate', str(e.exception))
+            self.assertEqual(os.listdir(out), [])
+            with self.assertRaises(ValueError):
+                loader_dem.run(loader_dem.load_scene(SCENE, SHORT), os.path.join(out, 'run'), max_particle_rows=-1)
+        finally:
+            shutil.rmtree(out)
+
     def test_a_path_with_a_nul_is_refused(self):
         # The system reads a name up to its NUL: paper.yaml\0.bak opened paper.yaml.
         with self.assertRaises(RuntimeError) as e:
