@@ -152,6 +152,80 @@ rm -f "$W/s.yaml"
 probe run_out_dev_null 2 "$BIN/dem_run" "$SCENE" --out /dev/null "${SMALL[@]}"
 probe run_out_is_file 2 "$BIN/dem_run" "$SCENE" --out "$W/afile" "${SMALL[@]}"
 
+# --- Round 18: classes not probed above. Each states what it expects.
+# Scenes as text: a BOM with CRLF line ends is YAML (0), a tab indent is not
+# (2), a file of comments is an empty document (2), binary junk and a NUL
+# byte are not YAML (2), a 100 MB comment is read and refused (2).
+RS=("$BIN/dem_run" "$W/s.yaml" --out "$W/out" "${SMALL[@]}" --set time.duration=0.05)
+printf '\xef\xbb\xbfpile:\r\n  count: 60\r\n' >"$W/s.yaml"; probe run_scene_bom_crlf_ok 0 "${RS[@]}"
+printf 'pile:\n\tcount: 60\n' >"$W/s.yaml"; probe run_scene_tab_indent 2 "${RS[@]}"
+printf '# one\n# two\n' >"$W/s.yaml"; probe run_scene_only_comments 2 "${RS[@]}"
+head -c 65536 /dev/urandom >"$W/s.yaml"; probe run_scene_binary_junk 2 "${RS[@]}"
+printf 'pile:\n  count: 6\0000\n' >"$W/s.yaml"; probe run_scene_nul_byte 2 "${RS[@]}"
+{ printf '#'; head -c 100000000 /dev/zero | tr '\0' 'x'; printf '\n'; } >"$W/s.yaml"; probe run_scene_100MB_comment 2 "${RS[@]}"
+rm -f "$W/s.yaml"
+# Scene paths: a dangling link, a link to a folder, /proc/self/mem, the scene as --out.
+ln -sfn "$W/nowhere.yaml" "$W/dangling.yaml"; probe run_scene_dangling_link 2 "$BIN/dem_run" "$W/dangling.yaml" --out "$W/out"
+ln -sfn "$W/cdir" "$W/dirlink.yaml"; probe run_scene_link_to_dir 2 "$BIN/dem_run" "$W/dirlink.yaml" --out "$W/out"
+probe run_scene_proc_self_mem 2 "$BIN/dem_run" /proc/self/mem --out "$W/out"
+cp "$SCENE" "$W/scene_copy.yaml"
+probe run_out_is_the_scene 2 "$BIN/dem_run" "$W/scene_copy.yaml" --out "$W/scene_copy.yaml" "${SMALL[@]}"
+cmp -s "$SCENE" "$W/scene_copy.yaml" || { echo "run_out_is_the_scene: FAIL the scene changed"; fails=$((fails + 1)); }
+# Overrides: malformed, unknown, wrong types, integers past int64, hex and
+# octal where an integer is expected; '1e2' is the integer 100 (0).
+for s in '=1' 'pile.=1' '.count=1' 'pile=5' 'nope.key=1' 'pile.count' 'pile.count=[60]' 'pile.count={a: 1}' \
+         'pile.count=abc' 'pile.count=0x3c' 'pile.count=99999999999999999999' 'pile.count=-0' 'pile.count=60.5' \
+         'time.dt=4.9e-324' 'time.dt=-0' 'time.duration=.inf' 'material.k_n=1e308' 'pile.packing=[hex]' \
+         'sleep.enabled=2'; do
+  probe "run_set_'$s'" 2 "${R[@]}" --set "$s"
+done
+probe run_set_int_as_1e2_ok 0 "${R[@]}" --set pile.count=1e2 --set time.duration=0.02
+# The same key twice: the last wins (scripts append theirs after the user's).
+probe run_set_same_key_twice_last_wins 0 "${R[@]}" --set pile.count=10 --set pile.count=60
+grep -q '"particle_count_start": 60,' "$W/out/summary.json" 2>/dev/null ||
+  { echo "run_set_same_key_twice_last_wins: FAIL not 60 discs"; fails=$((fails + 1)); }
+# particles.csv bounded as the steps are: 2000 discs at 1e5 Hz for 1 s is
+# 2e8 rows (about 14 GB), refused before building unless --force.
+probe run_particle_rows_huge 2 "$BIN/dem_run" "$SCENE" --out "$W/out" --set output.particle_rate=1e5 --set pile.count=2000 --set time.duration=1
+# More force samples than DEM steps: named by its key before anything is built.
+probe run_force_rate_above_1_over_dt 2 "${R[@]}" --set output.force_rate=200000
+probe predict_force_rate_above_1_over_dt 2 "${P[@]}" --set output.force_rate=200000
+# Refused after settling (the discs fall through a floorless pile): no --out
+# folder left behind, also a nested missing one; a folder that existed stays.
+NOFLOOR=(--set 'walls=[[[0.5, 0], [0.5, 1]]]' --set pile.count=30 --set pile.settle_time=1.5)
+probe run_refused_after_settling 2 "$BIN/dem_run" "$SCENE" --out "$W/out" "${SMALL[@]}" "${NOFLOOR[@]}"
+probe run_refused_after_settling_nested 2 "$BIN/dem_run" "$SCENE" --out "$W/out/a/b" "${SMALL[@]}" "${NOFLOOR[@]}"
+mkdir -p "$W/existing"
+probe run_refused_after_settling_existing 2 "$BIN/dem_run" "$SCENE" --out "$W/existing" "${SMALL[@]}" "${NOFLOOR[@]}"
+[ -d "$W/existing" ] || { echo "run_refused_after_settling_existing: FAIL the folder went"; fails=$((fails + 1)); }
+# No permission, as user nobody: an --out under a read-only folder, a scene
+# it cannot read.
+if command -v setpriv >/dev/null && [ "$(id -u)" = 0 ]; then
+  NB=(setpriv --reuid=65534 --regid=65534 --clear-groups)
+  chmod 755 "$W"; mkdir -p "$W/ro"; chmod 555 "$W/ro"; cp "$SCENE" "$W/secret.yaml"; chmod 600 "$W/secret.yaml"
+  probe nobody_out_read_only 2 "${NB[@]}" "$BIN/dem_run" "$SCENE" --out "$W/ro/out" "${SMALL[@]}"
+  probe nobody_scene_unreadable 2 "${NB[@]}" "$BIN/dem_run" "$W/secret.yaml" --out "$W/out"
+  probe nobody_predict_out_read_only 2 "${NB[@]}" "$BIN/dem_predict" "$SCENE" --candidates "$W/c.yaml" --out "$W/ro/out"
+  chmod 700 "$W"
+fi
+# dem_predict: ids that become a folder and a candidates.csv field. Spaces and
+# UTF-8 are names (0); ',' and '"' would shift candidates.csv's columns, bytes
+# that are not UTF-8 made a result no rerun could replace (2).
+cand '- {id: "deep 60 \u00e9", motion: {depth: 0.04}}'; probe cand_id_space_unicode_ok 0 "${P[@]}"
+cand '- {id: "a,b", motion: {depth: 0.04}}'; probe cand_id_comma 2 "${P[@]}"
+cand "- {id: 'q\"x', motion: {depth: 0.04}}"; probe cand_id_quote 2 "${P[@]}"
+printf -- '- {id: "a\xffb", motion: {depth: 0.04}}\n' >"$W/c.yaml"; probe cand_id_not_utf8 2 "${P[@]}"
+cand '- {id: "   ", motion: {depth: 0.04}}'; probe cand_id_blank_ok 0 "${P[@]}"
+cand '# only a comment'; probe cand_only_comments 2 "${P[@]}"
+printf '\xef\xbb\xbf- {id: a, motion: {depth: 0.04}}\r\n' >"$W/c.yaml"; probe cand_bom_crlf_ok 0 "${P[@]}"
+# One bad candidate among good ones: exit 2 naming it, nothing written.
+cand '- {id: a, motion: {depth: 0.04}}' '- {id: b, motion: {depth: .nan}}' '- {id: c, motion: {depth: 0.05}}'
+probe cand_one_bad_among_good 2 "${P[@]}"
+grep -q "candidates\[1\] (id 'b')" "$W/log" || { echo "cand_one_bad_among_good: FAIL not named"; fails=$((fails + 1)); }
+cand '- {id: a, motion: {depth: 0.04}}'
+probe from_proc_self_mem 2 "${P[@]}" --from /proc/self/mem
+probe from_dangling_link 2 "${P[@]}" --from "$W/dangling.yaml"
+
 # --- bag_predict (needs the workspace sourced): options; the bags
 # themselves are fuzz/bag/bag_fuzz.py's.
 if [ -x "$BIN/bag_predict" ]; then

@@ -118,6 +118,81 @@ PROBES = {
         sc = loader_dem.load_scene(p, SMALL + ["time.duration=0.3"])
         os.remove(p); os.mkfifo(p)
         loader_dem.run(sc, os.path.join(d, "out"))''')),
+    # Paths with a NUL byte: the system would open the name up to it (another file).
+    'scene_nul_after_name': ('raise', 'loader_dem.load_scene(SCENE + "\\0.bak")'),
+    'run_out_nul': ('raise', 'd = tempfile.mkdtemp(); loader_dem.run(loader_dem.load_scene(SCENE, SMALL + ["time.duration=0.3"]), d + "/x\\0y"); assert not os.listdir(d)'),
+    # Bytes name the file as a str does.
+    'scene_bytes_path_ok': ('ok', 'loader_dem.load_scene(SCENE.encode())'),
+    # More force samples than steps: the scene's key, at load.
+    'scene_force_rate_above_1_over_dt': ('raise', 'loader_dem.load_scene(SCENE, SMALL + ["output.force_rate=200000"])'),
+    # A run refused after settling (discs fall through a floorless pile) leaves no folder.
+    'run_refused_after_settling_no_folder': ('ok', textwrap.dedent('''\
+        d = tempfile.mkdtemp(); sc = loader_dem.load_scene(SCENE, ["pile.count=30", "pile.settle_time=1.5", "walls=[[[0.5, 0], [0.5, 1]]]"])
+        try:
+            loader_dem.run(sc, d + "/a/b")
+            raise AssertionError("ran")
+        except ValueError:
+            pass
+        assert os.listdir(d) == [], os.listdir(d)''')),
+    # particles.csv bounded as the steps are: 2e8 rows refused before anything.
+    'run_particle_rows_huge': ('raise', 'loader_dem.run(loader_dem.load_scene(SCENE, ["pile.count=2000", "output.particle_rate=1e5", "time.duration=1"]), tempfile.mkdtemp())'),
+    'batch_rate_denormal': ('raise', 's = start(); loader_dem.predict_batch(s, [plan(s)], sample_rate=5e-324)'),
+    'batch_share_tolerance_nan': ('raise', 's = start(); loader_dem.predict_batch(s, [plan(s)], share_tolerance=float("nan"))'),
+    'batch_threads_past_int32': ('raise', 's = start(); loader_dem.predict_batch(s, [plan(s)], threads=2**31)'),
+    # Wrong types: bool for a number, a huge int, a read-only array (read, never written).
+    'batch_threads_bool_true_ok': ('ok', 's = start(); loader_dem.predict_batch(s, [plan(s)], threads=True)'),
+    'advance_huge_int': ('raise', 's = start(); s.advance(10**400)'),
+    'command_readonly_ok': ('ok', 's = start(); w = plan(s); w.setflags(write=False); s.command(w)'),
+    'command_list_of_lists_ok': ('ok', 's = start(); s.command(plan(s).tolist())'),
+    'command_bool_array': ('raise', 's = start(); s.command(np.ones((2, 4), dtype=bool))'),
+    'command_transposed': ('raise', 's = start(); s.command(plan(s).T)'),
+    'command_nan_then_good_ok': ('ok', textwrap.dedent('''\
+        s = start(); w = plan(s); bad = w.copy(); bad[0, 2] = float("nan")
+        try:
+            s.command(bad)
+        except ValueError:
+            pass
+        s.command(w); s.advance(s.plan_end_time); assert not s.diverged''')),
+    'batch_refused_then_session_ok': ('ok', textwrap.dedent('''\
+        s = start(); h = s.state_hash
+        try:
+            loader_dem.predict_batch(s, [plan(s)], extra_time=float("nan"))
+        except ValueError:
+            pass
+        assert s.state_hash == h; s.command(plan(s)); s.advance(s.plan_end_time)''')),
+    # One Session from two threads: the stepping runs with the GIL released,
+    # so a second call meanwhile raised nothing and raced on the state. Now
+    # the second raises RuntimeError, and the first ends as it would alone.
+    'session_two_threads_ok': ('ok', textwrap.dedent('''\
+        import threading, time
+        s = start(); ref = s.copy()
+        errs = []
+        def long():
+            s.advance(10.0)
+        th = threading.Thread(target=long); th.start()
+        while True:  # until the stepping is seen under way
+            try:
+                s.time; assert th.is_alive(), "never seen busy"; time.sleep(0.001)
+            except RuntimeError:
+                break
+        for call in (lambda: s.advance(0.4), lambda: s.time, lambda: s.command(plan(ref)), lambda: s.copy(),
+                     lambda: loader_dem.predict_batch(s, [plan(ref)])):
+            try:
+                call(); errs.append("no error")
+            except RuntimeError as e:
+                errs.append("in use" if "in use" in str(e) else str(e))
+        th.join()
+        ref.advance(10.0)
+        assert s.state_hash == ref.state_hash, "the first call was disturbed"
+        assert errs == ["in use"] * 5, errs
+        s.advance(10.01)  # free again''')),
+    # Readers at once (two predict_batch from one start) are fine.
+    'session_two_readers_ok': ('ok', textwrap.dedent('''\
+        import threading
+        s = start(); out = []
+        ths = [threading.Thread(target=lambda: out.append(loader_dem.predict_batch(s, [plan(s)], threads=1))) for _ in range(2)]
+        [t.start() for t in ths]; [t.join() for t in ths]
+        assert len(out) == 2 and out[0]["candidates"][0]["final_hash"] == out[1]["candidates"][0]["final_hash"]''')),
 }
 
 
