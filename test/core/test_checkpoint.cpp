@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -105,6 +106,43 @@ TEST(Checkpoint, EveryTruncationIsRejected) {
   // Nor is a longer one: a checkpoint with bytes appended, or two run together, loaded as the first.
   expect_rejected(p.model, good + std::string(1, '\0'), "one byte appended");
   expect_rejected(p.model, good + good, "two checkpoints");
+}
+
+// One flipped bit anywhere in a checkpoint of a scoop in the pile: refused
+// with CheckpointError, or loaded into a state that 300 guarded steps leave
+// finite (every 31st bit here; every bit once when this was written).
+TEST(Checkpoint, AFlippedBitIsRefusedOrStepsFinite) {
+  PreparedScene p = small_scoop();
+  const Model& m = p.model;
+  State s = p.state;
+  Scratch sc;
+  run(m, s, sc, p.trajectory, 6000);
+  ASSERT_GT(s.bucket_contacts.size(), 0u);
+  const std::string good = checkpoint_bytes(m, s);
+  const auto pose = [&](double t) { return p.trajectory.pose_at(t); };
+  int loaded = 0, refused = 0;
+  for (size_t bit = 0; bit < 8 * good.size(); bit += 31) {
+    std::string b = good;
+    b[bit / 8] = char(b[bit / 8] ^ (1 << (bit % 8)));
+    std::istringstream in(b);
+    State r;
+    try {
+      r = read_checkpoint(in, m);
+    } catch (const CheckpointError&) {
+      ++refused;
+      continue;
+    }
+    ++loaded;
+    GuardedStepper g(m);
+    bool finite = true;
+    g.advance(r, r.time + 300 * m.dt, pose, [&](const StepRecord& rec) {
+      finite = finite && std::isfinite(rec.report.fx) && std::isfinite(rec.report.fy);
+    });
+    for (int i = 0; i < r.size(); ++i) finite = finite && std::isfinite(r.x[i]) && std::isfinite(r.vx[i]);
+    EXPECT_TRUE(finite) << "bit " << bit;
+  }
+  EXPECT_GT(loaded, 0);
+  EXPECT_GT(refused, 0);
 }
 
 TEST(Checkpoint, ForeignOrCorruptFilesAreRejected) {
