@@ -110,7 +110,7 @@ TEST(Checkpoint, EveryTruncationIsRejected) {
 
 // One flipped bit anywhere in a checkpoint of a scoop in the pile: refused
 // with CheckpointError, or loaded into a state that 300 guarded steps leave
-// finite (every 31st bit here; every bit once when this was written).
+// finite (every 31st bit).
 TEST(Checkpoint, AFlippedBitIsRefusedOrStepsFinite) {
   PreparedScene p = small_scoop();
   const Model& m = p.model;
