@@ -164,6 +164,11 @@ head -c 65536 /dev/urandom >"$W/s.yaml"; probe run_scene_binary_junk 2 "${RS[@]}
 printf 'pile:\n  count: 6\0000\n' >"$W/s.yaml"; probe run_scene_nul_byte 2 "${RS[@]}"
 { printf '#'; head -c 100000000 /dev/zero | tr '\0' 'x'; printf '\n'; } >"$W/s.yaml"; probe run_scene_100MB_comment 2 "${RS[@]}"
 rm -f "$W/s.yaml"
+# Two listed discs on one centre have no contact direction (the guard
+# stopped the run at t = 0 on an energy jump, exit 1): refused naming the row.
+printf 'particles:\n  source: list\n  list: [[1.0, 0.2, 0.01, 0, 0, 0], [1.0, 0.2, 0.01, 0, 0, 0]]\nbucket: {enabled: false}\nmotion: {plan: none}\ntime: {duration: 0.05}\n' >"$W/s.yaml"
+probe run_list_same_centre 2 "$BIN/dem_run" "$W/s.yaml" --out "$W/out"
+rm -f "$W/s.yaml"
 # Scene paths: a dangling link, a link to a folder, /proc/self/mem, the scene as --out.
 ln -sfn "$W/nowhere.yaml" "$W/dangling.yaml"; probe run_scene_dangling_link 2 "$BIN/dem_run" "$W/dangling.yaml" --out "$W/out"
 ln -sfn "$W/cdir" "$W/dirlink.yaml"; probe run_scene_link_to_dir 2 "$BIN/dem_run" "$W/dirlink.yaml" --out "$W/out"

@@ -609,6 +609,19 @@ Scene build_scene(const Reader& r) {
     }
     for (std::size_t i = 0; i < s.particles.size(); ++i)
       require(s.particles[i][2] > 0, "particles.list", "every radius must be positive (entry " + std::to_string(i) + ")");
+    // Two discs on one centre have no contact direction: the start cannot be
+    // pushed apart, and the guard stopped the run at t = 0 on an energy jump.
+    std::vector<std::size_t> order(s.particles.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    const auto centre = [&](std::size_t i) { return std::make_pair(s.particles[i][0], s.particles[i][1]); };
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return centre(a) < centre(b) || (centre(a) == centre(b) && a < b);
+    });
+    for (std::size_t k = 1; k < order.size(); ++k)
+      if (centre(order[k]) == centre(order[k - 1]))
+        throw SceneError("particles.list[" + std::to_string(order[k]) + "]",
+                         "at the same centre as particles.list[" + std::to_string(order[k - 1]) +
+                             "]: two discs need distinct centres");
   }
 
   const YAML::Node walls = r.get(r.schema("walls"));

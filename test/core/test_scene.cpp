@@ -176,6 +176,10 @@ TEST(Scene, BadValuesNameTheKey) {
   expect_rejected("particles:\n  source: list\n  list: [[0, .nan, 0.006, 0, 0, 0]]\n",
                   "particles.list[0]");
   expect_rejected("particles:\n  source: list\n  list: [[0, 0.01, 0.006]]\n", "particles.list[0]");
+  // Two discs on one centre (the guard stopped such a run at t = 0 on an energy jump).
+  expect_rejected("particles:\n  source: list\n  list: [[0.3, 0.2, 0.01, 0, 0, 0], [0.1, 0.05, 0.01, 0, 0, 0], "
+                  "[0.3, 0.2, 0.006, 1, 0, 0]]\n",
+                  "particles.list[2]");
   expect_rejected("gravity: -9.81\n", "gravity");
   expect_rejected("time:\n  dt: 0\n", "time.dt");
   expect_rejected("time:\n  dt: 1.0e-3\n", "time.dt");  // in range but unstable for Table 1
