@@ -281,4 +281,8 @@ def main(argv):
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    try:
+        sys.exit(main(sys.argv[1:]))
+    except (OSError, ValueError, KeyError, IndexError, TypeError) as e:  # a missing or damaged input, named
+        print("plot_science.py %s: bad input: %s: %s" % (" ".join(sys.argv[1:]), type(e).__name__, e), file=sys.stderr)
+        sys.exit(2)
