@@ -231,6 +231,23 @@ cand '- {id: a, motion: {depth: 0.04}}'
 probe from_proc_self_mem 2 "${P[@]}" --from /proc/self/mem
 probe from_dangling_link 2 "${P[@]}" --from "$W/dangling.yaml"
 
+# --- scripts: plan_scoop's options (exit 2 before anything runs, or
+# dem_predict's exit 2 passed through with nothing left in --out), the plot
+# scripts on a missing, empty or damaged result folder (exit 2, one line).
+PS=(env LOADER_DEM_BIN="$BIN" /usr/bin/python3 "$REPO/scripts/plan_scoop" --quick --no-live --out "$W/out")
+for x in '--fill nan' '--fill 0' '--fill 2' '--threads 0' '--threads 1e3' '--share-tolerance inf' \
+         '--share-tolerance -1' '--port 70000' '--set time.dt=nan' '--set nope=1'; do
+  # shellcheck disable=SC2086
+  probe "plan_scoop_'$x'" 2 "${PS[@]}" $x
+done
+probe plan_scoop_out_dev_null 2 env LOADER_DEM_BIN="$BIN" /usr/bin/python3 "$REPO/scripts/plan_scoop" --quick --no-live --out /dev/null
+mkdir -p "$W/empty"; printf 'not json' >"$W/damaged.json"; mkdir -p "$W/damaged"; cp "$W/damaged.json" "$W/damaged/summary.json"
+for sc in plot_paper.py plot_candidates.py plot_energy.py plot_science.py; do
+  for d in "$W/nope" "$W/empty" "$W/damaged" /dev/null; do
+    probe "${sc%.py}_$(basename "$d")" 2 /usr/bin/python3 "$REPO/scripts/$sc" "$d"
+  done
+done
+
 # --- bag_predict (needs the workspace sourced): options; the bags
 # themselves are fuzz/bag/bag_fuzz.py's.
 if [ -x "$BIN/bag_predict" ]; then
