@@ -150,6 +150,11 @@ printf -- '- pile\n' >"$W/s.yaml"; probe run_scene_list_root 2 "$BIN/dem_run" "$
 head -c 134217729 /dev/zero | tr '\0' '#' >"$W/s.yaml"; probe run_scene_over_128MiB 2 "$BIN/dem_run" "$W/s.yaml" --out "$W/out"
 rm -f "$W/s.yaml"
 probe run_out_dev_null 2 "$BIN/dem_run" "$SCENE" --out /dev/null "${SMALL[@]}"
+# --engine: an empty or unknown name is refused at once (the empty one ran
+# the own engine; an unknown one left an empty --out behind).
+probe run_engine_empty 2 "${R[@]}" --engine ''
+probe run_engine_unknown 2 "${R[@]}" --engine foo
+probe run_engine_lammps 2 "${R[@]}" --engine lammps
 probe run_out_is_file 2 "$BIN/dem_run" "$SCENE" --out "$W/afile" "${SMALL[@]}"
 
 # --- Round 18: classes not probed above. Each states what it expects.

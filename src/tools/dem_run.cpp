@@ -172,6 +172,10 @@ int main(int argc, char** argv) {
       }
     } else if (a == "--engine" && k + 1 < argc) {
       engine.engine = argv[++k];
+      if (engine.engine != "liggghts" && engine.engine != "lammps") {
+        std::cerr << "dem_run: --engine: expected liggghts or lammps, got '" << engine.engine << "'\n";
+        return 2;
+      }
     } else if ((a == "--np" || a == "--dimension" || a == "--engine-time-limit") && k + 1 < argc) {
       const std::string v = argv[++k];
       char* end = nullptr;
@@ -280,7 +284,9 @@ int main(int argc, char** argv) {
 
   if (!engine.engine.empty()) {
     try {
-      return loader_dem::run_engine(scene, info, out_dir, engine);
+      const int rc = loader_dem::run_engine(scene, info, out_dir, engine);
+      if (rc == 2 || rc == 3) loader_dem::remove_created_dirs(out_dir, created);  // refused before writing
+      return rc;
     } catch (const std::invalid_argument& e) {
       std::cerr << "dem_run: " << e.what() << "\n";
       return refuse();

@@ -536,6 +536,18 @@ TEST_F(DemRunOut, LongRunsAreRefusedUnlessForced) {
   }
 }
 
+// --engine names one: an empty name ran the own engine, an unknown one was
+// refused only after --out was made (an empty folder left).
+TEST_F(DemRunOut, AnEmptyOrUnknownEngineIsRefusedAtOnce) {
+  const fs::path scene = write("tiny.yaml", tiny_scene(0.05));
+  for (const char* e : {"''", "foo", "lammps"}) {
+    const fs::path out = dir_ / "out";
+    const Result r = run(scene, out, std::string("--engine ") + e);
+    EXPECT_EQ(r.status, 2) << e << ": " << r.err;
+    EXPECT_FALSE(fs::exists(out)) << e;
+  }
+}
+
 // particles.csv is bounded as the steps are: 2000 discs at 1e5 Hz for 1 s
 // is 2e8 rows (about 14 GB), which a run within its step budget wrote.
 TEST_F(DemRunOut, HugeParticleOutputIsRefusedUnlessForced) {
