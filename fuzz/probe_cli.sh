@@ -232,6 +232,12 @@ printf '\xef\xbb\xbf- {id: a, motion: {depth: 0.04}}\r\n' >"$W/c.yaml"; probe ca
 cand '- {id: a, motion: {depth: 0.04}}' '- {id: b, motion: {depth: .nan}}' '- {id: c, motion: {depth: 0.05}}'
 probe cand_one_bad_among_good 2 "${P[@]}"
 grep -q "candidates\[1\] (id 'b')" "$W/log" || { echo "cand_one_bad_among_good: FAIL not named"; fails=$((fails + 1)); }
+# An --out the outputs cannot be made under: a name too long beside its
+# temporary, a path past PATH_MAX with the candidate's forces.csv (exit 1
+# after the whole batch before; now 2 before anything runs, no folder left).
+cand "- {id: $(printf 'i%.0s' $(seq 250)), motion: {depth: 0.04}}"
+probe out_name_too_long 2 "$BIN/dem_predict" "$SCENE" --candidates "$W/c.yaml" --out "$W/out$(printf 'a%.0s' $(seq 250))" "${SMALL[@]}"
+probe out_path_past_path_max 2 "$BIN/dem_predict" "$SCENE" --candidates "$W/c.yaml" --out "$W/out/$(printf 'd/%.0s' $(seq 1900))x" "${SMALL[@]}"
 cand '- {id: a, motion: {depth: 0.04}}'
 probe from_proc_self_mem 2 "${P[@]}" --from /proc/self/mem
 probe from_dangling_link 2 "${P[@]}" --from "$W/dangling.yaml"

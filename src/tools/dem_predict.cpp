@@ -228,6 +228,39 @@ fs::path make_temp_beside(const OutDir& o) {
   return tmpl;
 }
 
+// Every output can be made beside --out, before anything runs: the
+// temporary folder, candidates.csv, summary.json and each candidate's
+// folder and forces.csv are created and removed again, with the folders
+// made above --out on the way (a name too long for the file system, a
+// read-only place: found after the whole batch ran before). Throws FileError.
+void probe_outputs(const OutDir& o, const std::vector<ld::CandidateMotion>& cands) {
+  fs::path top;  // the topmost missing folder above --out, which make_temp_beside creates
+  for (fs::path up = o.dir.parent_path(); up != up.root_path() && ld::path_kind(up.string()) == ld::PathKind::kMissing;
+       up = up.parent_path())
+    top = up;
+  fs::path tmp;
+  auto clean = [&] {
+    std::error_code ec;
+    if (!tmp.empty()) fs::remove_all(tmp, ec);  // the probe's own folder, nothing else
+    if (!top.empty()) ld::remove_created_dirs(o.dir.parent_path().string(), top.string());
+  };
+  try {
+    tmp = make_temp_beside(o);
+    for (const char* name : {"candidates.csv", "summary.json"}) ld::AtomicFile((tmp / name).string()).discard();
+    for (const auto& c : cands) {
+      std::error_code ec;
+      if (!fs::create_directory(tmp / c.id, ec) || ec)
+        throw ld::FileError(ld::FileError::Kind::kUnwritable, "cannot create the folder for candidate '" + c.id +
+                                                                  "' beside --out: " + ec.message());
+      ld::AtomicFile((tmp / c.id / "forces.csv").string()).discard();
+    }
+  } catch (const std::exception& e) {
+    clean();
+    throw ld::FileError(ld::FileError::Kind::kUnwritable, "--out '" + o.dir.string() + "': " + e.what());
+  }
+  clean();
+}
+
 // A candidate whose first waypoint is at t = 0 starts at the fork: it must
 // be the bucket's pose there, or the intake refuses it as a jump. "" when
 // it is, else what to change (naming the candidate's key and the values).
@@ -360,6 +393,7 @@ int main(int argc, char** argv) {
   OutDir out;
   try {
     out = check_out(out_dir);
+    probe_outputs(out, cands);
   } catch (const std::exception& e) {
     std::cerr << "dem_predict: " << e.what() << "\n";
     return 2;

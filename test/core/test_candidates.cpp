@@ -372,6 +372,23 @@ TEST_F(DemPredict, AnInterruptedRunLeavesThePreviousResult) {
 
 // A folder holding anything dem_predict does not write is refused (exit 2)
 // and left exactly as it was.
+// An --out the outputs cannot be written under (a name too long for the
+// file system beside its temporary, a path past PATH_MAX with a candidate's
+// forces.csv): exit 2 before anything runs, and the folders made on the
+// way are gone. Both exited 1 once the whole batch had run.
+TEST_F(DemPredict, AnOutThatCannotHoldTheOutputsIsRefusedBeforeRunning) {
+  const fs::path c = write("c.yaml", "- {id: " + std::string(250, 'i') + ", motion: {depth: 0.04}}\n");
+  std::string deep;
+  for (int k = 0; k < 1900; ++k) deep += "d/";
+  for (const fs::path& o : {dir_ / std::string(250, 'a'), dir_ / (deep + "x")}) {
+    const Result r = run(c, "--no-plot --out " + quote(o.string()));
+    EXPECT_EQ(r.status, 2) << r.err;
+    EXPECT_NE(r.err.find("--out"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("running"), std::string::npos) << "ran first: " << r.err;
+    EXPECT_FALSE(wrote_anything());
+  }
+}
+
 TEST_F(DemPredict, AFolderWithOtherFilesIsRefusedAndKept) {
   const fs::path c = write("c.yaml", "- {id: a, motion: {depth: 0.04}}\n");
   ASSERT_EQ(run(c, "--no-plot").status, 0);
