@@ -139,6 +139,15 @@ PROBES = {
     'batch_rate_denormal': ('raise', 's = start(); loader_dem.predict_batch(s, [plan(s)], sample_rate=5e-324)'),
     'batch_share_tolerance_nan': ('raise', 's = start(); loader_dem.predict_batch(s, [plan(s)], share_tolerance=float("nan"))'),
     'batch_threads_past_int32': ('raise', 's = start(); loader_dem.predict_batch(s, [plan(s)], threads=2**31)'),
+    # The scene file as one of the outputs (dem_run's rule): refused, the file kept.
+    'run_out_holds_the_scene_as_summary': ('raise', textwrap.dedent('''\
+        d = tempfile.mkdtemp(); p = os.path.join(d, "summary.json")
+        open(p, "w").write(open(SCENE).read())
+        sc = loader_dem.load_scene(p, SMALL + ["time.duration=0.3"])
+        try:
+            loader_dem.run(sc, d)
+        finally:
+            assert open(p).read() == open(SCENE).read(), "the scene file was replaced"''')),
     # Wrong types: bool for a number, a huge int, a read-only array (read, never written).
     'batch_threads_bool_true_ok': ('ok', 's = start(); loader_dem.predict_batch(s, [plan(s)], threads=True)'),
     'advance_huge_int': ('raise', 's = start(); s.advance(10**400)'),

@@ -325,6 +325,11 @@ py::dict run(const PyScene& s, const std::string& out, double max_steps, double 
     throw std::invalid_argument("run: max_particle_rows must be a number >= 0");
   const std::string rows = check_particle_rows(s.scene, planned_duration(s.scene), max_particle_rows);
   if (!rows.empty()) throw std::invalid_argument("run: " + rows + "; pass a larger max_particle_rows to write them");
+  // dem_run's rule: the scene file is never one of the outputs a run replaces.
+  for (const char* name : kRunOutputs)
+    if (same_file(s.path, (fs::path(dir) / name).string()))
+      throw std::invalid_argument("run: the scene file '" + s.path + "' is out's " + name +
+                                  ", which a run replaces; copy it elsewhere first");
   const std::string created = prepare_output_dir(dir);
   RunInfo info;
   info.scene_path = s.path;

@@ -351,6 +351,20 @@ class HostileArgumentsTest(unittest.TestCase):
         finally:
             shutil.rmtree(out)
 
+    def test_run_never_replaces_its_scene_file(self):
+        # dem_run refused a scene that is one of --out's outputs; run() replaced it.
+        out = tempfile.mkdtemp(prefix='loader_dem_hostile_')
+        try:
+            path = os.path.join(out, 'summary.json')
+            shutil.copy(SCENE, path)
+            with self.assertRaises(ValueError) as e:
+                loader_dem.run(loader_dem.load_scene(path, SHORT), out)
+            self.assertIn('summary.json', str(e.exception))
+            with open(path) as f, open(SCENE) as g:
+                self.assertEqual(f.read(), g.read())
+        finally:
+            shutil.rmtree(out)
+
     def test_a_path_with_a_nul_is_refused(self):
         # The system reads a name up to its NUL: paper.yaml\0.bak opened paper.yaml.
         with self.assertRaises(RuntimeError) as e:
