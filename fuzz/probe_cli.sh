@@ -252,6 +252,12 @@ for x in '--fill nan' '--fill 0' '--fill 2' '--threads 0' '--threads 1e3' '--sha
   probe "plan_scoop_'$x'" 2 "${PS[@]}" $x
 done
 probe plan_scoop_out_dev_null 2 env LOADER_DEM_BIN="$BIN" /usr/bin/python3 "$REPO/scripts/plan_scoop" --quick --no-live --out /dev/null
+# calibrate_repose: NaN, zero and out-of-range options exit 2 before any run
+# (--target nan iterated to --max-iter; --seeds 0 exited 1).
+for x in '--target nan' '--tol -1' '--max-iter 0' '--slope-deg 95' '--settle-time inf' '--seeds 0' '--scan a,b' '--scan nan'; do
+  # shellcheck disable=SC2086
+  probe "calibrate_repose_'$x'" 2 /usr/bin/python3 "$REPO/scripts/calibrate_repose" --out "$W/out" $x
+done
 mkdir -p "$W/empty"; printf 'not json' >"$W/damaged.json"; mkdir -p "$W/damaged"; cp "$W/damaged.json" "$W/damaged/summary.json"
 for sc in plot_paper.py plot_candidates.py plot_energy.py plot_science.py; do
   for d in "$W/nope" "$W/empty" "$W/damaged" /dev/null; do
