@@ -27,7 +27,9 @@ class CandidatesError : public std::runtime_error {
 
 struct CandidateMotion {
   std::string id;
-  Scene scene;  // the scene with the candidate's motion block applied
+  // The scene with the candidate's motion block applied, less its
+  // particles.list (the batch runs on the base scene's discs).
+  Scene scene;
 };
 
 constexpr std::size_t kMaxCandidates = 1024;                        // entries in one file [-]

@@ -545,7 +545,9 @@ void require(bool ok, const char* key, const std::string& msg) {
   if (!ok) throw SceneError(key, msg);
 }
 
-Scene build_scene(const Reader& r) {
+// check_centres: look for two listed discs on one centre (a sort of the
+// list), which a candidate built on an already checked list skips.
+Scene build_scene(const Reader& r, bool check_centres = true) {
   Scene s;
   Material& m = s.model.material;
   m.density = r.number("material.density");
@@ -611,7 +613,7 @@ Scene build_scene(const Reader& r) {
       require(s.particles[i][2] > 0, "particles.list", "every radius must be positive (entry " + std::to_string(i) + ")");
     // Two discs on one centre have no contact direction: the start cannot be
     // pushed apart, and the guard stopped the run at t = 0 on an energy jump.
-    std::vector<std::size_t> order(s.particles.size());
+    std::vector<std::size_t> order(check_centres ? s.particles.size() : 0);
     for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
     const auto centre = [&](std::size_t i) { return std::make_pair(s.particles[i][0], s.particles[i][1]); };
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
@@ -801,7 +803,7 @@ Scene build_scene(const Reader& r) {
   return s;
 }
 
-Scene load_checked(Document& doc, const std::vector<std::string>& overrides) {
+Scene load_checked(Document& doc, const std::vector<std::string>& overrides, bool check_centres = true) {
   YAML::Node root = doc.root;
   check_known(root, "");
   for (const std::string& o : overrides) {
@@ -820,7 +822,7 @@ Scene load_checked(Document& doc, const std::vector<std::string>& overrides) {
     }
     set_path(root, key, value.root);
   }
-  return build_scene(Reader(doc));
+  return build_scene(Reader(doc), check_centres);
 }
 
 }  // namespace
@@ -902,6 +904,15 @@ std::vector<CandidateMotion> load_candidates_text(const std::string& text, const
   if (root.size() > kMaxCandidates)
     throw CandidatesError("candidates file: " + std::to_string(root.size()) + " entries, more than " +
                           std::to_string(kMaxCandidates));
+  // The scene is parsed once, not once per candidate (a listed pile of 1e5
+  // discs took seconds each): every candidate applies its block to a copy of
+  // that tree and its rows. The first one checks the list whole.
+  Document base;
+  try {
+    base = parse_yaml(scene_yaml, true, "<file>");
+  } catch (const SceneError& e) {
+    throw CandidatesError(std::string("the scene: ") + e.what());
+  }
   std::vector<CandidateMotion> out;
   std::unordered_set<std::string> ids;
   for (std::size_t k = 0; k < root.size(); ++k) {
@@ -930,9 +941,21 @@ std::vector<CandidateMotion> load_candidates_text(const std::string& text, const
       sets.push_back(key + "=" + em.c_str());
     }
     try {
-      out.push_back(CandidateMotion{id, load_scene_text(scene_yaml, sets)});
+      Document d;
+      d.root = YAML::Clone(base.root);
+      d.fast_list = base.fast_list;
+      d.list = base.list;
+      d.list_error_key = base.list_error_key;
+      d.list_error = base.list_error;
+      Scene sc = load_checked(d, sets, out.empty());
+      // The batch runs on the base scene's discs: a list per candidate would
+      // hold K copies of it.
+      std::vector<std::array<double, 6>>().swap(sc.particles);
+      out.push_back(CandidateMotion{id, std::move(sc)});
     } catch (const SceneError& err) {
       throw CandidatesError(entry_name(k, id) + ": " + err.what());
+    } catch (const YAML::Exception& err) {
+      throw CandidatesError(entry_name(k, id) + ": scene key '<file>': unexpected YAML structure: " + err.what());
     }
   }
   return out;

@@ -61,6 +61,35 @@ TEST(Candidates, EntriesApplyTheirMotionBlockOnTheScene) {
   EXPECT_EQ(c[1].scene.waypoints[1].pose.x, 0.1);
 }
 
+// The scene is parsed once for all the candidates, and a candidate's scene
+// holds no copy of a listed pile (K copies of it, each parsed again, took
+// minutes and gigabytes for a list of 1e5 discs); the first candidate still
+// checks the list, and each its own block.
+TEST(Candidates, AListedSceneIsParsedOnceAndNotCopiedPerCandidate) {
+  std::ostringstream scene;
+  scene << "particles:\n  source: list\n  list: [";
+  for (int i = 0; i < 2000; ++i)
+    scene << (i ? ", " : "") << "[" << -0.45 + 0.013 * (i % 100) << ", " << 0.006 + 0.013 * (i / 100) << ", 0.006, 0, 0, 0]";
+  scene << "]\n";
+  std::string cands;
+  for (int k = 0; k < 64; ++k) cands += "- {id: c" + std::to_string(k) + ", motion: {depth: 0.0" + std::to_string(k % 9 + 1) + "}}\n";
+  const auto c = load_candidates_text(cands, scene.str());
+  ASSERT_EQ(c.size(), 64u);
+  for (const auto& m : c) EXPECT_TRUE(m.scene.particles.empty()) << m.id;
+  EXPECT_EQ(c[10].scene.depth, 0.02);
+  EXPECT_FALSE(c[10].scene.use_pile);
+  EXPECT_EQ(load_scene_text(scene.str()).particles.size(), 2000u);  // the scene itself keeps its list
+  // A bad block is named as before; a bad list (two discs on one centre) by the first candidate.
+  try {
+    load_candidates_text(cands + "- {id: bad, motion: {depth: .nan}}\n", scene.str());
+    ADD_FAILURE() << "accepted";
+  } catch (const CandidatesError& e) {
+    EXPECT_NE(std::string(e.what()).find("candidates[64] (id 'bad')"), std::string::npos) << e.what();
+  }
+  const std::string twin = "particles:\n  source: list\n  list: [[0.1, 0.1, 0.01, 0, 0, 0], [0.1, 0.1, 0.01, 0, 0, 0]]\n";
+  EXPECT_THROW(load_candidates_text("- {id: a, motion: {}}\n", twin), CandidatesError);
+}
+
 TEST(Candidates, BadEntriesAreRefusedByIndexIdAndKey) {
   struct Case { const char* yaml; std::vector<std::string> want; };
   const Case cases[] = {
