@@ -228,6 +228,12 @@ printf -- '- {id: "a\xffb", motion: {depth: 0.04}}\n' >"$W/c.yaml"; probe cand_i
 cand '- {id: "   ", motion: {depth: 0.04}}'; probe cand_id_blank_ok 0 "${P[@]}"
 cand '# only a comment'; probe cand_only_comments 2 "${P[@]}"
 printf '\xef\xbb\xbf- {id: a, motion: {depth: 0.04}}\r\n' >"$W/c.yaml"; probe cand_bom_crlf_ok 0 "${P[@]}"
+# A motion key the candidate's plan does not read (waypoints without plan:
+# waypoints ran the scene's scoop, unsaid), and a scene without a bucket
+# (every candidate the same run): exit 2 naming the key.
+cand '- {id: a, motion: {waypoints: [[0, 0, 0, 0], [1, 0.1, 0, 0]]}}'; probe cand_waypoints_without_plan 2 "${P[@]}"
+cand '- {id: a, motion: {plan: none, depth: 0.1}}'; probe cand_scoop_key_on_plan_none 2 "${P[@]}"
+cand '- {id: a, motion: {depth: 0.04}}'; probe cand_scene_without_bucket 2 "${P[@]}" --set bucket.enabled=false
 # One bad candidate among good ones: exit 2 naming it, nothing written.
 cand '- {id: a, motion: {depth: 0.04}}' '- {id: b, motion: {depth: .nan}}' '- {id: c, motion: {depth: 0.05}}'
 probe cand_one_bad_among_good 2 "${P[@]}"
@@ -283,6 +289,22 @@ if [ -x "$BIN/bag_predict" ]; then
   probe bag_in_fifo 2 "$BIN/bag_predict" "$W/cfifo" "$W/out"
   probe bag_in_dir 2 "$BIN/bag_predict" "$W/cdir" "$W/out"
   probe bag_out_dev_null 2 "$BIN/bag_predict" "$IN" /dev/null
+  # Every option with NaN, infinities, zero, negative, junk and a missing value.
+  for x in '--rate 0' '--rate -0' '--rate -5' '--rate inf' '--rate 1e6' '--rate 10x' '--filter-cutoff nan' \
+           '--filter-cutoff -1' '--extra -1' '--extra inf' '--max-speed 0' '--max-speed nan' '--max-angular-rate inf' \
+           '--max-angular-rate -1' '--max-duration 0' '--max-duration 1e9' '--read-timeout -1' '--read-timeout 1e7' \
+           '--source foo' '--rate' '--set nope=1' '--set time.dt' '--set pile.count=[1]'; do
+    # shellcheck disable=SC2086
+    probe "bag_'$x'" 2 "${G[@]}" $x
+  done
+  probe bag_scene_dev_zero 2 "${G[@]}" --scene /dev/zero
+  probe bag_scene_dir 2 "${G[@]}" --scene "$W/cdir"
+  probe bag_scene_fifo 2 "${G[@]}" --scene "$W/cfifo"
+  probe bag_three_files 2 "$BIN/bag_predict" "$IN" "$W/out" "$W/third"
+  probe bag_in_proc_self_mem 2 "$BIN/bag_predict" /proc/self/mem "$W/out"
+  probe bag_in_dev_zero 2 "$BIN/bag_predict" /dev/zero "$W/out"
+  probe bag_out_dangling_link 2 "$BIN/bag_predict" "$IN" "$W/dangling.yaml"
+  probe bag_out_in_missing_folder 2 "$BIN/bag_predict" "$IN" "$W/out/no/such/out.bag"
 fi
 
 echo "$fails of $n probe(s) failed"

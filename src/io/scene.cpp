@@ -948,6 +948,20 @@ std::vector<CandidateMotion> load_candidates_text(const std::string& text, const
       d.list_error_key = base.list_error_key;
       d.list_error = base.list_error;
       Scene sc = load_checked(d, sets, out.empty());
+      if (!sc.model.has_bucket)
+        throw CandidatesError("candidates file: the scene's bucket.enabled is false: no candidate's motion would "
+                              "move anything");
+      // A key the candidate's plan does not read is a mistake (waypoints
+      // without plan: waypoints ran the scene's scoop instead, unsaid).
+      for (const auto& kv : e["motion"]) {
+        const std::string key = kv.first.Scalar();
+        const bool scoop_key = key == "penetration_speed" || key == "lift_speed" || key == "lift_angle_deg" ||
+                               key == "depth" || key == "start_gap";
+        const char* plan = sc.motion == MotionKind::kScoop ? "scoop" : sc.motion == MotionKind::kWaypoints ? "waypoints" : "none";
+        if ((key == "waypoints" && sc.motion != MotionKind::kWaypoints) || (scoop_key && sc.motion != MotionKind::kScoop))
+          throw CandidatesError(entry_name(k, id) + ": key 'motion." + key + "': not read by motion.plan " + plan +
+                                " (" + (key == "waypoints" ? "give plan: waypoints" : "it sets a scoop") + ")");
+      }
       // The batch runs on the base scene's discs: a list per candidate would
       // hold K copies of it.
       std::vector<std::array<double, 6>>().swap(sc.particles);

@@ -108,6 +108,11 @@ TEST(Candidates, BadEntriesAreRefusedByIndexIdAndKey) {
       {"- {id: a, motion: {plan: dig}}", {"candidates[0] (id 'a')", "motion.plan"}},
       {"- {id: a, motion: [1, 2]}", {"candidates[0] (id 'a')", "key 'motion'"}},
       {"- {id: a, motion: {}}\n- [", {"candidates file"}},
+      // A key the plan does not read: the scene's scoop ran instead of the waypoints, unsaid.
+      {"- {id: a, motion: {waypoints: [[0, 0, 0, 0], [1, 0.1, 0, 0]]}}", {"candidates[0] (id 'a')", "motion.waypoints", "plan scoop"}},
+      {"- {id: a, motion: {plan: waypoints, waypoints: [[0, 0, 0, 0], [1, 0.1, 0, 0]], depth: 0.1}}",
+       {"candidates[0] (id 'a')", "motion.depth", "plan waypoints"}},
+      {"- {id: a, motion: {plan: none, lift_speed: 0.1}}", {"candidates[0] (id 'a')", "motion.lift_speed", "plan none"}},
       // An id is a field of candidates.csv and a string of summary.json: a ',' or '"' shifted the
       // row's columns, and bytes that are not UTF-8 became U+FFFD there, so a rerun refused the folder.
       {"- {id: \"a,b\", motion: {}}", {"candidates[0]", "key 'id'", "','"}},
@@ -125,6 +130,13 @@ TEST(Candidates, BadEntriesAreRefusedByIndexIdAndKey) {
   // A NUL ended the file for yaml-cpp: the entry after it went unread.
   EXPECT_NE(refusal("- {id: a, motion: {}}\n" + std::string(1, '\0') + "- {id: a, motion: {}}\n").find("NUL"),
             std::string::npos);
+  // A scene without a bucket moves nothing: every candidate would be the same run.
+  try {
+    load_candidates_text("- {id: a, motion: {depth: 0.1}}\n", paper_text(), {"bucket.enabled=false"});
+    ADD_FAILURE() << "accepted without a bucket";
+  } catch (const CandidatesError& e) {
+    EXPECT_NE(std::string(e.what()).find("bucket.enabled"), std::string::npos) << e.what();
+  }
   // Spaces and UTF-8 text are plain names.
   EXPECT_EQ(refusal("- {id: \"deep 60 \u00e9\", motion: {}}"), "");
 }
