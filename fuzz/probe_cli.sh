@@ -173,6 +173,12 @@ rm -f "$W/s.yaml"
 # stopped the run at t = 0 on an energy jump, exit 1): refused naming the row.
 printf 'particles:\n  source: list\n  list: [[1.0, 0.2, 0.01, 0, 0, 0], [1.0, 0.2, 0.01, 0, 0, 0]]\nbucket: {enabled: false}\nmotion: {plan: none}\ntime: {duration: 0.05}\n' >"$W/s.yaml"
 probe run_list_same_centre 2 "$BIN/dem_run" "$W/s.yaml" --out "$W/out"
+# Past physical sizes and speeds (forces.csv, energy.csv got inf and NaN).
+printf 'particles:\n  source: list\n  list: [[1.0, 0.2, 0.01, 1e300, 0, 0], [0.5, 0.2, 0.01, 0, 0, 0]]\nbucket: {enabled: false}\nmotion: {plan: none}\ntime: {duration: 0.05}\n' >"$W/s.yaml"
+probe run_list_speed_1e300 2 "$BIN/dem_run" "$W/s.yaml" --out "$W/out"
+probe run_bucket_point_1e300 2 "${R[@]}" --set 'bucket.shape=[[0, 0], [-1e300, 0], [-1e300, 1e300]]'
+probe run_wall_point_1e300 2 "${R[@]}" --set 'walls=[[[-0.5, 0], [1e300, 0]]]'
+probe run_waypoint_pose_1e300 2 "${R[@]}" --set motion.plan=waypoints --set 'motion.waypoints=[[0, 0, 0.05, 0], [1, 1e300, 0.05, 0]]' 
 rm -f "$W/s.yaml"
 # Scene paths: a dangling link, a link to a folder, /proc/self/mem, the scene as --out.
 ln -sfn "$W/nowhere.yaml" "$W/dangling.yaml"; probe run_scene_dangling_link 2 "$BIN/dem_run" "$W/dangling.yaml" --out "$W/out"

@@ -190,6 +190,14 @@ TEST(Scene, BadValuesNameTheKey) {
   expect_rejected("motion:\n  plan: waypoints\n  waypoints: [[0, 0, 0, 0], [0, 1, 0, 0]]\n",
                   "motion.waypoints");  // non-increasing time
   expect_rejected("domain:\n  x_min: 2\n  x_max: 1\n", "domain.x_max");
+  // Sizes and speeds past physical ones (a bucket point at 1e300 m made forces.csv NaN, a disc at
+  // 1e300 m/s energy.csv's): the bounds of a checkpoint's.
+  expect_rejected("bucket:\n  shape: [[0, 0], [-1e300, 0], [-1e300, 1e300]]\n", "bucket.shape");
+  expect_rejected("bucket:\n  shape: [[0, 0], [-0.1, 0], [-0.1, 1e150]]\n", "bucket.shape");
+  expect_rejected("walls: [[[-0.5, 0], [1e300, 0]]]\n", "walls[0]");
+  expect_rejected("particles:\n  source: list\n  list: [[0.3, 0.2, 0.01, 1e300, 0, 0]]\n", "particles.list[0]");
+  expect_rejected("particles:\n  source: list\n  list: [[0.3, 0.2, 0.01, 0, 0, 1e300]]\n", "particles.list[0]");
+  EXPECT_NO_THROW(load_scene_text("particles:\n  source: list\n  list: [[0.3, 0.2, 0.01, 5, 0, 100]]\n"));
   // More force samples than steps: the sampler refused it only after settling, naming no key.
   expect_rejected("output:\n  force_rate: 200000\n", "output.force_rate");
   expect_rejected("numerics:\n  profile: fast\noutput:\n  force_rate: 60000\n", "output.force_rate");
