@@ -270,6 +270,11 @@ for x in '--target nan' '--tol -1' '--max-iter 0' '--slope-deg 95' '--settle-tim
   # shellcheck disable=SC2086
   probe "calibrate_repose_'$x'" 2 /usr/bin/python3 "$REPO/scripts/calibrate_repose" --out "$W/out" $x
 done
+# scripts/demo: anything but --set pairs exits 2 before the build (a typo
+# was passed to dem_run only after the build's minutes).
+probe demo_unknown_switch 2 bash "$REPO/scripts/demo" --quik
+probe demo_set_without_value 2 bash "$REPO/scripts/demo" --set
+probe demo_set_not_kv 2 bash "$REPO/scripts/demo" --set pile.count
 mkdir -p "$W/empty"; printf 'not json' >"$W/damaged.json"; mkdir -p "$W/damaged"; cp "$W/damaged.json" "$W/damaged/summary.json"
 for sc in plot_paper.py plot_candidates.py plot_energy.py plot_science.py; do
   for d in "$W/nope" "$W/empty" "$W/damaged" /dev/null; do
