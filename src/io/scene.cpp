@@ -932,9 +932,9 @@ std::vector<CandidateMotion> load_candidates_text(const std::string& text, const
   if (root.size() > kMaxCandidates)
     throw CandidatesError("candidates file: " + std::to_string(root.size()) + " entries, more than " +
                           std::to_string(kMaxCandidates));
-  // The scene is parsed once, not once per candidate (a listed pile of 1e5
-  // discs took seconds each): every candidate applies its block to a copy of
-  // that tree and its rows. The first one checks the list whole.
+  // The scene is parsed once, not once per candidate (a large listed pile
+  // made that the whole cost): every candidate applies its block to a copy
+  // of that tree and its rows. The first one checks the list whole.
   Document base;
   try {
     base = parse_yaml(scene_yaml, true, "<file>");

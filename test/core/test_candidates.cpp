@@ -62,9 +62,8 @@ TEST(Candidates, EntriesApplyTheirMotionBlockOnTheScene) {
 }
 
 // The scene is parsed once for all the candidates, and a candidate's scene
-// holds no copy of a listed pile (K copies of it, each parsed again, took
-// minutes and gigabytes for a list of 1e5 discs); the first candidate still
-// checks the list, and each its own block.
+// holds no copy of a listed pile (K copies, each parsed again, for a large
+// list); the first candidate still checks the list, and each its own block.
 TEST(Candidates, AListedSceneIsParsedOnceAndNotCopiedPerCandidate) {
   std::ostringstream scene;
   scene << "particles:\n  source: list\n  list: [";
