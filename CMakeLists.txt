@@ -97,6 +97,7 @@ target_link_libraries(loader_dem_core PRIVATE hwy::hwy)
 # File-reading edge: the scene schema and its YAML loader (yaml-cpp, no ROS).
 add_library(loader_dem_io STATIC
   src/io/scene.cpp
+  src/io/scene_checks.cpp
   src/io/scene_schema.cpp
   src/io/run_output.cpp
   src/io/science_output.cpp

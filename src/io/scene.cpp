@@ -15,9 +15,9 @@
 #include <nlohmann/json.hpp>
 
 #include "loader_dem/candidates.h"
-#include "loader_dem/checkpoint.h"
 #include "loader_dem/safe_file.h"
 #include "loader_dem/scene_file.h"
+#include "scene_checks.h"
 
 namespace loader_dem {
 
@@ -612,19 +612,7 @@ Scene build_scene(const Reader& r, bool check_centres = true) {
     }
     for (std::size_t i = 0; i < s.particles.size(); ++i)
       require(s.particles[i][2] > 0, "particles.list", "every radius must be positive (entry " + std::to_string(i) + ")");
-    // Two discs on one centre have no contact direction: the start cannot be
-    // pushed apart, and the guard stopped the run at t = 0 on an energy jump.
-    std::vector<std::size_t> order(check_centres ? s.particles.size() : 0);
-    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-    const auto centre = [&](std::size_t i) { return std::make_pair(s.particles[i][0], s.particles[i][1]); };
-    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-      return centre(a) < centre(b) || (centre(a) == centre(b) && a < b);
-    });
-    for (std::size_t k = 1; k < order.size(); ++k)
-      if (centre(order[k]) == centre(order[k - 1]))
-        throw SceneError("particles.list[" + std::to_string(order[k]) + "]",
-                         "at the same centre as particles.list[" + std::to_string(order[k - 1]) +
-                             "]: two discs need distinct centres");
+    if (check_centres) check_distinct_centres(s);
   }
 
   const YAML::Node walls = r.get(r.schema("walls"));
@@ -684,33 +672,7 @@ Scene build_scene(const Reader& r, bool check_centres = true) {
   d.y_max = r.number("domain.y_max");
   require(d.x_max > d.x_min, "domain.x_max", "must exceed domain.x_min");
   require(d.y_max > d.y_min, "domain.y_max", "must exceed domain.y_min");
-  // Geometry and speeds of physical size, as a checkpoint's are
-  // (checkpoint.h): a bucket point at 1e300 m made the area, the forces and
-  // forces.csv inf and NaN, a listed disc at 1e300 m/s energy.csv's.
-  const double extent = std::max(d.x_max - d.x_min, d.y_max - d.y_min);
-  const double cx = 0.5 * (d.x_min + d.x_max), cy = 0.5 * (d.y_min + d.y_max);
-  for (std::size_t w = 0; w < s.model.walls.size(); ++w)
-    for (const Vec2& q : s.model.walls[w].points)
-      if (!(std::abs(q.x() - cx) <= 10 * extent && std::abs(q.y() - cy) <= 10 * extent)) {
-        std::ostringstream os;
-        os << "point (" << q.x() << ", " << q.y() << ") m lies more than 10 domain sizes (" << 10 * extent
-           << " m) from the domain";
-        throw SceneError("walls[" + std::to_string(w) + "]", os.str());
-      }
-  for (const Vec2& q : s.model.bucket.outline.points)
-    if (!(std::abs(q.x()) <= extent && std::abs(q.y()) <= extent)) {
-      std::ostringstream os;
-      os << "point (" << q.x() << ", " << q.y() << ") m: the bucket is larger than the domain (" << extent << " m)";
-      throw SceneError("bucket.shape", os.str());
-    }
-  for (std::size_t i = 0; i < s.particles.size(); ++i) {
-    const auto& q = s.particles[i];
-    if (!(std::hypot(q[3], q[4]) <= kMaxCheckpointSpeed && std::abs(q[5]) * q[2] <= kMaxCheckpointSpeed)) {
-      std::ostringstream os;
-      os << "moves faster than " << kMaxCheckpointSpeed << " m/s (|v| or |omega| r)";
-      throw SceneError("particles.list[" + std::to_string(i) + "]", os.str());
-    }
-  }
+  check_physical_sizes(s);
   s.model.neighbour.skin = r.number("neighbour.skin");
   s.model.neighbour.rebuild_every = int(r.integer("neighbour.rebuild_every"));
   s.model.parallel.threads = int(r.integer("parallel.threads"));
