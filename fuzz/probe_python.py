@@ -154,6 +154,10 @@ PROBES = {
     'command_readonly_ok': ('ok', 's = start(); w = plan(s); w.setflags(write=False); s.command(w)'),
     'command_list_of_lists_ok': ('ok', 's = start(); s.command(plan(s).tolist())'),
     'command_bool_array': ('raise', 's = start(); s.command(np.ones((2, 4), dtype=bool))'),
+    # Numeric strings and complex numbers were read as reals (imaginary part dropped), unsaid.
+    'command_numeric_strings': ('raise', 's = start(); s.command(plan(s).astype(str))'),
+    'command_complex': ('raise', 's = start(); s.command(plan(s) + 1e-3j)'),
+    'batch_numeric_strings': ('raise', 's = start(); loader_dem.predict_batch(s, [plan(s).astype(str).tolist()])'),
     'command_transposed': ('raise', 's = start(); s.command(plan(s).T)'),
     'command_nan_then_good_ok': ('ok', textwrap.dedent('''\
         s = start(); w = plan(s); bad = w.copy(); bad[0, 2] = float("nan")

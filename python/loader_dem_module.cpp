@@ -191,6 +191,19 @@ py::list metric_fields() {
 // A motion from Python: an (N, 4) array-like of t [s] (from the fork), x,
 // y [m], angle [rad]. `what` names it in errors.
 BucketCommand command_from(const py::handle& obj, const std::string& what) {
+  // Real numbers only: forcecast read strings as numbers, dropped an
+  // imaginary part and took booleans for 0 and 1, all unsaid.
+  {
+    py::array raw;
+    try {
+      raw = py::array::ensure(obj);
+    } catch (const py::error_already_set&) {
+    }
+    const char kind = raw ? raw.dtype().kind() : 'f';
+    if (kind != 'f' && kind != 'i' && kind != 'u' && kind != 'O')
+      throw std::invalid_argument(what + ": waypoints must be real numbers, got numpy dtype " +
+                                  std::string(py::str(raw.dtype())));
+  }
   py::array_t<double, py::array::c_style | py::array::forcecast> a;
   try {
     a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);

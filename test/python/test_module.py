@@ -365,6 +365,18 @@ class HostileArgumentsTest(unittest.TestCase):
         finally:
             shutil.rmtree(out)
 
+    def test_waypoints_must_be_real_numbers(self):
+        # forcecast read numeric strings, dropped an imaginary part and took booleans for 0 and 1.
+        s = loader_dem.load_scene(SCENE, SMALL).prepare(sample_rate=200)
+        t0, x0, y0, a0 = s.plan[0]
+        w = np.array([[0.05, x0 + 0.01, y0, a0], [0.1, x0 + 0.02, y0, a0]])
+        for bad in (w.astype(str), w.astype(str).tolist(), w + 1e-3j, np.ones((2, 4), dtype=bool)):
+            with self.assertRaises(ValueError) as e:
+                s.command(bad)
+            self.assertIn('real numbers', str(e.exception))
+        s.command(w.astype(np.float32))
+        s.command(w.tolist())
+
     def test_a_path_with_a_nul_is_refused(self):
         # The system reads a name up to its NUL: paper.yaml\0.bak opened paper.yaml.
         with self.assertRaises(RuntimeError) as e:
