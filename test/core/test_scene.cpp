@@ -324,6 +324,26 @@ TEST(Scene, RootMustBeAMapping) {
   EXPECT_EQ(load_scene_text("{}\n").pile.count, 374);  // an empty mapping: every default
 }
 
+// The scene fuzzer's seeds: each bad_*.yaml (and the duplicate key) is
+// refused with a SceneError, the good ones load.
+TEST(Scene, FuzzCorpusSeedsLoadOrAreRefused) {
+  const fs::path dir = fs::path(LOADER_DEM_SOURCE_DIR) / "fuzz" / "corpus" / "scene";
+  int bad = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    if (e.path().extension() != ".yaml" || name == "list_rows.yaml") continue;  // a partial seed
+    const bool refused = name.rfind("bad_", 0) == 0 || name == "duplicate_key.yaml";
+    try {
+      load_scene_file(e.path().string());
+      EXPECT_FALSE(refused) << name << " loaded";
+    } catch (const SceneError& err) {
+      EXPECT_TRUE(refused) << name << ": " << err.what();
+      bad += refused;
+    }
+  }
+  EXPECT_GE(bad, 20);
+}
+
 // A NUL byte is no YAML text: yaml-cpp took it for the end of the stream, so
 // what followed it (here a bad value) went unread and the scene ran.
 TEST(Scene, NulByteIsNotYaml) {

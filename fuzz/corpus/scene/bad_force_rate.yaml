@@ -1,0 +1,2 @@
+output:
+  force_rate: 200000
