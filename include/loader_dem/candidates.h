@@ -1,6 +1,7 @@
 // Candidates files (dem_predict --candidates): a YAML list of candidate
 // bucket motions for predict_batch (predict.h), each
-//   - id: deep_60            # a plain file name (safe_file.h), unique
+//   - id: deep_60            # a plain file name (safe_file.h), unique, UTF-8,
+//                            # without ',' or '"' (a field of candidates.csv)
 //     motion: {plan: scoop, depth: 0.12, lift_angle_deg: 60}
 // where `motion` is a block of the scene schema's motion.* keys
 // (config/paper.yaml); the keys a candidate leaves out take the scene's
@@ -26,7 +27,9 @@ class CandidatesError : public std::runtime_error {
 
 struct CandidateMotion {
   std::string id;
-  Scene scene;  // the scene with the candidate's motion block applied
+  // The scene with the candidate's motion block applied, less its
+  // particles.list (the batch runs on the base scene's discs).
+  Scene scene;
 };
 
 constexpr std::size_t kMaxCandidates = 1024;                        // entries in one file [-]

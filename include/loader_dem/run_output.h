@@ -57,8 +57,14 @@ constexpr const char* kRunOutputs[] = {"forces.csv", "particles.csv", "summary.j
 // that each output can be written there (a probe temporary), refuses an
 // output name taken by a directory, link or special file, then removes the
 // previous run's outputs and stale temporaries, so no file from an earlier
-// run is left to be taken for this one. Throws FileError.
-void prepare_output_dir(const std::string& dir);
+// run is left to be taken for this one. Throws FileError. Returns the
+// topmost folder it created ("" when `dir` existed), for remove_created_dirs.
+std::string prepare_output_dir(const std::string& dir);
+
+// Removes the folders prepare_output_dir created for `dir` (from `dir` up
+// to `created`) while they are empty: a run refused after that check
+// leaves no folder behind. Folders that hold anything are left.
+void remove_created_dirs(const std::string& dir, const std::string& created);
 
 // Runs the scene; writes into out_dir when it is not empty. A run that loses
 // more than scene.max_removed_fraction of its discs (or all) stops there,
@@ -67,6 +73,19 @@ RunSummary run_scene(const Scene& scene, PreparedScene& prepared, const std::str
                      const RunInfo& info);
 RunSummary run_scene(const Scene& scene, PreparedScene& prepared, const std::string& out_dir,
                      const std::string& scene_path);
+
+// Most particles.csv rows a run writes unless told otherwise (dem_run
+// --force, loader_dem.run's max_particle_rows): about 7 GB at the 60 to 80
+// bytes of a row, so a mistyped output.particle_rate does not fill the disk [-].
+constexpr double kMaxParticleRows = 1e8;
+
+// The rows particles.csv takes for `scene` over `duration` [s]: every disc
+// at the start and every 1 / output.particle_rate after.
+double particle_rows(const Scene& scene, double duration);
+
+// "" when particle_rows(scene, duration) <= max_rows, else why, naming
+// output.particle_rate.
+std::string check_particle_rows(const Scene& scene, double duration, double max_rows);
 
 // FNV-1a, 64 bit, of `bytes`, as "fnv1a64:" and 16 hex digits.
 std::string fnv1a64_text(const std::string& bytes);

@@ -12,9 +12,12 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include <nlohmann/json.hpp>
+
 #include "loader_dem/candidates.h"
 #include "loader_dem/safe_file.h"
 #include "loader_dem/scene_file.h"
+#include "scene_checks.h"
 
 namespace loader_dem {
 
@@ -331,6 +334,10 @@ struct Document {
 // One YAML document (the first, as YAML::Load); an empty text is a null root.
 Document parse_yaml(const std::string& text, bool fast_list, const std::string& what,
                     const std::string& base = "") {
+  // YAML text holds no NUL; yaml-cpp reads one as the end of the stream and
+  // would drop what follows it unread.
+  if (const auto z = text.find('\0'); z != std::string::npos)
+    throw SceneError(what, "not valid YAML: a NUL byte at byte " + std::to_string(z) + " (a binary file?)");
   std::istringstream in(text);
   TreeBuilder b(fast_list, base);
   try {
@@ -539,7 +546,9 @@ void require(bool ok, const char* key, const std::string& msg) {
   if (!ok) throw SceneError(key, msg);
 }
 
-Scene build_scene(const Reader& r) {
+// check_centres: look for two listed discs on one centre (a sort of the
+// list), which a candidate built on an already checked list skips.
+Scene build_scene(const Reader& r, bool check_centres = true) {
   Scene s;
   Material& m = s.model.material;
   m.density = r.number("material.density");
@@ -603,6 +612,7 @@ Scene build_scene(const Reader& r) {
     }
     for (std::size_t i = 0; i < s.particles.size(); ++i)
       require(s.particles[i][2] > 0, "particles.list", "every radius must be positive (entry " + std::to_string(i) + ")");
+    if (check_centres) check_distinct_centres(s);
   }
 
   const YAML::Node walls = r.get(r.schema("walls"));
@@ -662,6 +672,7 @@ Scene build_scene(const Reader& r) {
   d.y_max = r.number("domain.y_max");
   require(d.x_max > d.x_min, "domain.x_max", "must exceed domain.x_min");
   require(d.y_max > d.y_min, "domain.y_max", "must exceed domain.y_min");
+  check_physical_sizes(s);
   s.model.neighbour.skin = r.number("neighbour.skin");
   s.model.neighbour.rebuild_every = int(r.integer("neighbour.rebuild_every"));
   s.model.parallel.threads = int(r.integer("parallel.threads"));
@@ -756,6 +767,14 @@ Scene build_scene(const Reader& r) {
     if (!s.allow_unsafe_dt) throw SceneError("time.dt", dt_problem);
     s.dt_warning = "accepted with time.allow_unsafe_dt: " + dt_problem;
   }
+  // A force sample averages whole steps (sampler.h): more than one per step
+  // has nothing to average, and the sampler refuses it only after settling.
+  if (!(1.0 / s.force_rate >= s.model.dt)) {
+    std::ostringstream os;
+    os << "expected at most 1 / time.dt = " << 1.0 / s.model.dt << " Hz (one sample per DEM step), got "
+       << s.force_rate << " Hz";
+    throw SceneError("output.force_rate", os.str());
+  }
   if (fast) {
     g.check_interval = fast_check_interval(s.model.dt);
     double depth = pile_height(p), diameter = p.diameter;
@@ -774,7 +793,7 @@ Scene build_scene(const Reader& r) {
   return s;
 }
 
-Scene load_checked(Document& doc, const std::vector<std::string>& overrides) {
+Scene load_checked(Document& doc, const std::vector<std::string>& overrides, bool check_centres = true) {
   YAML::Node root = doc.root;
   check_known(root, "");
   for (const std::string& o : overrides) {
@@ -793,7 +812,7 @@ Scene load_checked(Document& doc, const std::vector<std::string>& overrides) {
     }
     set_path(root, key, value.root);
   }
-  return build_scene(Reader(doc));
+  return build_scene(Reader(doc), check_centres);
 }
 
 }  // namespace
@@ -837,6 +856,21 @@ std::string check_settle_steps(const Scene& scene) {
 
 namespace {
 
+// "" when `id` can name a candidate: a plain file name (its forces.csv's
+// folder), a field of candidates.csv and a JSON string in summary.json.
+std::string check_candidate_id(const std::string& id) {
+  const std::string bad = check_plain_name(id);
+  if (!bad.empty()) return bad;
+  if (id.find_first_of(",\"") != std::string::npos)
+    return "a name may not contain ',' or '\"' (it is a field of candidates.csv)";
+  try {
+    (void)nlohmann::json(id).dump();
+  } catch (const nlohmann::json::exception&) {
+    return "a name must be UTF-8 text (summary.json gives it as JSON)";
+  }
+  return "";
+}
+
 std::string entry_name(std::size_t k, const std::string& id) {
   return "candidates[" + std::to_string(k) + "]" + (id.empty() ? "" : " (id '" + id + "')");
 }
@@ -860,6 +894,15 @@ std::vector<CandidateMotion> load_candidates_text(const std::string& text, const
   if (root.size() > kMaxCandidates)
     throw CandidatesError("candidates file: " + std::to_string(root.size()) + " entries, more than " +
                           std::to_string(kMaxCandidates));
+  // The scene is parsed once, not once per candidate (a large listed pile
+  // made that the whole cost): every candidate applies its block to a copy
+  // of that tree and its rows. The first one checks the list whole.
+  Document base;
+  try {
+    base = parse_yaml(scene_yaml, true, "<file>");
+  } catch (const SceneError& e) {
+    throw CandidatesError(std::string("the scene: ") + e.what());
+  }
   std::vector<CandidateMotion> out;
   std::unordered_set<std::string> ids;
   for (std::size_t k = 0; k < root.size(); ++k) {
@@ -867,14 +910,14 @@ std::vector<CandidateMotion> load_candidates_text(const std::string& text, const
     std::string id;
     if (!e.IsMap()) throw CandidatesError(entry_name(k, id) + ": expected a mapping {id, motion}");
     // The id names the entry in every message once it is a usable name.
-    if (e["id"] && e["id"].IsScalar() && check_plain_name(e["id"].Scalar()).empty()) id = e["id"].Scalar();
+    if (e["id"] && e["id"].IsScalar() && check_candidate_id(e["id"].Scalar()).empty()) id = e["id"].Scalar();
     for (const auto& kv : e) {
       const std::string key = kv.first.Scalar();
       if (key != "id" && key != "motion")
         throw CandidatesError(entry_name(k, id) + ": unknown key '" + key + "' (an entry has id and motion)");
     }
     if (!e["id"] || !e["id"].IsScalar()) throw CandidatesError(entry_name(k, "") + ": key 'id': expected a name");
-    const std::string bad = check_plain_name(e["id"].Scalar());
+    const std::string bad = check_candidate_id(e["id"].Scalar());
     if (!bad.empty()) throw CandidatesError(entry_name(k, "") + ": key 'id': " + bad);
     if (!ids.insert(id).second) throw CandidatesError(entry_name(k, id) + ": key 'id': given to another candidate");
     if (!e["motion"] || !e["motion"].IsMap())
@@ -888,9 +931,35 @@ std::vector<CandidateMotion> load_candidates_text(const std::string& text, const
       sets.push_back(key + "=" + em.c_str());
     }
     try {
-      out.push_back(CandidateMotion{id, load_scene_text(scene_yaml, sets)});
+      Document d;
+      d.root = YAML::Clone(base.root);
+      d.fast_list = base.fast_list;
+      d.list = base.list;
+      d.list_error_key = base.list_error_key;
+      d.list_error = base.list_error;
+      Scene sc = load_checked(d, sets, out.empty());
+      if (!sc.model.has_bucket)
+        throw CandidatesError("candidates file: the scene's bucket.enabled is false: no candidate's motion would "
+                              "move anything");
+      // A key the candidate's plan does not read is a mistake (waypoints
+      // without plan: waypoints ran the scene's scoop instead, unsaid).
+      for (const auto& kv : e["motion"]) {
+        const std::string key = kv.first.Scalar();
+        const bool scoop_key = key == "penetration_speed" || key == "lift_speed" || key == "lift_angle_deg" ||
+                               key == "depth" || key == "start_gap";
+        const char* plan = sc.motion == MotionKind::kScoop ? "scoop" : sc.motion == MotionKind::kWaypoints ? "waypoints" : "none";
+        if ((key == "waypoints" && sc.motion != MotionKind::kWaypoints) || (scoop_key && sc.motion != MotionKind::kScoop))
+          throw CandidatesError(entry_name(k, id) + ": key 'motion." + key + "': not read by motion.plan " + plan +
+                                " (" + (key == "waypoints" ? "give plan: waypoints" : "it sets a scoop") + ")");
+      }
+      // The batch runs on the base scene's discs: a list per candidate would
+      // hold K copies of it.
+      std::vector<std::array<double, 6>>().swap(sc.particles);
+      out.push_back(CandidateMotion{id, std::move(sc)});
     } catch (const SceneError& err) {
       throw CandidatesError(entry_name(k, id) + ": " + err.what());
+    } catch (const YAML::Exception& err) {
+      throw CandidatesError(entry_name(k, id) + ": scene key '<file>': unexpected YAML structure: " + err.what());
     }
   }
   return out;

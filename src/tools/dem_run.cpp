@@ -36,7 +36,7 @@ void usage() {
                "               [--progress-every S]\n"
                "  Keys and defaults: config/paper.yaml\n"
                "  --max-steps N  refuse runs of more than N time steps (settling included), default 1e8\n"
-               "  --force        run even above --max-steps\n"
+               "  --force        run even above --max-steps, or writing more than 1e8 particles.csv rows\n"
                "  --progress-every S  seconds between progress lines when stderr is not a terminal, default 5\n"
                "  --engine liggghts [--np N] [--dimension 2|3] [--engine-time-limit S]\n"
                "                 run the scene on LIGGGHTS under mpirun -np N (default 1) instead of the own\n"
@@ -172,6 +172,10 @@ int main(int argc, char** argv) {
       }
     } else if (a == "--engine" && k + 1 < argc) {
       engine.engine = argv[++k];
+      if (engine.engine != "liggghts" && engine.engine != "lammps") {
+        std::cerr << "dem_run: --engine: expected liggghts or lammps, got '" << engine.engine << "'\n";
+        return 2;
+      }
     } else if ((a == "--np" || a == "--dimension" || a == "--engine-time-limit") && k + 1 < argc) {
       const std::string v = argv[++k];
       char* end = nullptr;
@@ -246,6 +250,16 @@ int main(int argc, char** argv) {
   // The step budget, as far as the scene tells it before anything is built.
   const StepCount planned = planned_steps(scene, loader_dem::planned_duration(scene));
   if (over_budget(planned, max_steps, force, "before building:")) return 2;
+  // particles.csv's size, as bounded as the steps: a mistyped rate would fill the disk.
+  const std::string rows = loader_dem::check_particle_rows(scene, loader_dem::planned_duration(scene),
+                                                           loader_dem::kMaxParticleRows);
+  if (!rows.empty()) {
+    if (!force) {
+      std::cerr << "dem_run: " << scene_path << ": " << rows << "; lower it (0 = no snapshots), or pass --force\n";
+      return 2;
+    }
+    std::cerr << "dem_run: " << rows << "; writing them anyway (--force)\n";
+  }
 
   // The previous outputs are removed before the run: never the scene itself.
   for (const char* name : loader_dem::kRunOutputs) {
@@ -255,19 +269,27 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  std::string created;  // the folders --out made, removed again by a refusal below
   try {
-    loader_dem::prepare_output_dir(out_dir);
+    created = loader_dem::prepare_output_dir(out_dir);
   } catch (const std::exception& e) {
     std::cerr << "dem_run: " << e.what() << "\n";
     return 2;
   }
+  // Bad input found after --out was made ready writes nothing either.
+  auto refuse = [&] {
+    loader_dem::remove_created_dirs(out_dir, created);
+    return 2;
+  };
 
   if (!engine.engine.empty()) {
     try {
-      return loader_dem::run_engine(scene, info, out_dir, engine);
+      const int rc = loader_dem::run_engine(scene, info, out_dir, engine);
+      if (rc == 2 || rc == 3) loader_dem::remove_created_dirs(out_dir, created);  // refused before writing
+      return rc;
     } catch (const std::invalid_argument& e) {
       std::cerr << "dem_run: " << e.what() << "\n";
-      return 2;
+      return refuse();
     } catch (const std::exception& e) {
       std::cerr << "dem_run: run failed: " << e.what() << "\n";
       return 1;
@@ -284,7 +306,7 @@ int main(int argc, char** argv) {
     std::cerr << "dem_run: " << prepared.state.size() << " particles, slope " << prepared.pile.slope_deg
               << " deg, D " << prepared.plan.depth << " m, " << prepared.duration << " s to simulate\n";
     const StepCount exact{std::round(prepared.duration / prepared.model.dt), 0};
-    if (over_budget(exact, max_steps, force, "after settling:")) return 2;
+    if (over_budget(exact, max_steps, force, "after settling:")) return refuse();
     const double per_step = warmup_per_step(scene, prepared);
     std::cerr << "dem_run: " << (long long)exact.run << " steps of " << prepared.model.dt << " s; about "
               << duration_text(per_step * exact.run) << " of wall time (from " << kWarmupSteps
@@ -305,9 +327,10 @@ int main(int argc, char** argv) {
     }
   } catch (const std::invalid_argument& e) {
     std::cerr << "dem_run: " << e.what() << "\n";
-    return 2;
+    return refuse();
   } catch (const std::exception& e) {
     std::cerr << "dem_run: run failed: " << e.what() << "\n";
+    loader_dem::remove_created_dirs(out_dir, created);  // only what is still empty
     return 1;
   }
   return 0;

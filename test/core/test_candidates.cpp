@@ -61,6 +61,34 @@ TEST(Candidates, EntriesApplyTheirMotionBlockOnTheScene) {
   EXPECT_EQ(c[1].scene.waypoints[1].pose.x, 0.1);
 }
 
+// The scene is parsed once for all the candidates, and a candidate's scene
+// holds no copy of a listed pile (K copies, each parsed again, for a large
+// list); the first candidate still checks the list, and each its own block.
+TEST(Candidates, AListedSceneIsParsedOnceAndNotCopiedPerCandidate) {
+  std::ostringstream scene;
+  scene << "particles:\n  source: list\n  list: [";
+  for (int i = 0; i < 2000; ++i)
+    scene << (i ? ", " : "") << "[" << -0.45 + 0.013 * (i % 100) << ", " << 0.006 + 0.013 * (i / 100) << ", 0.006, 0, 0, 0]";
+  scene << "]\n";
+  std::string cands;
+  for (int k = 0; k < 64; ++k) cands += "- {id: c" + std::to_string(k) + ", motion: {depth: 0.0" + std::to_string(k % 9 + 1) + "}}\n";
+  const auto c = load_candidates_text(cands, scene.str());
+  ASSERT_EQ(c.size(), 64u);
+  for (const auto& m : c) EXPECT_TRUE(m.scene.particles.empty()) << m.id;
+  EXPECT_EQ(c[10].scene.depth, 0.02);
+  EXPECT_FALSE(c[10].scene.use_pile);
+  EXPECT_EQ(load_scene_text(scene.str()).particles.size(), 2000u);  // the scene itself keeps its list
+  // A bad block is named as before; a bad list (two discs on one centre) by the first candidate.
+  try {
+    load_candidates_text(cands + "- {id: bad, motion: {depth: .nan}}\n", scene.str());
+    ADD_FAILURE() << "accepted";
+  } catch (const CandidatesError& e) {
+    EXPECT_NE(std::string(e.what()).find("candidates[64] (id 'bad')"), std::string::npos) << e.what();
+  }
+  const std::string twin = "particles:\n  source: list\n  list: [[0.1, 0.1, 0.01, 0, 0, 0], [0.1, 0.1, 0.01, 0, 0, 0]]\n";
+  EXPECT_THROW(load_candidates_text("- {id: a, motion: {}}\n", twin), CandidatesError);
+}
+
 TEST(Candidates, BadEntriesAreRefusedByIndexIdAndKey) {
   struct Case { const char* yaml; std::vector<std::string> want; };
   const Case cases[] = {
@@ -79,6 +107,16 @@ TEST(Candidates, BadEntriesAreRefusedByIndexIdAndKey) {
       {"- {id: a, motion: {plan: dig}}", {"candidates[0] (id 'a')", "motion.plan"}},
       {"- {id: a, motion: [1, 2]}", {"candidates[0] (id 'a')", "key 'motion'"}},
       {"- {id: a, motion: {}}\n- [", {"candidates file"}},
+      // A key the plan does not read: the scene's scoop ran instead of the waypoints, unsaid.
+      {"- {id: a, motion: {waypoints: [[0, 0, 0, 0], [1, 0.1, 0, 0]]}}", {"candidates[0] (id 'a')", "motion.waypoints", "plan scoop"}},
+      {"- {id: a, motion: {plan: waypoints, waypoints: [[0, 0, 0, 0], [1, 0.1, 0, 0]], depth: 0.1}}",
+       {"candidates[0] (id 'a')", "motion.depth", "plan waypoints"}},
+      {"- {id: a, motion: {plan: none, lift_speed: 0.1}}", {"candidates[0] (id 'a')", "motion.lift_speed", "plan none"}},
+      // An id is a field of candidates.csv and a string of summary.json: a ',' or '"' shifted the
+      // row's columns, and bytes that are not UTF-8 became U+FFFD there, so a rerun refused the folder.
+      {"- {id: \"a,b\", motion: {}}", {"candidates[0]", "key 'id'", "','"}},
+      {"- {id: 'q\"x', motion: {}}", {"candidates[0]", "key 'id'", "'\"'"}},
+      {"- {id: \"a\xff\", motion: {}}", {"candidates[0]", "key 'id'", "UTF-8"}},
   };
   for (const Case& c : cases) {
     const std::string why = refusal(c.yaml);
@@ -88,6 +126,18 @@ TEST(Candidates, BadEntriesAreRefusedByIndexIdAndKey) {
   std::string many;
   for (std::size_t k = 0; k <= kMaxCandidates; ++k) many += "- {id: c" + std::to_string(k) + ", motion: {}}\n";
   EXPECT_NE(refusal(many).find("more than"), std::string::npos);
+  // A NUL ended the file for yaml-cpp: the entry after it went unread.
+  EXPECT_NE(refusal("- {id: a, motion: {}}\n" + std::string(1, '\0') + "- {id: a, motion: {}}\n").find("NUL"),
+            std::string::npos);
+  // A scene without a bucket moves nothing: every candidate would be the same run.
+  try {
+    load_candidates_text("- {id: a, motion: {depth: 0.1}}\n", paper_text(), {"bucket.enabled=false"});
+    ADD_FAILURE() << "accepted without a bucket";
+  } catch (const CandidatesError& e) {
+    EXPECT_NE(std::string(e.what()).find("bucket.enabled"), std::string::npos) << e.what();
+  }
+  // Spaces and UTF-8 text are plain names.
+  EXPECT_EQ(refusal("- {id: \"deep 60 \u00e9\", motion: {}}"), "");
 }
 
 TEST(Candidates, PlanMotionOfTheScenesOwnMotionIsItsTrajectory) {
@@ -362,6 +412,23 @@ TEST_F(DemPredict, AnInterruptedRunLeavesThePreviousResult) {
 
 // A folder holding anything dem_predict does not write is refused (exit 2)
 // and left exactly as it was.
+// An --out the outputs cannot be written under (a name too long for the
+// file system beside its temporary, a path past PATH_MAX with a candidate's
+// forces.csv): exit 2 before anything runs, and the folders made on the
+// way are gone. Both exited 1 once the whole batch had run.
+TEST_F(DemPredict, AnOutThatCannotHoldTheOutputsIsRefusedBeforeRunning) {
+  const fs::path c = write("c.yaml", "- {id: " + std::string(250, 'i') + ", motion: {depth: 0.04}}\n");
+  std::string deep;
+  for (int k = 0; k < 1900; ++k) deep += "d/";
+  for (const fs::path& o : {dir_ / std::string(250, 'a'), dir_ / (deep + "x")}) {
+    const Result r = run(c, "--no-plot --out " + quote(o.string()));
+    EXPECT_EQ(r.status, 2) << r.err;
+    EXPECT_NE(r.err.find("--out"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("running"), std::string::npos) << "ran first: " << r.err;
+    EXPECT_FALSE(wrote_anything());
+  }
+}
+
 TEST_F(DemPredict, AFolderWithOtherFilesIsRefusedAndKept) {
   const fs::path c = write("c.yaml", "- {id: a, motion: {depth: 0.04}}\n");
   ASSERT_EQ(run(c, "--no-plot").status, 0);

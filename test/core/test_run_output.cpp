@@ -443,7 +443,16 @@ TEST_F(DemRunOut, PileOutsideTheDomainIsBadInput) {
     EXPECT_EQ(r.status, 2) << c.set << ": " << r.err;
     EXPECT_NE(r.err.find(c.says), std::string::npos) << c.set << ": " << r.err;
     EXPECT_FALSE(has_outputs(out)) << c.set;
+    // Nor the folder: the last case is refused after settling, once --out was made ready.
+    EXPECT_FALSE(fs::exists(out)) << c.set;
   }
+  // The folders made for a missing --out go again, up to the one that existed; one that already existed stays.
+  const Result nested = run(kPaper, dir_ / "new" / "a" / "b", cases[4].set);
+  EXPECT_EQ(nested.status, 2) << nested.err;
+  EXPECT_FALSE(fs::exists(dir_ / "new"));
+  fs::create_directory(dir_ / "kept");
+  EXPECT_EQ(run(kPaper, dir_ / "kept", cases[4].set).status, 2);
+  EXPECT_TRUE(fs::is_directory(dir_ / "kept"));
   const fs::path list = write("outside.yaml", "particles:\n  source: list\n"
                                               "  list: [[0.0, 0.006, 0.006, 0, 0, 0], [9.0, 0.006, 0.006, 0, 0, 0]]\n");
   const Result r = run(list, dir_ / "out_list");
@@ -525,6 +534,38 @@ TEST_F(DemRunOut, LongRunsAreRefusedUnlessForced) {
     r = run(scene, dir_ / "small", bad);
     EXPECT_EQ(r.status, 2) << bad;
   }
+}
+
+// --engine names one: an empty name ran the own engine, an unknown one was
+// refused only after --out was made (an empty folder left).
+TEST_F(DemRunOut, AnEmptyOrUnknownEngineIsRefusedAtOnce) {
+  const fs::path scene = write("tiny.yaml", tiny_scene(0.05));
+  for (const char* e : {"''", "foo", "lammps"}) {
+    const fs::path out = dir_ / "out";
+    const Result r = run(scene, out, std::string("--engine ") + e);
+    EXPECT_EQ(r.status, 2) << e << ": " << r.err;
+    EXPECT_FALSE(fs::exists(out)) << e;
+  }
+}
+
+// particles.csv is bounded as the steps are: 2000 discs at 1e5 Hz for 1 s
+// is 2e8 rows (about 14 GB), which a run within its step budget wrote.
+TEST_F(DemRunOut, HugeParticleOutputIsRefusedUnlessForced) {
+  const fs::path out = dir_ / "out";
+  const Result r = run(kPaper, out, "--set output.particle_rate=1e5 --set pile.count=2000 --set time.duration=1");
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("output.particle_rate"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--force"), std::string::npos) << r.err;
+  EXPECT_LT(r.seconds, 10);
+  EXPECT_FALSE(fs::exists(out));
+  // The count: a snapshot of every disc at the start and every 1 / rate after.
+  Scene s = load_scene_text(tiny_scene(0.05));
+  s.particle_rate = 100;
+  EXPECT_EQ(particle_rows(s, 0.05), (5 + 1) * 2.0);
+  EXPECT_EQ(check_particle_rows(s, 0.05, 12), "");
+  EXPECT_NE(check_particle_rows(s, 0.05, 11).find("output.particle_rate"), std::string::npos);
+  s.particle_rate = 0;
+  EXPECT_EQ(particle_rows(s, 1e6), 0.0);
 }
 
 // ------------------------------------------------------- slice thickness

@@ -176,6 +176,10 @@ TEST(Scene, BadValuesNameTheKey) {
   expect_rejected("particles:\n  source: list\n  list: [[0, .nan, 0.006, 0, 0, 0]]\n",
                   "particles.list[0]");
   expect_rejected("particles:\n  source: list\n  list: [[0, 0.01, 0.006]]\n", "particles.list[0]");
+  // Two discs on one centre (the guard stopped such a run at t = 0 on an energy jump).
+  expect_rejected("particles:\n  source: list\n  list: [[0.3, 0.2, 0.01, 0, 0, 0], [0.1, 0.05, 0.01, 0, 0, 0], "
+                  "[0.3, 0.2, 0.006, 1, 0, 0]]\n",
+                  "particles.list[2]");
   expect_rejected("gravity: -9.81\n", "gravity");
   expect_rejected("time:\n  dt: 0\n", "time.dt");
   expect_rejected("time:\n  dt: 1.0e-3\n", "time.dt");  // in range but unstable for Table 1
@@ -186,6 +190,18 @@ TEST(Scene, BadValuesNameTheKey) {
   expect_rejected("motion:\n  plan: waypoints\n  waypoints: [[0, 0, 0, 0], [0, 1, 0, 0]]\n",
                   "motion.waypoints");  // non-increasing time
   expect_rejected("domain:\n  x_min: 2\n  x_max: 1\n", "domain.x_max");
+  // Sizes and speeds past physical ones (a bucket point at 1e300 m made forces.csv NaN, a disc at
+  // 1e300 m/s energy.csv's): the bounds of a checkpoint's.
+  expect_rejected("bucket:\n  shape: [[0, 0], [-1e300, 0], [-1e300, 1e300]]\n", "bucket.shape");
+  expect_rejected("bucket:\n  shape: [[0, 0], [-0.1, 0], [-0.1, 1e150]]\n", "bucket.shape");
+  expect_rejected("walls: [[[-0.5, 0], [1e300, 0]]]\n", "walls[0]");
+  expect_rejected("particles:\n  source: list\n  list: [[0.3, 0.2, 0.01, 1e300, 0, 0]]\n", "particles.list[0]");
+  expect_rejected("particles:\n  source: list\n  list: [[0.3, 0.2, 0.01, 0, 0, 1e300]]\n", "particles.list[0]");
+  EXPECT_NO_THROW(load_scene_text("particles:\n  source: list\n  list: [[0.3, 0.2, 0.01, 5, 0, 100]]\n"));
+  // More force samples than steps: the sampler refused it only after settling, naming no key.
+  expect_rejected("output:\n  force_rate: 200000\n", "output.force_rate");
+  expect_rejected("numerics:\n  profile: fast\noutput:\n  force_rate: 60000\n", "output.force_rate");
+  EXPECT_NO_THROW(load_scene_text("output:\n  force_rate: 100000\n"));  // one sample per step of 1e-5 s
 }
 
 // config/realistic.yaml loads as the calibrated bidisperse pour
@@ -306,6 +322,35 @@ TEST(Scene, RootMustBeAMapping) {
   for (const char* text : {"", "# only a comment\n", "~\n", "null\n", "- a\n- b\n", "42\n", "auto\n"})
     expect_rejected(text, "<root>");
   EXPECT_EQ(load_scene_text("{}\n").pile.count, 374);  // an empty mapping: every default
+}
+
+// The scene fuzzer's seeds: each bad_*.yaml (and the duplicate key) is
+// refused with a SceneError, the good ones load.
+TEST(Scene, FuzzCorpusSeedsLoadOrAreRefused) {
+  const fs::path dir = fs::path(LOADER_DEM_SOURCE_DIR) / "fuzz" / "corpus" / "scene";
+  int bad = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    if (e.path().extension() != ".yaml" || name == "list_rows.yaml") continue;  // a partial seed
+    const bool refused = name.rfind("bad_", 0) == 0 || name == "duplicate_key.yaml";
+    try {
+      load_scene_file(e.path().string());
+      EXPECT_FALSE(refused) << name << " loaded";
+    } catch (const SceneError& err) {
+      EXPECT_TRUE(refused) << name << ": " << err.what();
+      bad += refused;
+    }
+  }
+  EXPECT_GE(bad, 20);
+}
+
+// A NUL byte is no YAML text: yaml-cpp took it for the end of the stream, so
+// what followed it (here a bad value) went unread and the scene ran.
+TEST(Scene, NulByteIsNotYaml) {
+  const std::string nul(1, '\0');
+  expect_rejected("pile:\n  count: 60\n" + nul + "material: {k_n: junk}\n", "<file>");
+  expect_rejected("pile:\n  count: 6" + nul + "\n", "<file>");
+  expect_rejected("{}\n", "pile.count", {"pile.count=60" + nul + "0"});  // an override's value (Python's)
 }
 
 // particles.list read straight to numbers, from the file or an override: the
