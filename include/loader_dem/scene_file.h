@@ -59,9 +59,14 @@ Scene load_scene_text(const std::string& yaml, const std::vector<std::string>& o
 // step budget of their own (the node's startup and ~reset, bag_predict,
 // dem_predict): dem_run's --max-steps default [-].
 constexpr double kMaxSettleSteps = 1e8;
+// Most disc-steps (discs x steps) settling may take in those faces: the
+// paper's pile (374 discs, 3e5 steps) takes about 1e8; 1e10 still allows
+// some 3e4 discs at the paper's dt [-].
+constexpr double kMaxSettleDiscSteps = 1e10;
 
 // Empty when settling `scene`'s pile takes at most kMaxSettleSteps steps
-// (pile.settle_time / time.dt), else why, naming both keys.
+// (pile.settle_time / time.dt) and at most kMaxSettleDiscSteps disc-steps
+// (pile.count times that), else why, naming the keys.
 std::string check_settle_steps(const Scene& scene);
 
 }  // namespace loader_dem

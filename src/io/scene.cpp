@@ -842,10 +842,16 @@ Scene load_scene_file(const std::string& path, const std::vector<std::string>& o
 
 std::string check_settle_steps(const Scene& scene) {
   const double steps = scene.use_pile ? std::round(scene.pile.settle_time / scene.model.dt) : 0.0;
-  if (!(steps > kMaxSettleSteps)) return {};
+  const double disc_steps = steps * double(scene.pile.count);
   std::ostringstream os;
-  os << "settling the pile takes up to " << steps << " steps (pile.settle_time " << scene.pile.settle_time
-     << " s / time.dt " << scene.model.dt << " s), more than " << kMaxSettleSteps;
+  if (steps > kMaxSettleSteps || std::isnan(steps)) {
+    os << "settling the pile takes up to " << steps << " steps (pile.settle_time " << scene.pile.settle_time
+       << " s / time.dt " << scene.model.dt << " s), more than " << kMaxSettleSteps;
+  } else if (disc_steps > kMaxSettleDiscSteps) {
+    os << "settling the pile takes up to " << disc_steps << " disc-steps (pile.count " << scene.pile.count
+       << " x pile.settle_time " << scene.pile.settle_time << " s / time.dt " << scene.model.dt
+       << " s), more than " << kMaxSettleDiscSteps;
+  }
   return os.str();
 }
 

@@ -318,6 +318,9 @@ TEST_F(DemPredict, BadInputExitsTwoNamingTheCandidateAndWritesNothing) {
       // Settling over kMaxSettleSteps (5e8 steps here), refused before the pile is built.
       {"- {id: a, motion: {}}\n", "--set time.dt=1e-9 --set pile.settle_time=0.5",
        {"settling the pile takes up to 5e+08 steps", "pile.settle_time", "time.dt"}},
+      // A pile whose settling is within the steps but not the disc-steps (2e5 x 3e5).
+      {"- {id: a, motion: {}}\n", "--set pile.count=200000 --set pile.settle_time=3 --set domain.x_max=20 --set domain.y_max=20",
+       {"settling the pile takes up to 6e+10 disc-steps", "pile.count", "pile.settle_time", "time.dt"}},
       // Hostile files, each refused before anything runs.
       {"{id: a, motion: {}}\n", "", {"list"}},
       {"[]\n", "", {"empty"}},

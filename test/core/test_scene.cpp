@@ -640,5 +640,25 @@ TEST(Scene, EmptySceneIsTheDefaultConstructedOne) {
   EXPECT_EQ(s.particle_rate, d.particle_rate);
 }
 
+// Settling's budget in steps and in disc-steps (the paper's pile takes
+// 374 x 3e5 = 1.1e8 disc-steps; 2e5 discs, in a domain that holds them,
+// take 6e10).
+TEST(Scene, SettleBudgetCountsStepsAndDiscSteps) {
+  Scene s = load_scene_text("{}");
+  EXPECT_EQ(check_settle_steps(s), "");
+  EXPECT_LE(double(s.pile.count) * std::round(s.pile.settle_time / s.model.dt), kMaxSettleDiscSteps);
+  s.model.dt = 1e-9;  // 3e9 steps
+  EXPECT_NE(check_settle_steps(s).find("3e+09 steps"), std::string::npos) << check_settle_steps(s);
+  s = load_scene_text("{}", {"pile.count=200000", "domain.x_max=20", "domain.y_max=20"});
+  const std::string why = check_settle_steps(s);
+  EXPECT_NE(why.find("6e+10 disc-steps"), std::string::npos) << why;
+  EXPECT_NE(why.find("pile.count 200000"), std::string::npos) << why;
+  s.pile.count = int(kMaxSettleDiscSteps / 3e5);  // just inside
+  EXPECT_EQ(check_settle_steps(s), "");
+  s.use_pile = false;  // a listed pile is not settled
+  s.pile.count = 200000;
+  EXPECT_EQ(check_settle_steps(s), "");
+}
+
 }  // namespace
 }  // namespace loader_dem
