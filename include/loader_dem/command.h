@@ -46,9 +46,15 @@ struct BucketCommand {
 // A plan that holds `pose` from time t on.
 Trajectory hold_plan(double t, const BucketPose& pose);
 
+// Most waypoints a plan merged from a command may hold [-]: 4 x
+// limits.max_waypoints, the command and what it keeps of the current plan
+// (up to its stamp) with room for a few full commands queued ahead.
+std::size_t max_plan_points(const CommandLimits& limits);
+
 // Merges `cmd` into `current` at sim time `now` [s]. Returns an empty string
 // and sets *merged when the command is acceptable, else the reason (and
-// *merged is untouched). The merged plan starts at `now`.
+// *merged is untouched). The merged plan starts at `now` and holds at most
+// max_plan_points.
 std::string merge_command(const Trajectory& current, double now, const BucketCommand& cmd,
                           const CommandLimits& limits, Trajectory* merged);
 

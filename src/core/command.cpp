@@ -55,6 +55,8 @@ std::string check_pose(const BucketPose& p, const CommandLimits& lim) {
   return {};
 }
 
+std::size_t max_plan_points(const CommandLimits& limits) { return 4 * limits.max_waypoints; }
+
 std::string merge_command(const Trajectory& current, double now, const BucketCommand& cmd,
                           const CommandLimits& lim, Trajectory* merged) {
   const auto& w = cmd.waypoints;
@@ -128,6 +130,13 @@ std::string merge_command(const Trajectory& current, double now, const BucketCom
     const std::string why = check_move(out[kept - 1], out[kept], lim, "first waypoint");
     if (!why.empty()) return why;
   }
+  // A command keeps the plan up to its stamp, so commands stamped one after
+  // another in the future would each add their length to a plan that every
+  // merge and every prediction copies.
+  if (out.size() > max_plan_points(lim))
+    return "the plan would hold " + std::to_string(out.size()) + " waypoints, more than 4 x " +
+           "limits/max_waypoints (" + std::to_string(max_plan_points(lim)) +
+           "): a command keeps the plan up to its header.stamp; stamp it earlier or send fewer waypoints";
   Trajectory plan(std::move(out));
   const std::string bad = plan.validate();
   if (!bad.empty()) return "merged plan invalid: " + bad;

@@ -22,24 +22,7 @@ BuiltSession build_session(const std::string& scene_path, const std::vector<std:
   return BuiltSession{Session(prepared, cfg, scene.guard), prepared.trajectory, scene.dt_warning};
 }
 
-std::size_t max_plan_points(const CommandLimits& limits) { return 4 * limits.max_waypoints; }
-
 namespace {
-
-// merge_command into the session's plan, and the merged plan's length
-// against max_plan_points: a command keeps the plan up to its stamp, so
-// commands stamped one after another in the future would each add their
-// length to a plan that every merge and every prediction copies under the
-// session lock.
-std::string merge_within(const Session& session, const BucketCommand& cmd, const CommandLimits& limits,
-                         Trajectory* merged) {
-  std::string why = merge_command(session.plan(), session.time(), cmd, limits, merged);
-  if (why.empty() && merged->points().size() > max_plan_points(limits))
-    why = "the plan would hold " + std::to_string(merged->points().size()) + " waypoints, more than 4 x " +
-          "limits/max_waypoints (" + std::to_string(max_plan_points(limits)) +
-          "): a command keeps the plan up to its header.stamp; stamp it earlier or send fewer waypoints";
-  return why;
-}
 
 template <class E>
 std::string take(const loader_dem::BucketTrajectory& msg, const E& epoch, const std::string& pile_frame,
@@ -48,7 +31,7 @@ std::string take(const loader_dem::BucketTrajectory& msg, const E& epoch, const 
   std::string why;
   if (!conv::command_from_msg(msg, epoch, pile_frame, &cmd, &why)) return why;
   Trajectory merged;
-  why = merge_within(*session, cmd, limits, &merged);
+  why = merge_command(session->plan(), session->time(), cmd, limits, &merged);
   if (why.empty()) session->set_plan(std::move(merged));
   return why;
 }
@@ -72,7 +55,7 @@ std::string check_candidate(const loader_dem::BucketTrajectory& msg, const conv:
   if (!why.empty()) return why;
   if (!conv::command_from_msg(msg, epoch, pile_frame, cmd, &why)) return why;
   Trajectory merged;
-  why = merge_within(session, *cmd, limits, &merged);
+  why = merge_command(session.plan(), session.time(), *cmd, limits, &merged);
   if (why.empty()) *plan_end = merged.end_time();
   return why;
 }

@@ -29,14 +29,9 @@ struct BuiltSession {
 BuiltSession build_session(const std::string& scene_path, const std::vector<std::string>& overrides,
                            double rate, const char* rate_key, double filter_cutoff);
 
-// Most waypoints a plan merged from a command may hold [-]: 4 x
-// limits.max_waypoints, the command and what it keeps of the current plan
-// (up to its stamp) with room for a few full commands queued ahead.
-std::size_t max_plan_points(const CommandLimits& limits);
-
 // The command intake: `msg` -> BucketCommand through `epoch` (its frame must
 // be pile_frame), merged into the session's plan at its time under
-// `limits` (merge_command, and at most max_plan_points), and set. Empty
+// `limits` (merge_command, which holds it to max_plan_points), and set. Empty
 // when accepted, else the reason; the plan is then untouched.
 std::string take_command(const loader_dem::BucketTrajectory& msg, const conv::Epoch& epoch,
                          const std::string& pile_frame, const CommandLimits& limits, Session* session);

@@ -133,6 +133,40 @@ TEST(Plan, StampsBeyondTheHorizonAreRejected) {
   EXPECT_LT(big.size(), 200u);
 }
 
+// Commands stamped back to back in the future each keep the plan up to
+// their stamp; the merged plan holds at most max_plan_points (4 x
+// max_waypoints), and the command that would pass it is refused with the
+// plan untouched.
+TEST(Plan, CommandsQueuedAheadDoNotGrowThePlanWithoutBound) {
+  CommandLimits lim;
+  lim.max_waypoints = 50;
+  ASSERT_EQ(max_plan_points(lim), 200u);
+  Trajectory plan = hold_plan(0.0, kHome);
+  std::string why;
+  int accepted = 0;
+  for (int k = 0; k < 10 && why.empty(); ++k) {
+    std::vector<Waypoint> w;
+    for (std::size_t i = 0; i < lim.max_waypoints; ++i) w.push_back({0.02 * double(i + 1), kHome});
+    Trajectory merged;
+    why = merge_command(plan, 0.0, command(w, false, 1.0 + k), lim, &merged);  // each 1 s long, back to back
+    if (why.empty()) {
+      ++accepted;
+      EXPECT_LE(merged.points().size(), max_plan_points(lim));
+      plan = std::move(merged);
+    } else {
+      EXPECT_TRUE(merged.points().empty());  // untouched
+    }
+  }
+  EXPECT_GE(accepted, 3);  // 52, 103, 154 waypoints, then 205 > 200
+  EXPECT_LT(accepted, 10);
+  EXPECT_NE(why.find("more than 4 x limits/max_waypoints (200)"), std::string::npos) << why;
+  // The same command stamped now replaces the queue and is accepted.
+  std::vector<Waypoint> w;
+  for (std::size_t i = 0; i < lim.max_waypoints; ++i) w.push_back({0.02 * double(i + 1), kHome});
+  Trajectory merged;
+  EXPECT_EQ(merge_command(plan, 0.0, command(w), lim, &merged), "");
+}
+
 TEST(Plan, SizeCheckNamesTheLimit) {
   CommandLimits lim;
   lim.max_waypoints = 5;
