@@ -58,6 +58,10 @@ constexpr int kMaxPredictThreads = 64;
 
 // Candidates in one batch; more are refused before any is copied [-].
 constexpr std::size_t kMaxPredictCandidates = 1024;
+// Discs in all the candidates' copies of the start together (candidates x
+// discs), held at once; more are refused before any is copied. A copy
+// takes some 80 bytes per disc, so this is about 4 GB [-].
+constexpr double kMaxPredictDiscCopies = 5e7;
 
 struct CandidateResult {
   std::string id;

@@ -268,6 +268,15 @@ BatchResult predict_batch(const Session& start, const std::vector<Candidate>& ca
                 std::to_string(kMaxPredictCandidates);
     return out;
   }
+  const double copies = double(n) * double(start.state().size());
+  if (copies > kMaxPredictDiscCopies) {
+    std::ostringstream os;
+    os << "the batch would copy the start's " << start.state().size() << " discs for each of its " << n
+       << " candidates, " << copies << " discs held at once, more than " << kMaxPredictDiscCopies
+       << ": fewer candidates per batch";
+    out.error = os.str();
+    return out;
+  }
   out.candidates.resize(n);
   // Every candidate is validated, and the batch sized, before any steps.
   std::vector<Session> forks(n);

@@ -445,6 +445,32 @@ TEST(Predict, MoreCandidatesThanTheCapAreRefusedBeforeAnyCopy) {
   EXPECT_EQ(b.sim_seconds_total, 0.0);
 }
 
+// Every candidate holds a copy of the start: candidates x discs is bounded
+// (kMaxPredictDiscCopies) before any copy, as the candidate count is.
+TEST(Predict, CopiesOfALargeStartAreBoundedBeforeAnyCopy) {
+  const Scene scene = load_scene_file(std::string(LOADER_DEM_SOURCE_DIR) + "/config/paper.yaml",
+                                      {"pile.count=60", "pile.settle_time=0.1"});
+  PreparedScene big = prepare_scene(scene);
+  // Discs at rest in a row above the pile, far apart: only their number matters here.
+  const std::size_t discs = std::size_t(kMaxPredictDiscCopies / 1000) + 1;
+  for (std::size_t k = big.state.size(); k < discs; ++k)
+    big.state.add_particle(big.model, -0.4 + 1e-5 * double(k), 1.2, 1e-6);
+  ASSERT_EQ(big.state.size(), discs);
+  const Session start(big, SessionConfig{2e-3, 10.0}, scene.guard);
+  std::vector<Candidate> cands(1000, push(start, 0));
+  const BatchResult b = predict_batch(start, cands, PredictOptions{});
+  EXPECT_NE(b.error.find("discs held at once, more than 5e+07"), std::string::npos) << b.error;
+  EXPECT_TRUE(b.candidates.empty());
+  EXPECT_EQ(b.sim_seconds_total, 0.0);
+  // One candidate is within the bound: not refused for its copy.
+  cands.resize(1);
+  PredictOptions o;
+  o.max_total_seconds = 0;  // refused by its budget instead, before stepping
+  const BatchResult c = predict_batch(start, cands, o);
+  EXPECT_EQ(c.error.find("discs held at once"), std::string::npos) << c.error;
+  EXPECT_NE(c.error.find("max_total_seconds"), std::string::npos) << c.error;
+}
+
 TEST(Predict, BadOptionsAreRefused) {
   const Session start = small_session();
   const std::vector<Candidate> cands{push(start, 0)};
