@@ -47,6 +47,9 @@ struct ContactParamsT {
   Real k_n, k_s, eta_n, eta_s, mu;  // [N/m], [N/m], [N*s/m], [N*s/m], [-]
   bool no_tension;
   Real mu_r, rolling_damping_ratio;  // [-], [-]
+  // I_r / (m R^2) of the rolling dashpot, a disc rolling about its contact
+  // point: 1 + 2/5 for spheres (Ai et al.'s 1.4), 1 + 1/2 for discs [-].
+  Real rolling_inertia;
 };
 
 using ContactKinematics = ContactKinematicsT<double>;
@@ -56,7 +59,8 @@ using ContactParams = ContactParamsT<double>;
 template <class Real = double>
 ContactParamsT<Real> contact_params(const Material& m, double mu) {
   return {Real(m.k_n), Real(m.k_s), Real(m.eta_n), Real(m.eta_s), Real(mu), m.no_tension,
-          Real(m.rolling_friction), Real(m.rolling_damping_ratio)};
+          Real(m.rolling_friction), Real(m.rolling_damping_ratio),
+          Real(m.mass_model == MassModel::kSphere ? 1.4 : 1.5)};
 }
 
 // The lanes the pair law runs on: plain doubles here (ScalarLanes), a
@@ -114,7 +118,7 @@ __attribute__((always_inline)) inline ContactForceT<Real> evaluate_contact(
     if (std::abs(rolling_m) >= mlim) {
       rolling_m = std::copysign(mlim, rolling_m);
     } else {
-      const Real i_r = Real(1.4) * k.m_eff * k.r_eff * k.r_eff;  // Ai's I_r for spheres
+      const Real i_r = p.rolling_inertia * k.m_eff * k.r_eff * k.r_eff;
       damp = p.rolling_damping_ratio * Real(2) * std::sqrt(i_r * kr) * k.w_rel;
     }
     out.m_roll = rolling_m + damp;

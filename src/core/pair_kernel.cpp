@@ -164,7 +164,7 @@ void PairKernel(PairKernelArgs& a) {
   const size_t lanes = hn::Lanes(d);
   const KernelConstants<D> k{
       {hn::Set(d, a.par.k_n), hn::Set(d, a.par.k_s), hn::Set(d, a.par.eta_n), hn::Set(d, a.par.eta_s),
-       hn::Set(d, a.par.mu), a.par.no_tension, hn::Set(d, a.par.mu_r), hn::Set(d, a.par.rolling_damping_ratio)},
+       hn::Set(d, a.par.mu), a.par.no_tension, hn::Set(d, a.par.mu_r), hn::Set(d, a.par.rolling_damping_ratio), hn::Set(d, a.par.rolling_inertia)},
       hn::Set(d, a.fn_floor), hn::Set(d, a.dt), hn::Zero(d), hn::Set(d, -HUGE_VAL)};
   static_assert(sizeof(PairContact) == 3 * sizeof(double) && offsetof(PairContact, spring_t) == sizeof(double),
                 "PairContact layout");

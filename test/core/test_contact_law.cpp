@@ -6,6 +6,7 @@
 #include <random>
 
 #include "contact_law.h"
+#include "loader_dem/model.h"
 
 namespace loader_dem {
 namespace {
@@ -90,6 +91,28 @@ TEST(ContactLaw, RollingTorqueLimited) {
   const double mlim = 0.1 * k.r_eff * 50.0;
   EXPECT_NEAR(r, mlim, 1e-12 * mlim);  // saturated at the plastic limit
   EXPECT_NEAR(f.m_roll, mlim, 1e-12 * mlim);  // no dashpot once plastic
+}
+
+// Below the cap the rolling dashpot is rolling_damping_ratio x 2 sqrt(I_r
+// k_r) w_rel, with I_r the disc's moment about its contact point, (f + 1)
+// m R^2 for the mass model's inertia factor f: 7/5 for spheres (Ai et
+// al.), 3/2 for discs. One call from zero history: M = k_r w dt + damp.
+TEST(ContactLaw, RollingDashpotUsesTheMassModelsInertiaAboutTheContact) {
+  for (const MassModel mm : {MassModel::kSphere, MassModel::kDisc}) {
+    Model model;
+    model.material.rolling_friction = 0.1;
+    model.material.mass_model = mm;
+    const ContactParams p = contact_params(model.material, 0.59);
+    ContactKinematics k = kin(1e-4, 0.0, 0.0);
+    k.w_rel = 1e-3;  // far below the cap
+    double s = 0, r = 0;
+    const double dt = 1e-5;
+    const ContactForce f = evaluate_contact(p, k, dt, s, r);
+    const double kr = 2.25 * model.material.k_n * 0.01 * k.r_eff * k.r_eff;
+    const double i_r = (1.0 + model.inertia_factor()) * k.m_eff * k.r_eff * k.r_eff;
+    const double want = kr * k.w_rel * dt + model.material.rolling_damping_ratio * 2.0 * std::sqrt(i_r * kr) * k.w_rel;
+    EXPECT_NEAR(f.m_roll, want, 1e-12 * want) << (mm == MassModel::kSphere ? "sphere" : "disc");
+  }
 }
 
 // Properties over 20000 random calls with random history:
