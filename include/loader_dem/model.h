@@ -137,6 +137,12 @@ struct Model {
   double inertia_factor() const;
 };
 
+// Empty when the model's numbers can be stepped (finite, and positive or
+// non-negative as the law needs: a zero k_s divides the sliding spring,
+// a zero dt never advances), else what is wrong, naming the field. A scene
+// file's schema holds tighter ranges; this is for models built in code.
+std::string model_problem(const Model& m);
+
 // F_W / F_slice = W / t [-]: the 2D slice's force scaled to the bucket's width.
 inline double width_scale(const Model& m) { return m.bucket.width / m.slice_thickness; }
 

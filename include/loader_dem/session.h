@@ -30,7 +30,8 @@ using SessionConfig = SamplerConfig;
 class Session {
  public:
   Session() = default;
-  // Throws std::invalid_argument when config.sample_period is below the model's dt.
+  // Throws std::invalid_argument when config.sample_period is below the
+  // model's dt, or when the model cannot be stepped (model_problem, model.h).
   Session(const PreparedScene& prepared, const SessionConfig& config, const GuardParams& guard = {});
   Session(const Session& other);
   Session& operator=(const Session& other);

@@ -49,4 +49,36 @@ double Model::inertia_factor() const {
 
 double Model::inertia(double r) const { return inertia_factor() * mass(r) * r * r; }
 
+std::string model_problem(const Model& m) {
+  const Material& a = m.material;
+  const auto positive = [](double v) { return std::isfinite(v) && v > 0; };
+  const auto non_negative = [](double v) { return std::isfinite(v) && v >= 0; };
+  const std::pair<const char*, bool> checks[] = {
+      {"material.density must be finite and > 0", positive(a.density)},
+      {"material.k_n must be finite and > 0", positive(a.k_n)},
+      {"material.k_s must be finite and > 0", positive(a.k_s)},
+      {"material.eta_n must be finite and >= 0", non_negative(a.eta_n)},
+      {"material.eta_s must be finite and >= 0", non_negative(a.eta_s)},
+      {"material.air_drag must be finite and >= 0", non_negative(a.air_drag)},
+      {"material.friction_particle must be finite and >= 0", non_negative(a.friction_particle)},
+      {"material.friction_bucket must be finite and >= 0", non_negative(a.friction_bucket)},
+      {"material.friction_wall must be finite and >= 0", non_negative(a.friction_wall)},
+      {"material.rolling_friction must be finite and >= 0", non_negative(a.rolling_friction)},
+      {"material.rolling_damping_ratio must be finite and >= 0", non_negative(a.rolling_damping_ratio)},
+      {"material.thickness must be finite and > 0", positive(a.thickness)},
+      {"dt must be finite and > 0", positive(m.dt)},
+      {"gravity must be finite", std::isfinite(m.gravity.x()) && std::isfinite(m.gravity.y())},
+      {"slice_thickness must be finite and > 0", positive(m.slice_thickness)},
+      {"bucket.width must be finite and > 0", !m.has_bucket || positive(m.bucket.width)},
+  };
+  for (const auto& c : checks)
+    if (!c.second) return std::string("model: ") + c.first;
+  for (const Polyline& w : m.walls)
+    for (const Vec2& p : w.points)
+      if (!p.allFinite()) return "model: a wall point is not finite";
+  for (const Vec2& p : m.bucket.outline.points)
+    if (!p.allFinite()) return "model: a bucket outline point is not finite";
+  return {};
+}
+
 }  // namespace loader_dem

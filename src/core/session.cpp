@@ -3,11 +3,23 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 
 namespace loader_dem {
 
+namespace {
+
+// The model, refused before anything is built from it.
+const Model& checked(const Model& m) {
+  const std::string why = model_problem(m);
+  if (!why.empty()) throw std::invalid_argument(why);
+  return m;
+}
+
+}  // namespace
+
 Session::Session(const PreparedScene& p, const SessionConfig& config, const GuardParams& guard)
-    : model_(p.model), guard_params_(guard), stepper_(std::make_unique<GuardedStepper>(p.model, guard)),
+    : model_(checked(p.model)), guard_params_(guard), stepper_(std::make_unique<GuardedStepper>(p.model, guard)),
       state_(p.state), sampler_(config, p.model.dt, p.state.time), toe_x_(p.plan.toe_x) {
   bottom_length_ = model_.bucket.bottom_length();
   if (!(bottom_length_ > 0)) bottom_length_ = 1.0;

@@ -66,6 +66,39 @@ TEST(Session, CloneWithStepsPendingGoesOnAsTheRunThatNeverStopped) {
   EXPECT_EQ(c.metrics().work, whole.metrics().work);
 }
 
+// A model built in code with numbers the law cannot step (a zero k_s
+// divides the sliding spring: NaN on the first slide) is refused by the
+// Session, naming the field, before anything is built from it.
+TEST(Session, AModelThatCannotBeSteppedIsRefusedNamingTheField) {
+  const Scene scene = load_scene_file(std::string(LOADER_DEM_SOURCE_DIR) + "/config/paper.yaml",
+                                      {"pile.count=30", "pile.settle_time=0.05"});
+  const PreparedScene good = prepare_scene(scene);
+  EXPECT_EQ(model_problem(good.model), "");
+  const struct {
+    void (*spoil)(Model&);
+    const char* field;
+  } cases[] = {
+      {[](Model& m) { m.material.k_s = 0; }, "material.k_s"},
+      {[](Model& m) { m.material.k_n = NAN; }, "material.k_n"},
+      {[](Model& m) { m.material.eta_n = -1; }, "material.eta_n"},
+      {[](Model& m) { m.material.density = INFINITY; }, "material.density"},
+      {[](Model& m) { m.material.friction_particle = NAN; }, "material.friction_particle"},
+      {[](Model& m) { m.dt = 0; }, "dt"},
+      {[](Model& m) { m.gravity.x() = NAN; }, "gravity"},
+      {[](Model& m) { m.bucket.outline.points[1].y() = INFINITY; }, "bucket outline"},
+  };
+  for (const auto& c : cases) {
+    PreparedScene bad = good;
+    c.spoil(bad.model);
+    try {
+      Session s(bad, SessionConfig{2e-3, 10.0});
+      ADD_FAILURE() << c.field << " accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(c.field), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(Session, WallBudgetStopsEarly) {
   Session s = small_session();
   const int64_t taken = s.advance(100.0, 1e-4, nullptr);
