@@ -4,6 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
 
 #include "loader_dem/model.h"
 #include "loader_dem/state.h"
@@ -83,5 +86,22 @@ inline bool stays_sane(const Model& m, State s, double t) {
   }
   return finite(s);
 }
+
+#ifdef LOADER_DEM_DEM_RUN
+// Writes `yaml` as a scene into a fresh folder under /tmp and runs dem_run
+// on it: the run's --out folder, or "" when the scene could not be written
+// or dem_run did not exit 0.
+inline std::string dem_run_on(const std::string& yaml) {
+  char dir[] = "/tmp/loader_dem_phys_XXXXXX";
+  if (mkdtemp(dir) == nullptr) return {};
+  const std::string scene = std::string(dir) + "/scene.yaml", out = std::string(dir) + "/out";
+  std::FILE* fp = std::fopen(scene.c_str(), "w");
+  if (fp == nullptr) return {};
+  const bool written = std::fputs(yaml.c_str(), fp) >= 0;
+  if (std::fclose(fp) != 0 || !written) return {};
+  const std::string cmd = "'" + std::string(LOADER_DEM_DEM_RUN) + "' " + scene + " --out " + out + " > /dev/null 2>&1";
+  return std::system(cmd.c_str()) == 0 ? out : std::string();
+}
+#endif
 
 }  // namespace loader_dem::test_fixtures

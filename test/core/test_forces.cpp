@@ -771,15 +771,8 @@ time: {duration: 0.2}
 particles: {source: list, list: [[0.25, %.17g, %.17g, 0, 0, 0]]}
 )",
                 0.2 + kR - m * g / k, kR);
-  char dir[] = "/tmp/loader_dem_phys_XXXXXX";
-  ASSERT_NE(mkdtemp(dir), nullptr);
-  const std::string scene = std::string(dir) + "/scene.yaml", out = std::string(dir) + "/out";
-  std::FILE* fp = std::fopen(scene.c_str(), "w");
-  ASSERT_NE(fp, nullptr);
-  std::fputs(yaml, fp);
-  std::fclose(fp);
-  const std::string cmd = "'" + std::string(LOADER_DEM_DEM_RUN) + "' " + scene + " --out " + out + " > /dev/null 2>&1";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const std::string out = test_fixtures::dem_run_on(yaml);
+  ASSERT_NE(out, "") << yaml;
   std::ifstream csv(out + "/forces.csv");
   std::string header, line, last;
   std::getline(csv, header);
@@ -802,7 +795,7 @@ particles: {source: list, list: [[0.25, %.17g, %.17g, 0, 0, 0]]}
   EXPECT_NEAR(v[7], -0.05 * -w, 1e-6 * w * 0.05);
   EXPECT_NEAR(v[8], 0.0, 1e-6 * w * scale);
   EXPECT_NEAR(v[9], -w * scale, 1e-6 * w * scale);
-  std::filesystem::remove_all(dir);
+  std::filesystem::remove_all(std::filesystem::path(out).parent_path());
 }
 
 // Newton's third law for the bucket: the discs' other external forces are

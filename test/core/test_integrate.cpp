@@ -599,15 +599,8 @@ time: {duration: 0.2}
 output: {particle_rate: 20}
 particles: {source: list, list: [[0, 1, 0.006, 1, 2, 3]]}
 )";
-  char dir[] = "/tmp/loader_dem_phys_XXXXXX";
-  ASSERT_NE(mkdtemp(dir), nullptr);
-  const std::string scene = std::string(dir) + "/scene.yaml", out = std::string(dir) + "/out";
-  std::FILE* fp = std::fopen(scene.c_str(), "w");
-  ASSERT_NE(fp, nullptr);
-  std::fputs(yaml, fp);
-  std::fclose(fp);
-  const std::string cmd = "'" + std::string(LOADER_DEM_DEM_RUN) + "' " + scene + " --out " + out + " > /dev/null 2>&1";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const std::string out = test_fixtures::dem_run_on(yaml);
+  ASSERT_NE(out, "") << yaml;
   std::ifstream csv(out + "/particles.csv");
   std::string line;
   std::getline(csv, line);
@@ -629,7 +622,7 @@ particles: {source: list, list: [[0, 1, 0.006, 1, 2, 3]]}
     ++rows;
   }
   EXPECT_EQ(rows, 5);
-  std::filesystem::remove_all(dir);
+  std::filesystem::remove_all(std::filesystem::path(out).parent_path());
 }
 
 // Elastic (eta = 0), frictionless (mu = 0), drag-free discs bouncing in a
