@@ -600,19 +600,25 @@ Scene build_scene(const Reader& r, bool check_centres = true) {
   p.floor_y = r.number("pile.floor_y");
   p.settle_time = r.number("pile.settle_time");
   p.settle_speed = r.number("pile.settle_speed");
-  if (!s.use_pile) {
+  // The list is checked under either source, so a file that a later
+  // --set particles.source=list would run holds no malformed rows.
+  {
     const Document& d = r.doc();
+    std::vector<std::array<double, 6>> parsed;
     if (d.fast_list) {
       if (!d.list_error.empty()) throw SceneError(d.list_error_key, d.list_error);
-      require(!d.list.empty(), "particles.list", "expected at least 1 entries of [x, y, r, vx, vy, omega], got 0");
-      s.particles = d.list;
     } else {
-      for (const auto& v : r.rows("particles.list", 6, 1, "[x, y, r, vx, vy, omega]"))
-        s.particles.push_back({v[0], v[1], v[2], v[3], v[4], v[5]});
+      for (const auto& v : r.rows("particles.list", 6, 0, "[x, y, r, vx, vy, omega]"))
+        parsed.push_back({v[0], v[1], v[2], v[3], v[4], v[5]});
     }
-    for (std::size_t i = 0; i < s.particles.size(); ++i)
-      require(s.particles[i][2] > 0, "particles.list", "every radius must be positive (entry " + std::to_string(i) + ")");
-    if (check_centres) check_distinct_centres(s);
+    const auto& listed = d.fast_list ? d.list : parsed;
+    for (std::size_t i = 0; i < listed.size(); ++i)
+      require(listed[i][2] > 0, "particles.list", "every radius must be positive (entry " + std::to_string(i) + ")");
+    if (!s.use_pile) {
+      require(!listed.empty(), "particles.list", "expected at least 1 entries of [x, y, r, vx, vy, omega], got 0");
+      s.particles = listed;
+      if (check_centres) check_distinct_centres(s);
+    }
   }
 
   const YAML::Node walls = r.get(r.schema("walls"));
@@ -649,9 +655,10 @@ Scene build_scene(const Reader& r, bool check_centres = true) {
   require(s.lift_angle_deg > p.slope_deg, "motion.lift_angle_deg", "must exceed pile.slope_deg");
   s.depth = r.number("motion.depth");
   s.start_gap = r.number("motion.start_gap");
+  // Checked under any plan, as particles.list is under any source.
+  const auto waypoint_rows = r.rows("motion.waypoints", 4, s.motion == MotionKind::kWaypoints ? 1 : 0, "[t, x, y, angle]");
   if (s.motion == MotionKind::kWaypoints) {
-    for (const auto& v : r.rows("motion.waypoints", 4, 1, "[t, x, y, angle]"))
-      s.waypoints.push_back({v[0], {v[1], v[2], v[3]}});
+    for (const auto& v : waypoint_rows) s.waypoints.push_back({v[0], {v[1], v[2], v[3]}});
     const std::string bad = Trajectory(s.waypoints).validate();
     require(bad.empty(), "motion.waypoints", bad);
   }

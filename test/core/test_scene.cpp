@@ -395,8 +395,30 @@ TEST(Scene, ListRowsAsTheTreeReadsThem) {
   } catch (const SceneError& e) {
     EXPECT_NE(std::string(e.what()).find("motion.waypoints"), std::string::npos) << e.what();
   }
-  // A bad list under source: pile is never read, as before.
-  EXPECT_EQ(load_scene_text("particles:\n  list: [[1, 2]]\n").pile.count, 374);
+}
+
+// The lists a scene's source or plan does not use are checked all the same:
+// a --set of the source or plan would run them, and a malformed row is a
+// mistake in the file either way. A well-formed unused list is accepted.
+TEST(Scene, UnusedListsAreCheckedForShape) {
+  expect_rejected("particles:\n  list: [[1, 2]]\n", "particles.list[0]");
+  expect_rejected("particles:\n  list: 5\n", "particles.list");
+  expect_rejected("particles:\n  list: [[0.3, 0.2, 0.006, 0, 0, .nan]]\n", "particles.list[0]");
+  expect_rejected("particles:\n  list: [[0.3, 0.2, -0.006, 0, 0, 0]]\n", "particles.list");
+  expect_rejected("motion:\n  plan: scoop\n  waypoints: [[0, 1]]\n", "motion.waypoints[0]");
+  expect_rejected("motion:\n  plan: none\n  waypoints: {t: 1}\n", "motion.waypoints");
+  expect_rejected("motion:\n  plan: scoop\n  waypoints: [[0, 0, 0, inf]]\n", "motion.waypoints[0]");
+  const Scene a = load_scene_text("particles:\n  list: [[0.3, 0.2, 0.006, 0, 0, 0]]\n"
+                                  "motion:\n  waypoints: [[0, 0.1, 0.05, 0], [1, 0.2, 0.05, 0]]\n");
+  EXPECT_TRUE(a.use_pile);
+  EXPECT_TRUE(a.particles.empty());
+  EXPECT_EQ(a.motion, MotionKind::kScoop);
+  EXPECT_TRUE(a.waypoints.empty());
+  // The same rows run once the source and plan select them.
+  const Scene b = load_scene_text("particles:\n  source: list\n  list: [[0.3, 0.2, 0.006, 0, 0, 0]]\n"
+                                  "motion:\n  plan: waypoints\n  waypoints: [[0, 0.1, 0.05, 0], [1, 0.2, 0.05, 0]]\n");
+  EXPECT_EQ(b.particles.size(), 1u);
+  EXPECT_EQ(b.waypoints.size(), 2u);
 }
 
 // Parsing is linear in the rows of particles.list: time and memory per row
