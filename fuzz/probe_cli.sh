@@ -179,6 +179,9 @@ probe run_list_speed_1e300 2 "$BIN/dem_run" "$W/s.yaml" --out "$W/out"
 probe run_bucket_point_1e300 2 "${R[@]}" --set 'bucket.shape=[[0, 0], [-1e300, 0], [-1e300, 1e300]]'
 probe run_wall_point_1e300 2 "${R[@]}" --set 'walls=[[[-0.5, 0], [1e300, 0]]]'
 probe run_waypoint_pose_1e300 2 "${R[@]}" --set motion.plan=waypoints --set 'motion.waypoints=[[0, 0, 0.05, 0], [1, 1e300, 0.05, 0]]' 
+# Lists the scene's source or plan does not use are still checked.
+probe run_unused_list_bad_row 2 "${R[@]}" --set 'particles.list=[[1, 2]]'
+probe run_unused_waypoints_bad_row 2 "${R[@]}" --set 'motion.waypoints=[[0, 1]]'
 rm -f "$W/s.yaml"
 # Scene paths: a dangling link, a link to a folder, /proc/self/mem, the scene as --out.
 ln -sfn "$W/nowhere.yaml" "$W/dangling.yaml"; probe run_scene_dangling_link 2 "$BIN/dem_run" "$W/dangling.yaml" --out "$W/out"
