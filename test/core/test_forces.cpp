@@ -753,49 +753,114 @@ TEST(BucketReaction, BackWallAndTipPushAlongTheirNormals) {
   }
 }
 
+// Each surface takes its own friction: a block (a disc that cannot turn)
+// sliding at 0.1 m/s on the floor decelerates at material.friction_wall
+// times g, on a parked bucket's plate at material.friction_bucket times g
+// (f_t is the cap mu f_n while it slides, f_n = m g), with the two
+// coefficients swapped between runs and friction_particle a third value.
+// Measured from 1 to 10 ms, before it stops; 1e-6 of g as the block on
+// the incline (test_integrate).
+TEST(Friction, StaticWallsUseFrictionWallAndTheBucketFrictionBucket) {
+  const double g = 9.81;
+  for (const bool swap : {false, true}) {
+    for (const bool on_bucket : {false, true}) {
+      Model model = free_model(true);
+      model.gravity = Vec2(0.0, -g);
+      model.dt = 1e-5;
+      model.material.friction_wall = swap ? 0.8 : 0.3;
+      model.material.friction_bucket = swap ? 0.3 : 0.8;
+      model.material.friction_particle = 0.1;
+      State s = empty_state();
+      const double m = model.mass(kR), y0 = on_bucket ? 0.2 : 0.0;
+      model.has_bucket = on_bucket;
+      if (on_bucket) {
+        model.bucket.outline.points = {Vec2(0, 0), Vec2(-0.1, 0), Vec2(-0.1, 0.08)};
+        s.bucket = s.bucket_prev = BucketPose{0.3, y0, 0.0};
+      } else {
+        model.walls = {Polyline{{Vec2(-0.5, 0.0), Vec2(0.5, 0.0)}}};
+      }
+      s.add_particle(model, on_bucket ? 0.21 : 0.0, y0 + kR - m * g / model.material.k_n, kR, 0.1, 0.0);
+      s.inv_inertia[0] = 0.0;
+      Scratch sc;
+      double v1 = 0;
+      for (int n = 1; n <= 1000; ++n) {
+        step(model, s, sc, s.bucket);
+        if (n == 100) v1 = s.vx[0];
+      }
+      const double mu = on_bucket ? model.material.friction_bucket : model.material.friction_wall;
+      const double a = (s.vx[0] - v1) / (900 * model.dt);
+      report(std::string("sliding block on the ") + (on_bucket ? "bucket" : "floor") + ", mu " + std::to_string(mu), a,
+             -mu * g);
+      EXPECT_NEAR(a, -mu * g, 1e-6 * g) << (on_bucket ? "bucket" : "floor") << ", mu " << mu;
+      EXPECT_GT(s.vx[0], 0.0);  // still sliding
+    }
+  }
+}
+
 // What dem_run writes for it: a disc resting on the bottom plate of a
 // parked bucket (a scene file with one listed disc, no walls, default sleep
 // and guard) puts its weight on the bucket, so forces.csv's last row has
 // fy = -m g, fx = 0 and torque = x_p (-m g) about the tip (x_p the contact's
-// offset, -0.05 m), and the width-scaled columns are those times W / t,
-// t = the listed discs' mean diameter (slice_thickness auto). 1e-6 of m g:
-// the file's 9 digits, and the settling (0.2 s, e^-350) is long over.
+// offset, -0.05 m), and the width-scaled columns are those times W / t.
+// Three slices: spheres with t auto (the listed discs' mean diameter);
+// spheres with material.slice_thickness 0.05; discs of thickness 0.012 and
+// 0.03 with t auto (= the thickness), whose F_W = rho pi r^2 t g W / t =
+// rho pi r^2 W g does not depend on t. 1e-6 of m g: the file's 9 digits,
+// and the settling (0.2 s, e^-350) is long over.
 TEST(SceneFile, DemRunReportsARestingDiscsWeightWidthScaled) {
-  const double m = 2500.0 * 4.0 / 3.0 * M_PI * kR * kR * kR, g = 9.81, k = 5e5;
-  char yaml[1024];
-  std::snprintf(yaml, sizeof yaml, R"(
+  const double g = 9.81, k = 5e5, sphere = 2500.0 * 4.0 / 3.0 * M_PI * kR * kR * kR;
+  struct Slice {
+    const char* material;  // the scene's material block
+    double m, t;           // the disc's mass [kg], the slice thickness [m]
+  };
+  const Slice slices[] = {
+      {"{}", sphere, 2 * kR},
+      {"{slice_thickness: 0.05}", sphere, 0.05},
+      {"{mass_model: disc, thickness: 0.012}", 2500.0 * M_PI * kR * kR * 0.012, 0.012},
+      {"{mass_model: disc, thickness: 0.03}", 2500.0 * M_PI * kR * kR * 0.03, 0.03},
+  };
+  for (const Slice& sl : slices) {
+    SCOPED_TRACE(sl.material);
+    const double m = sl.m;
+    char yaml[1024];
+    std::snprintf(yaml, sizeof yaml, R"(
 walls: []
+material: %s
 bucket: {shape: [[0, 0], [-0.1, 0], [-0.1, 0.08]], width: 0.2}
 motion: {plan: waypoints, waypoints: [[0, 0.3, 0.2, 0]]}
 time: {duration: 0.2}
 particles: {source: list, list: [[0.25, %.17g, %.17g, 0, 0, 0]]}
 )",
-                0.2 + kR - m * g / k, kR);
-  const std::string out = test_fixtures::dem_run_on(yaml);
-  ASSERT_NE(out, "") << yaml;
-  std::ifstream csv(out + "/forces.csv");
-  std::string header, line, last;
-  std::getline(csv, header);
-  EXPECT_EQ(header, "t,x_over_L,bucket_x,bucket_y,bucket_angle,fx,fy,torque,fx_width,fy_width");
-  int rows = 0;
-  while (std::getline(csv, line)) {
-    last = line;
-    ++rows;
+                  sl.material, 0.2 + kR - m * g / k, kR);
+    const std::string out = test_fixtures::dem_run_on(yaml);
+    ASSERT_NE(out, "") << yaml;
+    std::ifstream csv(out + "/forces.csv");
+    std::string header, line, last;
+    std::getline(csv, header);
+    EXPECT_EQ(header, "t,x_over_L,bucket_x,bucket_y,bucket_angle,fx,fy,torque,fx_width,fy_width");
+    int rows = 0;
+    while (std::getline(csv, line)) {
+      last = line;
+      ++rows;
+    }
+    EXPECT_GE(rows, 199);
+    std::vector<double> v;
+    std::stringstream ss(last);
+    for (std::string cell; std::getline(ss, cell, ',');) v.push_back(std::stod(cell));
+    ASSERT_EQ(v.size(), 10u);
+    const double w = m * g, scale = 0.2 / sl.t;
+    report(std::string("dem_run forces.csv fy_width, material ") + sl.material, -v[9], w * scale);
+    EXPECT_NEAR(v[0], 0.2, 1e-6);
+    EXPECT_NEAR(v[5], 0.0, 1e-6 * w);
+    EXPECT_NEAR(v[6], -w, 1e-6 * w);
+    EXPECT_NEAR(v[7], -0.05 * -w, 1e-6 * w * 0.05);
+    EXPECT_NEAR(v[8], 0.0, 1e-6 * w * scale);
+    EXPECT_NEAR(v[9], -w * scale, 1e-6 * w * scale);
+    if (sl.t == 0.03) {  // a disc slice's F_W is rho pi r^2 W g, whatever its thickness
+      EXPECT_NEAR(-v[9], 2500.0 * M_PI * kR * kR * 0.2 * g, 1e-6 * w * scale);
+    }
+    std::filesystem::remove_all(std::filesystem::path(out).parent_path());
   }
-  EXPECT_GE(rows, 199);
-  std::vector<double> v;
-  std::stringstream ss(last);
-  for (std::string cell; std::getline(ss, cell, ',');) v.push_back(std::stod(cell));
-  ASSERT_EQ(v.size(), 10u);
-  const double w = m * g, scale = 0.2 / (2 * kR);
-  report("dem_run forces.csv fy_width", -v[9], w * scale);
-  EXPECT_NEAR(v[0], 0.2, 1e-6);
-  EXPECT_NEAR(v[5], 0.0, 1e-6 * w);
-  EXPECT_NEAR(v[6], -w, 1e-6 * w);
-  EXPECT_NEAR(v[7], -0.05 * -w, 1e-6 * w * 0.05);
-  EXPECT_NEAR(v[8], 0.0, 1e-6 * w * scale);
-  EXPECT_NEAR(v[9], -w * scale, 1e-6 * w * scale);
-  std::filesystem::remove_all(std::filesystem::path(out).parent_path());
 }
 
 // Newton's third law for the bucket: the discs' other external forces are

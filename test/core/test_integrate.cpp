@@ -588,9 +588,12 @@ particles: {source: list, list: [[%.17g, %.17g, %.17g, 0, 0, 0]]}
 // m/s with spin 3 rad/s, no drag, no walls, no bucket. particles.csv's
 // snapshots every 0.05 s hold the scheme's exact answer: x = v_x t,
 // v_y = v_y0 - g t, y = y0 + v_y0 t - g t^2 / 2 - g t dt / 2 (the first-order
-// lead pinned above), omega unchanged, to 1e-7 (the file's 9 digits).
+// lead pinned above), omega unchanged, to 1e-7 (the file's 9 digits). With
+// the default gravity (9.81) and with the scene's `gravity: 3.71`.
 TEST(Integrate, DemRunWritesTheProjectilesPath) {
-  const char* yaml = R"(
+  for (const double g : {kG, 3.71}) {
+    SCOPED_TRACE(g);
+    const std::string yaml = std::string(g == kG ? "" : "gravity: 3.71\n") + R"(
 material: {air_drag: 0}
 walls: []
 bucket: {enabled: false}
@@ -599,30 +602,31 @@ time: {duration: 0.2}
 output: {particle_rate: 20}
 particles: {source: list, list: [[0, 1, 0.006, 1, 2, 3]]}
 )";
-  const std::string out = test_fixtures::dem_run_on(yaml);
-  ASSERT_NE(out, "") << yaml;
-  std::ifstream csv(out + "/particles.csv");
-  std::string line;
-  std::getline(csv, line);
-  EXPECT_EQ(line, "t,id,x,y,vx,vy,omega,radius");
-  const double dt = 1e-5;
-  int rows = 0;
-  while (std::getline(csv, line)) {
-    std::vector<double> v;
-    std::stringstream ss(line);
-    for (std::string cell; std::getline(ss, cell, ',');) v.push_back(std::stod(cell));
-    ASSERT_EQ(v.size(), 8u);
-    const double t = v[0];
-    EXPECT_NEAR(t, 0.05 * rows, 1e-9);
-    EXPECT_NEAR(v[2], 1.0 * t, 1e-7) << "t = " << t;
-    EXPECT_NEAR(v[3], 1.0 + 2.0 * t - kG * t * t / 2 - kG * t * dt / 2, 1e-7) << "t = " << t;
-    EXPECT_NEAR(v[4], 1.0, 1e-7) << "t = " << t;
-    EXPECT_NEAR(v[5], 2.0 - kG * t, 1e-7) << "t = " << t;
-    EXPECT_NEAR(v[6], 3.0, 1e-7) << "t = " << t;
-    ++rows;
+    const std::string out = test_fixtures::dem_run_on(yaml);
+    ASSERT_NE(out, "") << yaml;
+    std::ifstream csv(out + "/particles.csv");
+    std::string line;
+    std::getline(csv, line);
+    EXPECT_EQ(line, "t,id,x,y,vx,vy,omega,radius");
+    const double dt = 1e-5;
+    int rows = 0;
+    while (std::getline(csv, line)) {
+      std::vector<double> v;
+      std::stringstream ss(line);
+      for (std::string cell; std::getline(ss, cell, ',');) v.push_back(std::stod(cell));
+      ASSERT_EQ(v.size(), 8u);
+      const double t = v[0];
+      EXPECT_NEAR(t, 0.05 * rows, 1e-9);
+      EXPECT_NEAR(v[2], 1.0 * t, 1e-7) << "t = " << t;
+      EXPECT_NEAR(v[3], 1.0 + 2.0 * t - g * t * t / 2 - g * t * dt / 2, 1e-7) << "t = " << t;
+      EXPECT_NEAR(v[4], 1.0, 1e-7) << "t = " << t;
+      EXPECT_NEAR(v[5], 2.0 - g * t, 1e-7) << "t = " << t;
+      EXPECT_NEAR(v[6], 3.0, 1e-7) << "t = " << t;
+      ++rows;
+    }
+    EXPECT_EQ(rows, 5);
+    std::filesystem::remove_all(std::filesystem::path(out).parent_path());
   }
-  EXPECT_EQ(rows, 5);
-  std::filesystem::remove_all(std::filesystem::path(out).parent_path());
 }
 
 // Elastic (eta = 0), frictionless (mu = 0), drag-free discs bouncing in a

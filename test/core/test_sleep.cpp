@@ -3,6 +3,7 @@
 // checks.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -115,6 +116,41 @@ TEST(Sleep, MovingDiscWakesSleeper) {
   EXPECT_FALSE(s.asleep[0]);
   for (int n = 0; n < 2000; ++n) step(model, s, sc, s.bucket);
   EXPECT_GT(s.x[0], 1e-3);  // pushed away
+}
+
+// sleep.wake_force: a disc set at rest on a sleeper, at the static overlap
+// of its weight, presses on it with f_n = m g (still so at the end, to
+// 1e-6) while moving far slower than sleep.speed, so only the force can
+// wake the sleeper. With wake_force 0.1 % below m g it wakes at the
+// first step; 0.1 % above it sleeps on for 40 ms (short of sleep.time,
+// after which the upper disc would sleep too).
+TEST(Sleep, APushAboveWakeForceWakesASleeperAndOneBelowDoesNot) {
+  for (const double ratio : {0.999, 1.001}) {
+    SCOPED_TRACE(ratio);
+    Model model = sleepy_model();
+    model.has_bucket = false;
+    const double m = model.mass(kR), w = m * 9.81;
+    model.sleep.wake_force = ratio * w;
+    State s = resting(model, 0.0);
+    Scratch sc;
+    for (int n = 0; n < 6000; ++n) step(model, s, sc, s.bucket);
+    ASSERT_TRUE(s.asleep[0]);
+    s.add_particle(model, 0.0, s.y[0] + 2 * kR - w / model.material.k_n, kR);
+    int woke_at = -1;
+    double fastest = 0;
+    for (int n = 1; n <= 4000 && woke_at < 0; ++n) {
+      step(model, s, sc, s.bucket);
+      fastest = std::max(fastest, std::hypot(s.vx[1], s.vy[1]));
+      if (!s.asleep[0]) woke_at = n;
+    }
+    const double overlap = 2 * kR - std::hypot(s.x[1] - s.x[0], s.y[1] - s.y[0]);
+    EXPECT_NEAR(model.material.k_n * overlap, w, 1e-6 * w);  // still pressing with its weight
+    EXPECT_LT(fastest, 1e-3 * model.sleep.speed);
+    if (ratio < 1)
+      EXPECT_EQ(woke_at, 1);
+    else
+      EXPECT_EQ(woke_at, -1);
+  }
 }
 
 // Disabled sleep: nothing ever sleeps.
