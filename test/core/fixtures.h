@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <vector>
 
 #include "loader_dem/model.h"
 #include "loader_dem/state.h"
@@ -85,6 +86,28 @@ inline bool stays_sane(const Model& m, State s, double t) {
     if (k % 50 == 0 && (!finite(s) || max_speed(s) > 5.0)) return false;
   }
   return finite(s);
+}
+
+// Extrema of a sampled oscillation y(t) (each value from the parabola
+// through three samples, so the sampling's error is O((omega dt)^3)) and
+// the times it crosses zero upwards (linear interpolation), from sample
+// `from` on.
+struct Oscillation {
+  std::vector<double> peak;      // signed extreme values, in order [the unit of y]
+  std::vector<double> up_cross;  // [s]
+};
+
+inline Oscillation oscillation(const std::vector<double>& t, const std::vector<double>& y, size_t from = 0) {
+  Oscillation o;
+  for (size_t k = std::max<size_t>(from, 1); k + 1 < y.size(); ++k) {
+    const double a = y[k - 1], b = y[k], d = y[k + 1];
+    if ((b > a && b >= d) || (b < a && b <= d)) {
+      const double den = a - 2 * b + d;
+      o.peak.push_back(den != 0.0 ? b - (a - d) * (a - d) / (8 * den) : b);
+    }
+    if (y[k] < 0.0 && y[k + 1] >= 0.0) o.up_cross.push_back(t[k] + (t[k + 1] - t[k]) * (-y[k]) / (y[k + 1] - y[k]));
+  }
+  return o;
 }
 
 #ifdef LOADER_DEM_DEM_RUN

@@ -257,29 +257,6 @@ RollingRun roll_on_floor(MassModel mm, double mu_r, double zeta, double omega0_o
   return run;
 }
 
-// Extrema of M (value by a parabola through the three samples, so the
-// sampling's error is O((omega dt)^3)) and the times M crosses zero
-// upwards (linear interpolation), from sample `from` on.
-struct Oscillation {
-  std::vector<double> peak;     // signed extreme values, in order [N*m]
-  std::vector<double> up_cross; // [s]
-};
-
-Oscillation oscillation(const RollingRun& run, size_t from = 0) {
-  Oscillation o;
-  const std::vector<double>& c = run.couple;
-  for (size_t k = std::max<size_t>(from, 1); k + 1 < c.size(); ++k) {
-    const double a = c[k - 1], b = c[k], d = c[k + 1];
-    if ((b > a && b >= d) || (b < a && b <= d)) {
-      const double den = a - 2 * b + d;
-      o.peak.push_back(den != 0.0 ? b - (a - d) * (a - d) / (8 * den) : b);
-    }
-    if (c[k] < 0.0 && c[k + 1] >= 0.0)
-      o.up_cross.push_back(run.t[k] + (run.t[k + 1] - run.t[k]) * (-c[k]) / (c[k + 1] - c[k]));
-  }
-  return o;
-}
-
 void report(const std::string& what, double measured, double formula) {
   std::printf("closed form: %s: measured %.6g, formula %.6g, relative error %.2g\n", what.c_str(), measured, formula,
               measured / formula - 1.0);
@@ -307,7 +284,7 @@ TEST(RollingSpring, LogDecrementAndPeriodOfTheDampedOscillator) {
       ASSERT_FALSE(run.couple.empty());
       const double omega_n = std::sqrt(run.kr / run.i_r);
       ASSERT_NEAR(omega_n, omega_n0, 1e-12 * omega_n0);
-      const Oscillation o = oscillation(run);
+      const test_fixtures::Oscillation o = test_fixtures::oscillation(run.t, run.couple);
       ASSERT_GE(o.peak.size(), 4u);
       ASSERT_GE(o.up_cross.size(), 2u);
       // Elastic throughout: below the slider's limit, and the floor contact sticks.
@@ -363,7 +340,7 @@ TEST(RollingSpring, SaturatesAtTheSlidersLimitAndUnloadsElastically) {
     report("rolling slider limit, f = " + std::to_string(f), largest, m_lim);
     EXPECT_NEAR(largest, m_lim, 1e-9 * m_lim);
     EXPECT_GT(capped, 100u);  // it stayed at the cap while the spin ran down
-    const Oscillation o = oscillation(run, last_capped + 1);
+    const test_fixtures::Oscillation o = test_fixtures::oscillation(run.t, run.couple, last_capped + 1);
     ASSERT_GE(o.peak.size(), 1u);
     const double d = 2 * M_PI * zeta / std::sqrt(1 - zeta * zeta);
     const double want = -m_lim * std::exp(-d / 2), coupled = -m_lim * std::exp(-run.coupled.decrement / 2);

@@ -1,5 +1,6 @@
 // Contacts stage: contact frames, overlap, wall contact points (one per
-// corner), pair slots against the law and history lifecycle. The geometry
+// corner), pair slots against the law and history lifecycle, a pair's
+// friction and rolling spring against their closed forms. The geometry
 // itself (geometry.h) is tested in test_geometry.cpp.
 #include "fixtures.h"
 #include <gtest/gtest.h>
@@ -591,6 +592,78 @@ TEST(Contacts, PairFrictionHoldsADiscBelowAtanMuAndNotAbove) {
   const double above = std::atan(mu) + 5 * deg;
   const Stacked sl = stacked_pair(above, 0.1);
   EXPECT_GT(sl.offset, 1e-3);
+}
+
+// The pair's rolling spring and dashpot (Ai et al. 2011, model C) use the
+// pair's R = r_A r_B / (r_A + r_B) and m* = m_A m_B / (m_A + m_B): k_r =
+// 2.25 k_n mu_r^2 R^2, c_r = zeta 2 sqrt(I_r k_r), I_r = (1 + f) m* R^2.
+// Disc B (r_B = 6 mm) on top of disc A (r_A = 9 mm), A on the floor and
+// unable to turn, its floor contact sticking; B spun to half the slider's
+// limit mu_r R m_B g rolls on A without slip. With psi the tilt of the
+// line of centres, B's spin is -(r_A + r_B) psi' / r_B, so the pair's
+// rolled angle is theta = -(r_A + r_B) psi / r_B, and B's kinetic energy
+// (1 + f) m_B r_B^2 theta'^2 / 2, its height's m_B g (r_A + r_B) cos(psi)
+// and the spring's k_r theta^2 / 2 give
+//   (1 + f) m_B r_B^2 theta'' + c_r theta' + (k_r - m_B g r_B^2 / (r_A + r_B)) theta = 0
+// (the inverted pendulum takes 0.9 % off k_r for spheres, 1.4 % for
+// discs): omega^2 = k_eff /
+// I_eff, zeta_eff = c_r / (2 sqrt(I_eff k_eff)), I_eff = (1 + f) m_B r_B^2
+// is not I_r, so rolling_damping_ratio is not the fraction of critical
+// damping of this motion (zeta_eff = 0.53 zeta for spheres). The log
+// decrement 2 pi zeta_eff / sqrt(1 - zeta_eff^2) and the period 2 pi /
+// (omega sqrt(1 - zeta_eff^2)), both mass models, zeta = 0.3, mu_r = 0.02,
+// dt = 1e-6 s. Tolerance 1e-3: the pair's and A's floor tangential springs
+// in series with the rolling spring (eps = k_r / ((1 + f) k_s r_B^2) =
+// 2.3e-4 each, as the disc on the floor in test_contact_law) and the
+// scheme's O(zeta omega dt); R = r_B would change k_r 2.8 times, m* = m_B
+// the decrement by 14 % (spheres) or 20 % (discs).
+TEST(Contacts, PairRollingSpringUsesThePairsRadiusAndReducedMass) {
+  constexpr double r_a = 0.009, r_b = 0.006, g = 9.81, mu_r = 0.02, zeta = 0.3;
+  for (const MassModel mm : {MassModel::kSphere, MassModel::kDisc}) {
+    SCOPED_TRACE(mm == MassModel::kSphere ? "sphere" : "disc");
+    Model model = test_fixtures::floor_model();
+    model.dt = 1e-6;
+    model.material.mass_model = mm;
+    model.material.air_drag = 0.0;
+    model.material.rolling_friction = mu_r;
+    model.material.rolling_damping_ratio = zeta;
+    const Material& mat = model.material;
+    const double m_a = model.mass(r_a), m_b = model.mass(r_b), f = model.inertia_factor();
+    const double big_r = r_a * r_b / (r_a + r_b), m_star = m_a * m_b / (m_a + m_b);
+    const double k_r = 2.25 * mat.k_n * mu_r * mu_r * big_r * big_r, i_r = (1 + f) * m_star * big_r * big_r;
+    const double c_r = zeta * 2 * std::sqrt(i_r * k_r);
+    const double i_eff = (1 + f) * m_b * r_b * r_b, k_eff = k_r - m_b * g * r_b * r_b / (r_a + r_b);
+    const double omega = std::sqrt(k_eff / i_eff), zeta_eff = c_r / (2 * std::sqrt(i_eff * k_eff));
+    const double decrement = 2 * M_PI * zeta_eff / std::sqrt(1 - zeta_eff * zeta_eff);
+    const double period = 2 * M_PI / (omega * std::sqrt(1 - zeta_eff * zeta_eff));
+    const double m_lim = mu_r * big_r * m_b * g, omega0 = 0.5 * m_lim * omega / k_r;
+    State s = empty_state();
+    const double y_a = r_a - (m_a + m_b) * g / mat.k_n;
+    s.add_particle(model, 0.0, y_a, r_a);
+    s.inv_inertia[0] = 0.0;
+    s.add_particle(model, 0.0, y_a + r_a + r_b - m_b * g / mat.k_n, r_b, -omega0 * r_b, 0.0, omega0);
+    Scratch sc;
+    std::vector<double> t, couple;
+    const int n = int(std::llround(2.6 * period / model.dt));
+    for (int k = 0; k < n; ++k) {
+      step(model, s, sc, s.bucket);
+      const auto p = std::find_if(s.pairs.begin(), s.pairs.end(), [](const PairContact& c) { return c.i == 0 && c.j == 1; });
+      ASSERT_NE(p, s.pairs.end());
+      t.push_back(s.time);
+      couple.push_back(p->rolling_m);
+    }
+    const test_fixtures::Oscillation o = test_fixtures::oscillation(t, couple);
+    ASSERT_GE(o.peak.size(), 3u);
+    ASSERT_GE(o.up_cross.size(), 2u);
+    EXPECT_LT(std::abs(o.peak[0]), 0.6 * m_lim);  // elastic: below the slider's limit
+    const double d = std::log(o.peak[0] / o.peak[2]), p = o.up_cross[1] - o.up_cross[0];
+    std::printf("closed form: pair rolling log decrement, f = %g: measured %.6g, formula %.6g, relative error %.2g\n", f,
+                d, decrement, d / decrement - 1);
+    std::printf("closed form: pair rolling period, f = %g: measured %.6g, formula %.6g, relative error %.2g\n", f, p,
+                period, p / period - 1);
+    EXPECT_NEAR(d, decrement, 1e-3 * decrement);
+    EXPECT_NEAR(p, period, 1e-3 * period);
+  }
 }
 
 }  // namespace
