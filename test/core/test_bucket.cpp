@@ -1,6 +1,7 @@
 // The bucket (bucket.h): outline and box at a pose, the velocity of its
 // material points over a step, the pose limit and the work it does, and
-// the bucket stage filling them once per step.
+// the bucket stage filling them once per step; a moving plate's contacts
+// against their closed forms.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -10,6 +11,7 @@
 
 #include "bucket.h"
 #include "fixtures.h"
+#include "loader_dem/step.h"
 #include "stages.h"
 
 namespace loader_dem {
@@ -227,6 +229,59 @@ TEST(Bucket, MovingPlateHitsADiscAtOnePlusETimesItsSpeed) {
     EXPECT_NEAR(v.normalized().dot(normal), 1.0, 1e-4);
     EXPECT_LT(std::abs(s.omega[0]) * r, 1e-3 * speed);
   }
+}
+
+// The rolling couple of a bucket contact sees the bucket's turn:
+// omega_rel = omega - omega_b. A disc resting on the plate 5 cm from the
+// tip, rolling resistance mu_r = 0.2, while the bucket turns about the tip
+// at +-0.05 rad/s for 1 s (to 0.05 rad, below atan(mu_r)): the disc turns
+// with the plate, held on the slope a by friction m g sin(a) up the plate
+// and, about its centre, by the rolling spring, so M = m g r sin(a) with
+// the turn's sign (a rolling spring fed omega + omega_b would wind up to
+// its cap mu_r r m g cos(a), 4 times more). The bucket's reported torque
+// about the tip, the contact force's moment plus the couple, is the
+// weight's moment -m g (x_c - x_tip) (without the couple it would be
+// 0.6 % off). 1e-3 and 1e-4: the carried disc's centripetal m omega_b^2 d
+// (1.3e-5 of m g) and the springs' quasi-static lag (measured 1e-4 to
+// 4e-4 on the couple).
+TEST(Bucket, TurningPlateHoldsADiscByTheRollingCoupleOfItsWeight) {
+  Model m = bucket_model();
+  m.sleep.enabled = false;
+  m.domain = Domain{-1.0, 2.0, -0.5, 2.0};
+  m.material.air_drag = 0.0;
+  m.material.rolling_friction = 0.2;
+  const double r = test_fixtures::kR, g = 9.81, mass = m.mass(r), w_b = 0.05;
+  double couple[2] = {0, 0};
+  for (const int sign : {1, -1}) {
+    SCOPED_TRACE(sign);
+    State s = test_fixtures::empty_state();
+    BucketPose pose{0.3, 0.2, 0.0};
+    s.bucket = s.bucket_prev = pose;
+    s.add_particle(m, pose.x - 0.05, pose.y + r - mass * g / m.material.k_n, r);
+    Stepper stepper;
+    StepReport rep;
+    const int n = int(std::llround(1.0 / m.dt));
+    for (int k = 1; k <= n; ++k) {
+      pose.angle = sign * w_b * k * m.dt;
+      rep = stepper.step(m, s, pose);
+    }
+    ASSERT_EQ(rep.bucket_contacts, 1);
+    const auto c = std::find_if(s.bucket_contacts.begin(), s.bucket_contacts.end(),
+                                [](const WallContact& h) { return h.segment == 0; });  // the plate
+    ASSERT_NE(c, s.bucket_contacts.end());
+    couple[sign > 0 ? 0 : 1] = c->rolling_m;
+    const double want = mass * g * r * std::sin(pose.angle);
+    std::printf("closed form: rolling couple on a turning plate, sign %d: measured %.6g, formula %.6g\n", sign,
+                std::abs(c->rolling_m), std::abs(want));
+    EXPECT_NEAR(std::abs(c->rolling_m), std::abs(want), 1e-3 * std::abs(want));
+    EXPECT_NEAR(s.omega[0], sign * w_b, 1e-3 * w_b);  // turning with the plate
+    const double weight_moment = -mass * g * (s.x[0] - pose.x);
+    std::printf("closed form: bucket torque holding a disc on a turning plate: measured %.6g, formula %.6g\n",
+                rep.torque, weight_moment);
+    EXPECT_NEAR(rep.torque, weight_moment, 1e-4 * std::abs(weight_moment));
+  }
+  EXPECT_NEAR(couple[0], -couple[1], 1e-3 * std::abs(couple[0]));  // the turn's sign
+  EXPECT_NE(couple[0], 0.0);
 }
 
 }  // namespace
