@@ -14,7 +14,7 @@
 namespace loader_dem {
 
 struct TimestepLimits {
-  double critical = 0;      // stability limit of the normal (and tangential) springs [s]
+  double critical = 0;      // stability limit of the normal and tangential springs and the rolling dashpot [s]
   double rotational = 0;    // accuracy limit of the sticking tangential springs with rotation [s]
   double contact_time = 0;  // t_c of the lightest pair [s]
   // What the guard allows for the model's profile [s]: paper,

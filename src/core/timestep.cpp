@@ -22,6 +22,25 @@ TimestepLimits timestep_limits(const Model& model, double min_radius) {
     return 2.0 / w_max / (std::sqrt(1.0 + zeta * zeta) + zeta);
   };
   t.critical = std::min(bound(m.k_n, m.eta_n), bound(m.k_s, m.eta_s));
+  // Rolling resistance adds a spring and a dashpot on the spin: a disc of
+  // the smallest mass on a wall (R = r, m* = m) with Z - 1 equal neighbours
+  // turning the other way (R = r / 2, m* = m / 2, twice its spin as the
+  // relative rate) turns with its own I = f m r^2 against K = the springs'
+  // sum and C = the dashpots'. The dashpot is the stiff part: past this
+  // bound its explicit step overshoots, and the slider keeps the couples
+  // from blowing up but not from pumping energy into the pile.
+  if (m.rolling_friction > 0) {
+    const double r = min_radius, inertia = model.inertia(r), moment = 1.0 + model.inertia_factor();
+    const double mu_r2 = m.rolling_friction * m.rolling_friction, pairs = 2.0 * (kCoordinationBound - 1);
+    auto spring = [&](double rr) { return 2.25 * m.k_n * mu_r2 * rr * rr; };
+    auto dashpot = [&](double rr, double ms) {
+      return m.rolling_damping_ratio * 2.0 * std::sqrt(moment * ms * rr * rr * spring(rr));
+    };
+    const double k = spring(r) + pairs * spring(0.5 * r);
+    const double c = dashpot(r, t.min_mass) + pairs * dashpot(0.5 * r, 0.5 * t.min_mass);
+    const double w = std::sqrt(k / inertia), zeta = c / (2.0 * std::sqrt(k * inertia));
+    t.critical = std::min(t.critical, 2.0 / w / (std::sqrt(1.0 + zeta * zeta) + zeta));
+  }
   // Every disc turning the same way against sticking tangential springs:
   // omega_r^2 = 2 Z k_s r^2 / I. Only friction makes the springs stick.
   const double mu = std::max({m.friction_particle, m.friction_bucket, m.friction_wall});
@@ -48,7 +67,11 @@ std::string check_timestep(const Model& model, double min_radius) {
     os << "the smaller of " << kSafeFraction << " x critical " << t.critical << " s and the rotational limit "
        << t.rotational << " s";
   os << ", for k " << std::max(model.material.k_n, model.material.k_s) << " N/m, smallest disc mass " << t.min_mass
-     << " kg, coordination " << kCoordinationBound << "; contact time " << t.contact_time
+     << " kg, coordination " << kCoordinationBound;
+  if (model.material.rolling_friction > 0)
+    os << ", rolling resistance " << model.material.rolling_friction << " with damping ratio "
+       << model.material.rolling_damping_ratio;
+  os << "; contact time " << t.contact_time
      << " s); set time.allow_unsafe_dt: true to override";
   return os.str();
 }

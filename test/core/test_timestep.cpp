@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -12,6 +13,7 @@
 #include "loader_dem/guard.h"
 #include "loader_dem/run_output.h"
 #include "loader_dem/scene_file.h"
+#include "loader_dem/step.h"
 #include "loader_dem/timestep.h"
 
 namespace loader_dem {
@@ -82,6 +84,73 @@ TEST(Timestep, StackIsStableAtTheCriticalStep) {
   Model m = floor_model();
   m.dt = 4.0 * timestep_limits(m, kR).critical;
   EXPECT_FALSE(stays_sane(m, lattice(m, 10, 6), 0.03));
+}
+
+// With rolling resistance the rolling dashpot bounds the step too. On a
+// single disc on the floor, the wall contact's rolling spring and dashpot
+// alone (k_r = 2.25 k_n mu_r^2 r^2, c_r = zeta 2 sqrt((1 + f) m r^2 k_r))
+// turn the disc's own I = f m r^2 (within a step its centre does not
+// follow), so semi-implicit Euler is stable for dt < (2 / omega)(sqrt(1 +
+// z^2) - z), omega^2 = k_r / I, z = c_r / (2 sqrt(k_r I)): at mu_r = 1,
+// zeta = 1 a spin nudge dies out at 0.9 of that step, and at 1.1 of it
+// grows into a jitter the slider caps, which never stops (the couple's
+// work on the disc stays positive). timestep_limits takes a disc on a wall
+// with Z - 1 counter-turning equal neighbours (its formula, 1e-12), which
+// puts mu_r = 1, zeta = 1 below the paper's dt (so the scene is refused)
+// and leaves the realistic pile's mu_r = 0.2253, zeta = 0.3 as it was
+// (the rolling bound far above the springs'); without rolling resistance
+// nothing changes.
+TEST(Timestep, RollingDashpotBoundsTheCriticalStep) {
+  const double r = 0.00588;
+  Model m;
+  const TimestepLimits plain = timestep_limits(m, r);
+  m.material.rolling_friction = 1.0;
+  m.material.rolling_damping_ratio = 1.0;
+  const double mass = m.mass(r), inertia = m.inertia(r), f1 = 1 + m.inertia_factor();
+  auto lim = [](double k, double c, double i) {
+    const double w = std::sqrt(k / i), z = c / (2 * std::sqrt(k * i));
+    return 2.0 / w * (std::sqrt(1 + z * z) - z);
+  };
+  auto k_r = [&](double rr) { return 2.25 * m.material.k_n * rr * rr; };
+  auto c_r = [&](double rr, double ms) { return 2.0 * std::sqrt(f1 * ms * rr * rr * k_r(rr)); };
+  const double pairs = 2.0 * (kCoordinationBound - 1);
+  const double want = lim(k_r(r) + pairs * k_r(r / 2), c_r(r, mass) + pairs * c_r(r / 2, mass / 2), inertia);
+  const TimestepLimits t = timestep_limits(m, r);
+  EXPECT_NEAR(t.critical, want, 1e-12 * want);
+  EXPECT_LT(t.critical, 0.25 * plain.critical);
+  EXPECT_NE(check_timestep(m, r).find("rolling resistance 1 with damping ratio 1"), std::string::npos)
+      << check_timestep(m, r);  // the paper's 1e-5 s is refused, naming the cause
+  Model realistic;
+  realistic.material.rolling_friction = 0.2253;
+  EXPECT_EQ(timestep_limits(realistic, r).critical, plain.critical);
+  EXPECT_EQ(timestep_limits(realistic, r).safe, plain.safe);
+
+  // One disc on the floor, nudged: the wall's rolling dashpot alone.
+  const double edge = lim(k_r(r), c_r(r, mass), inertia);
+  for (const double frac : {0.9, 1.1}) {
+    SCOPED_TRACE(frac);
+    Model one = floor_model();
+    one.material.rolling_friction = 1.0;
+    one.material.rolling_damping_ratio = 1.0;
+    one.material.air_drag = 0.0;
+    one.dt = frac * edge;
+    State s = test_fixtures::empty_state();
+    s.add_particle(one, 0.0, r - mass * 9.81 / one.material.k_n, r, 0.0, 0.0, 1e-3);
+    Stepper stepper;
+    const int n = int(std::llround(0.05 / one.dt));
+    double late = 0;  // the largest spin over the last fifth [rad/s]
+    for (int k = 0; k < n; ++k) {
+      stepper.step(one, s, s.bucket);
+      if (k > 4 * n / 5) late = std::max(late, std::abs(s.omega[0]));
+    }
+    ASSERT_TRUE(test_fixtures::finite(s));
+    std::printf("rolling dashpot's edge %.4g s: at %.1f of it the spin over the last 10 ms peaks at %.3g rad/s\n", edge,
+                frac, late);
+    if (frac < 1)
+      EXPECT_LT(late, 1e-9);
+    else
+      EXPECT_GT(late, 1e-2);
+  }
 }
 
 TEST(Timestep, SceneRefusesUnsafeDtUnlessOverridden) {
