@@ -242,8 +242,7 @@ TEST(Bucket, MovingPlateHitsADiscAtOnePlusETimesItsSpeed) {
 // about the tip, the contact force's moment plus the couple, is the
 // weight's moment -m g (x_c - x_tip) (without the couple it would be
 // 0.6 % off). 1e-3 and 1e-4: the carried disc's centripetal m omega_b^2 d
-// (1.3e-5 of m g) and the springs' quasi-static lag (measured 1e-4 to
-// 4e-4 on the couple).
+// (1.3e-5 of m g) and the springs' quasi-static lag.
 TEST(Bucket, TurningPlateHoldsADiscByTheRollingCoupleOfItsWeight) {
   Model m = bucket_model();
   m.sleep.enabled = false;
