@@ -277,10 +277,13 @@ TEST(RollingSpring, LogDecrementAndPeriodOfTheDampedOscillator) {
       probe.material.mass_model = mm;
       const double f = probe.inertia_factor();
       const double eps = 2.25 * mu_r * mu_r * probe.material.k_n / ((1 + f) * probe.material.k_s);
-      const std::string name = std::string(mm == MassModel::kSphere ? "sphere" : "disc") + ", zeta " + std::to_string(zeta);
+      const std::string name =
+          std::string(mm == MassModel::kSphere ? "sphere" : "disc") + ", zeta " + std::to_string(zeta);
       SCOPED_TRACE(name);
-      const double omega_n0 = std::sqrt(2.25 * probe.material.k_n * mu_r * mu_r / ((1 + f) * probe.mass(test_fixtures::kR)));
-      const RollingRun run = roll_on_floor(mm, mu_r, zeta, 0.5, 2.6 * 2 * M_PI / (omega_n0 * std::sqrt(1 - zeta * zeta)));
+      const double omega_n0 =
+          std::sqrt(2.25 * probe.material.k_n * mu_r * mu_r / ((1 + f) * probe.mass(test_fixtures::kR)));
+      const double t_d0 = 2 * M_PI / (omega_n0 * std::sqrt(1 - zeta * zeta));
+      const RollingRun run = roll_on_floor(mm, mu_r, zeta, 0.5, 2.6 * t_d0);
       ASSERT_FALSE(run.couple.empty());
       const double omega_n = std::sqrt(run.kr / run.i_r);
       ASSERT_NEAR(omega_n, omega_n0, 1e-12 * omega_n0);

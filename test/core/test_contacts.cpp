@@ -647,7 +647,8 @@ TEST(Contacts, PairRollingSpringUsesThePairsRadiusAndReducedMass) {
     const int n = int(std::llround(2.6 * period / model.dt));
     for (int k = 0; k < n; ++k) {
       step(model, s, sc, s.bucket);
-      const auto p = std::find_if(s.pairs.begin(), s.pairs.end(), [](const PairContact& c) { return c.i == 0 && c.j == 1; });
+      const auto p =
+          std::find_if(s.pairs.begin(), s.pairs.end(), [](const PairContact& c) { return c.i == 0 && c.j == 1; });
       ASSERT_NE(p, s.pairs.end());
       t.push_back(s.time);
       couple.push_back(p->rolling_m);
@@ -657,8 +658,8 @@ TEST(Contacts, PairRollingSpringUsesThePairsRadiusAndReducedMass) {
     ASSERT_GE(o.up_cross.size(), 2u);
     EXPECT_LT(std::abs(o.peak[0]), 0.6 * m_lim);  // elastic: below the slider's limit
     const double d = std::log(o.peak[0] / o.peak[2]), p = o.up_cross[1] - o.up_cross[0];
-    std::printf("closed form: pair rolling log decrement, f = %g: measured %.6g, formula %.6g, relative error %.2g\n", f,
-                d, decrement, d / decrement - 1);
+    std::printf("closed form: pair rolling log decrement, f = %g: measured %.6g, formula %.6g, relative error %.2g\n",
+                f, d, decrement, d / decrement - 1);
     std::printf("closed form: pair rolling period, f = %g: measured %.6g, formula %.6g, relative error %.2g\n", f, p,
                 period, p / period - 1);
     EXPECT_NEAR(d, decrement, 1e-3 * decrement);
