@@ -283,5 +283,65 @@ TEST(Bucket, TurningPlateHoldsADiscByTheRollingCoupleOfItsWeight) {
   EXPECT_NE(couple[0], 0.0);
 }
 
+// The bucket contact's tangential spring over a steady slip-stick cycle:
+// the plate slides back and forth under a disc held still (inv_mass 1e-16
+// 1/kg, no gravity, it cannot turn) at a fixed overlap delta, u = U sin(w t),
+// U = 5 F_c / k_s, F_c = friction_bucket k_n delta, eta_s = 0, 20000 steps
+// a cycle. The contact sees the plate's material-point velocity, so its
+// spring follows the elastic-perfectly plastic branch from the last
+// reversal u_rev (as ContactLaw.SteadySlipStickCycleFollowsTheElasticPlasticLoop):
+// s = clamp(+-F_c / k_s + u - u_rev, -F_c / k_s, F_c / k_s), and the force
+// the bucket reports is -k_s s along x and -k_n delta along y (1e-7 of F_c:
+// the rounding of the pose differences the plate's velocity is taken from,
+// over 60000 steps). The work the plate does per cycle is the loop's area
+// 4 F_c (U - F_c / k_s) (1e-3, the steps' increments as there).
+TEST(Bucket, PlateSlidingUnderAHeldDiscFollowsTheSlipStickLoop) {
+  Model m = bucket_model();
+  m.sleep.enabled = false;
+  m.domain = Domain{-1.0, 2.0, -0.5, 2.0};
+  m.gravity = Vec2(0.0, 0.0);
+  m.material.air_drag = 0.0;
+  m.material.eta_s = 0.0;
+  const double r = test_fixtures::kR, delta = 1e-5, k_s = m.material.k_s;
+  const double f_c = m.material.friction_bucket * m.material.k_n * delta, s_c = f_c / k_s, amp = 5 * s_c;
+  const int per_cycle = 20000;
+  const double w = 2 * M_PI / (per_cycle * m.dt), x0 = 0.3;
+  State s = test_fixtures::empty_state();
+  BucketPose pose{x0, 0.2, 0.0};
+  s.bucket = s.bucket_prev = pose;
+  s.add_particle(m, x0 - 0.05, 0.2 + r - delta, r);
+  s.inv_mass[0] = 1e-16;
+  s.inv_inertia[0] = 0.0;
+  Stepper stepper;
+  double u_prev = 0, u_rev = 0, s_rev = 0, work[3] = {0, 0, 0};
+  int dir = 0;
+  for (int n = 1; n <= 3 * per_cycle; ++n) {
+    pose.x = x0 + amp * std::sin(w * n * m.dt);
+    const double u = pose.x - x0, du = u - u_prev;
+    const int d = du > 0 ? 1 : -1;
+    if (d != dir) {  // a reversal at u_prev
+      if (dir != 0) {
+        u_rev = u_prev;
+        s_rev = dir * s_c;
+      }
+      dir = d;
+    }
+    const StepReport rep = stepper.step(m, s, pose);
+    ASSERT_EQ(rep.bucket_contacts, 1) << n;
+    ASSERT_NEAR(rep.fy, -m.material.k_n * delta, 1e-9 * f_c) << n;
+    if (u_rev != 0.0) {
+      ASSERT_NEAR(rep.fx, -k_s * std::clamp(s_rev + (u - u_rev), -s_c, s_c), 1e-7 * f_c) << n;
+    }
+    work[(n - 1) / per_cycle] += -rep.fx * du;
+    u_prev = u;
+  }
+  const double area = 4 * f_c * (amp - s_c);
+  std::printf("closed form: plate slip-stick loop work per cycle: measured %.6g, formula %.6g, relative error %.2g\n",
+              work[2], area, work[2] / area - 1);
+  EXPECT_NEAR(work[1], area, 1e-3 * area);
+  EXPECT_NEAR(work[2], area, 1e-3 * area);
+  EXPECT_LT(std::hypot(s.x[0] - (x0 - 0.05), s.y[0] - (0.2 + r - delta)), 1e-12);  // the disc held still
+}
+
 }  // namespace
 }  // namespace loader_dem
