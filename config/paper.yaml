@@ -16,7 +16,7 @@ material:
                             #   false = the paper's literal rule (zero only once discs separate)
   rolling_friction: 0.0     # rolling resistance mu_r [-], default 0 = off (the paper's model);
                             #   > 0 adds Ai et al. (2011) elastic-plastic spring-dashpot rolling torque
-  rolling_damping_ratio: 0.3  # rolling dashpot as a fraction of critical [-], default 0.3
+  rolling_damping_ratio: 0.3  # rolling dashpot, fraction of critical for a disc rolling on a wall or the bucket [-], default 0.3
   mass_model: sphere        # sphere | disc, default sphere: each disc weighs as a sphere of its
                             #   diameter in a slice of thickness d; disc: a disc of thickness `thickness`
   thickness: 0.012          # slice thickness for mass_model disc [m], default 0.012

@@ -24,7 +24,7 @@ const std::vector<SchemaKey>& scene_schema() {
     {"material.air_drag", K::kNumber, "0.1", 0, 1e6, "", "N*s/m", "linear drag on each disc's velocity (Table 1: 100 g/s)"},
     {"material.no_tension", K::kBool, "true", 0, 0, "", "-", "clip the normal force at zero (false: paper's literal rule)"},
     {"material.rolling_friction", K::kNumber, "0.0", 0, 1, "", "-", "rolling resistance mu_r (Ai et al. 2011); 0 = off, the paper's model"},
-    {"material.rolling_damping_ratio", K::kNumber, "0.3", 0, 1, "", "-", "rolling dashpot, fraction of critical"},
+    {"material.rolling_damping_ratio", K::kNumber, "0.3", 0, 1, "", "-", "rolling dashpot, fraction of critical for a disc rolling on a wall or the bucket (docs/physics.md)"},
     {"material.mass_model", K::kChoice, "sphere", 0, 0, "sphere|disc", "-", "sphere of diameter d in a slice of thickness d, or disc of thickness material.thickness"},
     {"material.thickness", K::kNumber, "0.012", 1e-9, 100, "", "m", "slice thickness for mass_model disc"},
     {"material.slice_thickness", K::kNumberOrAuto, "auto", 1e-9, 100, "", "m",
