@@ -3,6 +3,7 @@
 # The wrapper: everything but main(), so tests and tools link the same code.
 add_library(loader_dem_ros STATIC
   src/ros/intake.cpp
+  src/ros/bounds.cpp
   src/ros/conversions.cpp
   src/ros/params.cpp
   src/ros/markers.cpp
@@ -37,7 +38,7 @@ catkin_install_python(PROGRAMS scripts/plot_bag.py scripts/plot_paper.py scripts
 # rostests load config/node.yaml and override only a small pile.
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
-  foreach(t conversions plan)
+  foreach(t conversions plan bounds)
     catkin_add_gtest(test_ros_${t} test/ros/test_${t}.cpp)
     target_link_libraries(test_ros_${t} loader_dem_ros ${GTEST_MAIN_LIBRARIES})
     target_compile_definitions(test_ros_${t} PRIVATE
@@ -45,7 +46,7 @@ if(CATKIN_ENABLE_TESTING)
   endforeach()
   # Each .test includes launch/dem.launch (config/node.yaml) and overrides only
   # a 60-disc pile (and use_sim_time where the test drives /clock).
-  foreach(t node markers services reject flood tf_follow hostile bag_predict predict_batch)
+  foreach(t node markers services reject flood tf_follow hostile bag_predict predict_batch bounds)
     add_rostest(test/ros/${t}.test DEPENDENCIES dem_node bag_predict scoop_commander)
   endforeach()
   # rviz needs an X display: the screenshot test runs under xvfb-run.

@@ -34,6 +34,17 @@ tf_max_future: 1.0          # pose_source tf: a transform stamped more than this
                             #   would make tf2 drop every later real one (TF_OLD_DATA); the node drops
                             #   it (and clears its tf buffer should one get in), counts it
                             #   (tf_future_stamps) and warns [s], default 1.0
+tf_max_frames: 256          # pose_source tf: most distinct frame names the node's tf buffer holds [-], default 256,
+                            #   within [2, 1e6]. tf2 keeps every name it has seen for good, so a transform naming
+                            #   a frame beyond them is refused, counted (tf_rejected, tf_frames_refused;
+                            #   tf_frames = names held) and warned about (throttled). A loader's tree has tens
+                            #   of frames; other frames on /tf count too
+tf_max_rate: 1000           # pose_source tf: a frame's (non-static) sample is kept only when stamped at least
+                            #   1/tf_max_rate after that frame's newest one [Hz], default 1000, within [1, 1e6];
+                            #   faster, repeated or out-of-order samples are dropped and counted (tf_thinned), not
+                            #   warned about. tf2 keeps every sample within its 30 s cache of a frame's newest, so
+                            #   this bounds a frame to 30 x tf_max_rate + 1 samples, and the buffer to that times
+                            #   tf_max_frames (docs/ros.md, Bounds)
 filter_cutoff: 10           # cutoff f_c of the first-order low-pass on the force [Hz], default 10;
                             #   0 = no filtering (filtered = raw per step). See msg/ResistiveForce.msg
 
@@ -53,6 +64,9 @@ limits:                     # a bucket_trajectory (or predict request) breaking 
   max_response_samples: 1000000  # most samples one ~predict or ~predict_batch response holds (simulated seconds
                             #   over the sample period, summed over the candidates) [-], default 1e6 (about
                             #   100 MB of response); a request over it is refused whole, before anything runs
+  max_saved_states: 100     # most regular files ~save_state leaves in state_dir [-], default 100, >= 1
+  max_state_dir_bytes: 1073741824  # most bytes of regular files ~save_state leaves in state_dir [bytes],
+                            #   default 1073741824 (1 GiB), at most 1e15
   max_horizon: 3600         # a command's header.stamp may lie at most this far before or after the
                             #   simulation's current time, and its last waypoint at most this far after;
                             #   beyond, it is rejected (a wrong clock or a corrupted stamp) [s], default 3600
@@ -93,3 +107,7 @@ marker_force_scale: 0.002   # force arrow length per newton of width-scaled forc
                             #   missing; default "" = $ROS_HOME/loader_dem/states ($HOME/.ros without
                             #   ROS_HOME). The node sets ~state_dir to the folder it uses.
 max_state_bytes: 1073741824 # largest checkpoint ~load_state reads [bytes], default 1073741824 (1 GiB)
+# ~save_state refuses a checkpoint that would leave state_dir holding more than
+# limits/max_saved_states regular files or more than limits/max_state_dir_bytes
+# bytes (both under limits: above); every regular file in the folder counts,
+# the one the name replaces only once, at its new size.

@@ -12,7 +12,8 @@ forth, near 2^32 s and with an unnormalised nsec; ~load_state and ~reset
 with hostile names and scene files; startup parameters of the wrong type,
 NaN (YAML .nan) and absurd values; pose_source tf with NaN, zero and
 non-unit quaternions, a frame loop, stale and future samples and a slow
-tf_rate; commands and services at once. At the end the recorded bag is
+tf_rate; what a client can make the node keep (checkpoints in state_dir, tf
+frames and samples, log lines); commands and services at once. At the end the recorded bag is
 scanned for a non-finite number on any topic. Prints one line per probe and
 exits 1 when any probe fails.
 
@@ -444,6 +445,9 @@ def group_params(node, clock):
         ('pile_frame', "''"), ('bucket_frame', 'pile'), ('pose_source', 'TF'), ('state_dir', '/dev/null'),
         ('scene_overrides', "['time.dt=.nan']", 'time.dt'), ('scene', '/dev/zero'),
         ('marker_force_scale', '1.0e+308'), ('tf_max_future', '.inf'), ('pile_frame', "'/pile'"),
+        ('tf_max_frames', '1'), ('tf_max_frames', '1.0e+10'), ('tf_max_rate', '.nan'), ('tf_max_rate', '0'),
+        ('limits/max_saved_states', '0'), ('limits/max_saved_states', "'many'"),
+        ('limits/max_state_dir_bytes', '-1.0'), ('limits/max_state_dir_bytes', '1.0e+300'),
     ]
     for k, case in enumerate(cases):
         key, yaml_value, word = (case + (case[0].split('/')[-1],))[:3]
@@ -545,6 +549,19 @@ def group_tf(node, clock):
             if s is None:
                 break
         if n.alive():
+            # 1000 new frame names in one message, then 20000 samples of one frame 1 us apart
+            now = clock.now
+            pub.publish(TFMessage(transforms=[tf(now, parent='tpile', child='h%d' % k).transforms[0] for k in range(1000)]))
+            pub.publish(TFMessage(transforms=[tf(now + rospy.Duration(0, 1000 * (k + 1)), parent='tpile',
+                                                 child='h0').transforms[0] for k in range(20000)]))
+            d = wait_for(lambda: (lambda d: d if d and int(d.get('tf_thinned', 0)) >= 19000 else None)(
+                tf_diagnostics()), 20)
+            record('tf 1000 new frames: at most tf_max_frames (256) held', d is not None and
+                   int(d['tf_frames']) <= 256 and int(d['tf_frames_refused']) >= 1000 - 256,
+                   'tf_frames %s, refused %s' % (d['tf_frames'], d['tf_frames_refused']) if d else 'no diagnostics')
+            record('tf 20000 samples 1 us apart: thinned to tf_max_rate', d is not None and node.alive() and n.alive(),
+                   'tf_thinned %s' % d['tf_thinned'] if d else 'no diagnostics')
+        if n.alive():
             t1 = n.state().sim_time
             clock.run(2.0, step=0.01)
             s = wait_for(lambda: (lambda s: s if s.sim_time > t1 + 1.0 else None)(n.state()), 10)
@@ -553,6 +570,59 @@ def group_tf(node, clock):
     finally:
         stop_flag.set()
         th.join()
+    stop(n.proc)
+
+
+def tf_diagnostics():
+    """The /diagnostics values of the node following tf, or None."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    try:
+        msg = rospy.wait_for_message('/diagnostics', DiagnosticArray, timeout=5)
+    except rospy.ROSException:
+        return None
+    for st in msg.status:
+        d = {kv.key: kv.value for kv in st.values}
+        if d.get('pose_source') == 'tf':
+            return d
+    return None
+
+
+def group_bounds(node, clock):
+    """What a client can make the node keep: checkpoints in state_dir, and
+    log lines of services called in a loop."""
+    state_dir = os.path.join(WORK, 'bounded_states')
+    n = Node('bounded', '/bd', {'state_dir': state_dir, 'limits/max_saved_states': 5,
+                                'limits/max_state_dir_bytes': 3000000})
+    if not n.ready():
+        return record('bounded node starts', False, log_of(n.log)[-300:])
+    save = n.srv('save_state', SaveState)
+    results = [save(path='s%d.ckp' % k) for k in range(12)]
+    refused = [r for r in results if not r.success]
+    files = os.listdir(state_dir)
+    size = sum(os.path.getsize(os.path.join(state_dir, f)) for f in files)
+    record('save_state x12 with limits/max_saved_states 5', len(files) <= 5 and refused and
+           all('limits/max_' in r.message for r in refused), '%d files, %d bytes; %s' %
+           (len(files), size, refused[0].message[:120] if refused else 'none refused'))
+    record('save_state: state_dir within limits/max_state_dir_bytes', size <= 3000000, '%d bytes' % size)
+    r = save(path=sorted(files)[0]) if files else None
+    record('save_state: overwriting a checkpoint by its name is not refused', r is not None and r.success,
+           r.message[:120] if r else 'no file')
+    for name in ('..', '', 'a' * 300):
+        r = save(path=name)
+        record('save_state %r near the limit' % name[:20], not r.success, r.message[:120])
+    # a loop of ~predict: one log line per warn_period
+    from rosgraph_msgs.msg import Log
+    lines = []
+    sub = rospy.Subscriber('/rosout', Log, lambda m: lines.append(m) if m.name == n.full and 'predicted' in m.msg else None)
+    p0 = rospy.wait_for_message(n.full + '/scene_trajectory', BucketTrajectory, timeout=30).waypoints[0]
+    pred = n.srv('predict', Predict)
+    t0 = time.time()
+    for _ in range(30):
+        pred(trajectory=trajectory([(0.02, p0.x + 0.001, p0.z, p0.pitch)]), extra_time=0.0, sample_rate=0)
+    time.sleep(1.0)
+    sub.unregister()
+    record('predict x30: log lines throttled', 1 <= len(lines) <= 1 + int((time.time() - t0) / 5.0),
+           '%d lines' % len(lines))
     stop(n.proc)
 
 
@@ -585,7 +655,8 @@ def group_plan(node, clock):
 
 
 GROUPS = [('trajectory', group_trajectory), ('plan', group_plan), ('predict', group_predict), ('files', group_files),
-          ('clock', group_clock), ('markers', group_markers), ('tf', group_tf), ('params', group_params)]
+          ('clock', group_clock), ('markers', group_markers), ('tf', group_tf), ('bounds', group_bounds),
+          ('params', group_params)]
 
 
 OUT = {'n': 0, 'bad': []}

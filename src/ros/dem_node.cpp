@@ -90,6 +90,7 @@ DemNode::DemNode(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
   if (params_.pose_source == PoseSource::kTf) {
     tf_follower_ = TfFollower(params_.pile_frame, params_.bucket_frame, params_.tf_rate,
                               params_.tf_timeout, params_.limits);
+    tf_bounds_ = TfBounds(std::size_t(params_.tf_max_frames), params_.tf_max_rate);
     {
       std::lock_guard<std::mutex> lock(mutex_);
       tf_follower_.restart(session_.time(), session_.state().bucket);
@@ -143,7 +144,7 @@ DemNode::~DemNode() {
 BuiltSession DemNode::build(const NodeParams& scene_params) const {
   BuiltSession b = build_session(scene_params.scene_path, scene_params.scene_overrides, params_.force_rate,
                                  names::kParamForceRate, params_.filter_cutoff);
-  if (!b.dt_warning.empty()) ROS_WARN("loader_dem: %s", b.dt_warning.c_str());
+  if (!b.dt_warning.empty()) ROS_WARN_THROTTLE(params_.warn_period, "loader_dem: %s", b.dt_warning.c_str());
   return b;
 }
 
@@ -195,7 +196,7 @@ void DemNode::note_callback_error(const std::string& why) {
   {
     std::lock_guard<std::mutex> lock(error_mutex_);
     count = ++callback_errors_;
-    last_callback_error_ = why;
+    last_callback_error_ = conv::printable(why, 1000);
   }
   ROS_ERROR_THROTTLE(params_.warn_period, "loader_dem: %s (%u callback errors so far)", why.c_str(), count);
 }
@@ -225,7 +226,11 @@ void DemNode::check_tf_future(const ros::Time& now) {
   }
   const double ahead = conv::seconds_between(now, latest);
   if (!(ahead > params_.tf_max_future)) return;
-  tf_buffer_.clear();
+  {
+    std::lock_guard<std::mutex> lock(tf_mutex_);
+    tf_buffer_.clear();
+    tf_bounds_.clear_samples();
+  }
   ++tf_future_;
   tf_future_ahead_ = ahead;
   ROS_WARN_THROTTLE(params_.warn_period,
@@ -456,6 +461,7 @@ void DemNode::on_tf(const ros::MessageEvent<const tf2_msgs::TFMessage>& event, b
       if (now < tf_last_update_) {
         ROS_WARN_THROTTLE(params_.warn_period, "loader_dem: ROS time went back; tf buffer cleared");
         tf_buffer_.clear();
+        tf_bounds_.clear_samples();
       }
       tf_last_update_ = now;
     }
@@ -467,20 +473,33 @@ void DemNode::on_tf(const ros::MessageEvent<const tf2_msgs::TFMessage>& event, b
         ++tf_future_;
         tf_future_ahead_ = conv::seconds_between(now, t.header.stamp);
       }
+      const int64_t stamp = conv::nanoseconds(t.header.stamp);
+      // Per transform: the bounds' view of the buffer and the buffer change
+      // together (/tf and /tf_static run on different threads), and a long
+      // message holds the lock only a transform at a time.
+      std::lock_guard<std::mutex> lock(tf_mutex_);
+      if (problem.empty()) {
+        const TfBounds::Verdict v = tf_bounds_.check(t.header.frame_id, t.child_frame_id, stamp, is_static, &problem);
+        if (v == TfBounds::Verdict::kTooFast) {
+          // A publisher faster than tf_max_rate: thinned, counted, not warned about.
+          ++tf_thinned_;
+          continue;
+        }
+        if (v == TfBounds::Verdict::kTooManyFrames) ++tf_frames_refused_;
+      }
       if (problem.empty()) {
         try {
           // false: old or repeated data, which tf2 logs itself; counted only
-          if (tf_buffer_.setTransform(t, authority, is_static)) continue;
-          std::lock_guard<std::mutex> lock(tf_mutex_);
-          ++tf_rejected_;
+          const bool stored = tf_buffer_.setTransform(t, authority, is_static);
+          tf_bounds_.note(t.header.frame_id, t.child_frame_id, stamp, is_static, stored);
+          if (!stored) ++tf_rejected_;
           continue;
         } catch (const std::exception& e) {
           problem = std::string("tf2: ") + e.what();
         }
       }
       why = "'" + conv::printable(t.header.frame_id, 100) + "' -> '" + conv::printable(t.child_frame_id, 100) +
-            "' from " + conv::printable(authority, 100) + ": " + problem;
-      std::lock_guard<std::mutex> lock(tf_mutex_);
+            "' from " + conv::printable(authority, 100) + ": " + conv::printable(problem, 300);
       rejected = ++tf_rejected_;
       last_tf_rejection_ = why;
     }
@@ -532,11 +551,11 @@ void DemNode::reset_body(std_srvs::Trigger::Response& res) {
     scene_plan_pub_.publish(conv::msg_from_plan(plan, ros::Time(0), params_.pile_frame));
     res.success = true;
     res.message = "new pile of " + std::to_string(n) + " particles";
-    ROS_INFO("loader_dem: reset: %s", res.message.c_str());
+    ROS_INFO_THROTTLE(params_.warn_period, "loader_dem: reset: %s", res.message.c_str());
   } catch (const std::exception& e) {
     res.success = false;
     res.message = std::string("reset failed, simulation unchanged: ") + e.what();
-    ROS_ERROR("loader_dem: %s", res.message.c_str());
+    ROS_ERROR_THROTTLE(params_.warn_period, "loader_dem: %s", res.message.c_str());
   }
 }
 
@@ -558,6 +577,15 @@ void DemNode::save_body(loader_dem::SaveState::Request& req, loader_dem::SaveSta
   res.sim_time = state.time;
   res.state_hash = state.hash();
   try {
+    // Its size first: the folder's budget counts the new file at that size.
+    std::ostringstream bytes;
+    write_checkpoint(bytes, model, state);
+    const std::string over = check_state_budget(params_.state_dir, req.path, uint64_t(bytes.tellp()),
+                                                std::size_t(params_.max_saved_states), params_.max_state_dir_bytes);
+    if (!over.empty()) {
+      res.message = "refused: checkpoint '" + conv::printable(req.path) + "' not saved: " + over;
+      return;
+    }
     save_checkpoint(path, model, state);  // AtomicFile: no links, no special files, all or nothing
   } catch (const std::exception& e) {
     res.message = "save failed: checkpoint '" + conv::printable(req.path) + "' in state_dir: " + e.what();
@@ -708,6 +736,9 @@ void DemNode::diagnostics_body() {
       std::lock_guard<std::mutex> tf_lock(tf_mutex_);
       st.values.push_back(kv("tf_rejected", tf_rejected_));
       st.values.push_back(kv("last_tf_rejection", last_tf_rejection_));
+      st.values.push_back(kv("tf_frames", tf_bounds_.frames()));
+      st.values.push_back(kv("tf_frames_refused", tf_frames_refused_));
+      st.values.push_back(kv("tf_thinned", tf_thinned_));
     }
     st.values.push_back(kv("plan_end_time_s", session_.plan().end_time()));
   }

@@ -54,6 +54,7 @@
 #include "intake.h"
 #include "loader_dem/session.h"
 #include "tf_follow.h"
+#include "bounds.h"
 
 namespace loader_dem {
 
@@ -163,9 +164,12 @@ class DemNode {
   // tf samples stamped more than tf_max_future ahead of now (dropped, or the buffer cleared)
   std::atomic<uint32_t> tf_future_{0};
   std::atomic<double> tf_future_ahead_{0};  // how far ahead the last one was [s]
-  std::mutex tf_mutex_;  // guards the three below
+  std::mutex tf_mutex_;  // guards the ones below, and tf_buffer_'s contents changing with tf_bounds_
   uint32_t tf_rejected_ = 0;     // transforms kept out of tf_buffer_ [-]
+  uint32_t tf_frames_refused_ = 0;  // of those, refused for naming a frame beyond tf_max_frames [-]
+  uint32_t tf_thinned_ = 0;      // samples dropped for coming faster than tf_max_rate [-]
   std::string last_tf_rejection_;
+  TfBounds tf_bounds_;
   ros::Time tf_last_update_;     // ROS time of the last /tf message, to see the clock go back
   ros::WallTime last_tf_check_;
   // Master: reachable, and still knows this node (a restarted one does not).

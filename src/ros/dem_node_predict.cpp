@@ -134,7 +134,7 @@ void DemNode::predict_body(loader_dem::Predict::Request& req, loader_dem::Predic
     const auto lock = callback_lock();
     last_lookahead_ = res.lookahead_ratio;
   }
-  ROS_INFO("loader_dem: %s", res.message.c_str());
+  ROS_INFO_THROTTLE(params_.warn_period, "loader_dem: %s", res.message.c_str());
 }
 
 void DemNode::predict_batch_body(loader_dem::PredictBatch::Request& req, loader_dem::PredictBatch::Response& res) {
@@ -277,7 +277,7 @@ void DemNode::predict_batch_body(loader_dem::PredictBatch::Request& req, loader_
     const auto lock = callback_lock();
     last_batch_throughput_ = res.candidate_seconds_per_wall_second;
   }
-  ROS_INFO("loader_dem: predict_batch: %s", res.message.c_str());
+  ROS_INFO_THROTTLE(params_.warn_period, "loader_dem: predict_batch: %s", res.message.c_str());
 }
 
 }  // namespace loader_dem

@@ -40,6 +40,8 @@ constexpr const char* kParamDiagnosticsRate = "diagnostics_rate";  // [Hz] wall 
 constexpr const char* kParamTfRate = "tf_rate";                  // [Hz] sim time, tf sampling
 constexpr const char* kParamTfTimeout = "tf_timeout";            // [s] wait for tf before holding
 constexpr const char* kParamTfMaxFuture = "tf_max_future";       // [s] tf stamped further ahead is refused
+constexpr const char* kParamTfMaxFrames = "tf_max_frames";       // [-] distinct frames the tf buffer may hold
+constexpr const char* kParamTfMaxRate = "tf_max_rate";           // [Hz] a frame's samples kept at most this often
 constexpr const char* kParamFilterCutoff = "filter_cutoff";      // [Hz]
 constexpr const char* kParamMaxSpeed = "limits/max_speed";             // [m/s]
 constexpr const char* kParamMaxAngularRate = "limits/max_angular_rate";  // [rad/s]
@@ -66,6 +68,8 @@ constexpr const char* kParamMarkerSpeedMax = "marker_speed_max";      // [m/s]
 constexpr const char* kParamMarkerForceScale = "marker_force_scale";  // [m/N]
 constexpr const char* kParamStateDir = "state_dir";              // checkpoint folder
 constexpr const char* kParamMaxStateBytes = "max_state_bytes";   // [bytes] largest checkpoint read
+constexpr const char* kParamMaxSavedStates = "limits/max_saved_states";      // [-] files in state_dir
+constexpr const char* kParamMaxStateDirBytes = "limits/max_state_dir_bytes";  // [bytes] all of state_dir
 
 constexpr const char* kPoseSourceTrajectory = "trajectory";
 constexpr const char* kPoseSourceTf = "tf";

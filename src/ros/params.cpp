@@ -188,7 +188,8 @@ std::vector<std::string> unknown_params(const ros::NodeHandle& nh) {
       n::kParamWorkspacePitchMin, n::kParamWorkspacePitchMax, n::kParamMaxLag, n::kParamMaxClockJump,
       n::kParamStepBudget, n::kParamWarnPeriod, n::kParamMarkerSpeedMax, n::kParamMarkerForceScale,
       n::kParamStateDir, n::kParamMaxStateBytes, n::kParamMaxBatchSeconds, n::kParamMaxResponseSamples, n::kParamMaxBatchCandidates,
-      n::kParamPredictThreads, n::kParamPredictNice};
+      n::kParamPredictThreads, n::kParamPredictNice, n::kParamTfMaxFrames, n::kParamTfMaxRate,
+      n::kParamMaxSavedStates, n::kParamMaxStateDirBytes};
   std::vector<std::string> all, out;
   if (!ros::param::getParamNames(all)) return out;
   const std::string prefix = nh.getNamespace() + "/";
@@ -229,6 +230,10 @@ NodeParams read_params(const ros::NodeHandle& nh, ParamScope scope) {
   p.tf_rate = bounded(nh, n::kParamTfRate, p.tf_rate, 1e-3, 1e5);
   p.tf_timeout = positive(nh, n::kParamTfTimeout, p.tf_timeout);
   p.tf_max_future = positive(nh, n::kParamTfMaxFuture, p.tf_max_future);
+  p.tf_max_frames = integer(nh, n::kParamTfMaxFrames, p.tf_max_frames);
+  // pile_frame and bucket_frame at least, and a tree of a loader with room to spare.
+  if (p.tf_max_frames < 2 || p.tf_max_frames > 1000000) throw ParamError(n::kParamTfMaxFrames, "must lie in [2, 1e6]");
+  p.tf_max_rate = bounded(nh, n::kParamTfMaxRate, p.tf_max_rate, 1.0, 1e6);
   p.filter_cutoff = number(nh, n::kParamFilterCutoff, p.filter_cutoff);
   if (!std::isfinite(p.filter_cutoff) || p.filter_cutoff < 0)
     throw ParamError(n::kParamFilterCutoff, "must be >= 0 (0 disables the filter)");
@@ -286,6 +291,11 @@ NodeParams read_params(const ros::NodeHandle& nh, ParamScope scope) {
   const double max_bytes = positive(nh, n::kParamMaxStateBytes, double(p.max_state_bytes));
   if (max_bytes > 1e15) throw ParamError(n::kParamMaxStateBytes, "must be at most 1e15");
   p.max_state_bytes = std::size_t(max_bytes);
+  p.max_saved_states = integer(nh, n::kParamMaxSavedStates, p.max_saved_states);
+  if (p.max_saved_states < 1) throw ParamError(n::kParamMaxSavedStates, "must be >= 1");
+  const double dir_bytes = positive(nh, n::kParamMaxStateDirBytes, double(p.max_state_dir_bytes));
+  if (dir_bytes > 1e15) throw ParamError(n::kParamMaxStateDirBytes, "must be at most 1e15");
+  p.max_state_dir_bytes = uint64_t(dir_bytes);
   make_dirs(p.state_dir);
   return p;
 }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -30,6 +31,8 @@ struct NodeParams {
   double tf_rate = 200.0;          // pose_source tf: tf samples per simulated second [Hz]
   double tf_timeout = 0.25;        // pose_source tf: wait this long for tf before holding the pose [s]
   double tf_max_future = 1.0;      // pose_source tf: a tf sample this far ahead of now poisons the buffer [s]
+  int tf_max_frames = 256;         // pose_source tf: distinct frame names the tf buffer may hold [-]
+  double tf_max_rate = 1000.0;     // pose_source tf: samples of one frame kept per second of stamp time [Hz]
   double filter_cutoff = 10.0;     // low-pass cutoff for the filtered force [Hz]
   CommandLimits limits;            // in DEM terms (converted from the ROS workspace)
   double max_predict_time = 30.0;  // longest prediction [s] sim time
@@ -46,6 +49,8 @@ struct NodeParams {
   double marker_force_scale = 0.002;  // force arrow length per newton (width-scaled) [m/N]
   std::string state_dir;           // folder of ~save_state / ~load_state checkpoints (absolute)
   std::size_t max_state_bytes = std::size_t(1) << 30;  // largest checkpoint ~load_state reads [bytes]
+  int max_saved_states = 100;      // most regular files ~save_state leaves in state_dir [-]
+  uint64_t max_state_dir_bytes = uint64_t(1) << 30;  // most bytes ~save_state leaves in state_dir [bytes]
 };
 
 class ParamError : public std::runtime_error {
