@@ -536,7 +536,9 @@ def group_tf(node, clock):
                            ('pile = bucket', [tf(clock.now, parent='tpile', child='tpile')]),
                            ('stale', [tf(rospy.Time(1))]), ('far future', [tf(rospy.Time(4000000000))]),
                            ('future 2^32-1', [tf(rospy.Time(4294967295))]),
-                           ('within 30 s of 2^32', [tf(rospy.Time(4294967280))])):
+                           ('within 30 s of 2^32', [tf(rospy.Time(4294967280))]),
+                           ('child frame id 1 MB', [tf(clock.now, child='b' * 1000000)]),
+                           ('publisher-sized parent 257 bytes', [tf(clock.now, parent='p' * 257)])):
             # at 1 Hz the node catches up a period at a time: wait until it stands
             wait_for(lambda: (lambda a: time.sleep(0.3) or n.state().state_hash == a)(n.state().state_hash), 10)
             h0 = n.state().state_hash

@@ -76,6 +76,8 @@ std::string tf_input_problem(const geometry_msgs::TransformStamped& t, bool is_s
   const auto& q = t.transform.rotation;
   if (t.header.frame_id.empty() || t.child_frame_id.empty() || t.header.frame_id == t.child_frame_id)
     return "empty or equal frame ids";
+  if (t.header.frame_id.size() > kTfMaxFrameIdBytes || t.child_frame_id.size() > kTfMaxFrameIdBytes)
+    return "a frame id longer than " + std::to_string(kTfMaxFrameIdBytes) + " bytes";
   for (double v : {tr.x, tr.y, tr.z, q.x, q.y, q.z, q.w})
     if (!std::isfinite(v)) return "non-finite transform";
   if (std::abs(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w - 1.0) > 0.01) return "rotation is not a unit quaternion";

@@ -67,9 +67,11 @@ bool pose_from_transform(const geometry_msgs::Transform& t, BucketPose* pose, st
 // before the end of ros::Time, and (once `now` is not zero) no more than
 // `max_future` [s] ahead of now (*future set: it would make tf2 drop every
 // later, real sample) nor more than kTfMaxPast behind. Also refused: empty
-// or equal frame ids, a non-finite number, a rotation that is not a unit
+// or equal frame ids, a frame id longer than kTfMaxFrameIdBytes (tf2 keeps
+// every name for good), a non-finite number, a rotation that is not a unit
 // quaternion (tf2's own tolerance, 0.01 on its squared norm).
 constexpr double kTfMaxPast = 1073741824.0;  // 2^30 s: differences stay inside ros::Duration [s]
+constexpr std::size_t kTfMaxFrameIdBytes = 256;  // longest frame id taken [bytes]
 std::string tf_input_problem(const geometry_msgs::TransformStamped& t, bool is_static, const ros::Time& now,
                              double max_future, double cache_seconds, bool* future);
 

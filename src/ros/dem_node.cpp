@@ -60,8 +60,12 @@ const char* const kBusy =
 DemNode::DemNode(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
     : nh_(nh), pnh_(pnh), params_(read_params(pnh)), tf_buffer_(ros::Duration(30.0)) {
   namespace n = names;
-  for (const std::string& name : unknown_params(pnh_))
-    ROS_WARN("loader_dem: unknown parameter %s (ignored; config/node.yaml lists the known ones)", name.c_str());
+  // Named one by one up to a few; anyone may set parameters in our namespace.
+  const std::vector<std::string> unknown = unknown_params(pnh_);
+  for (std::size_t k = 0; k < unknown.size() && k < 20; ++k)
+    ROS_WARN("loader_dem: unknown parameter %s (ignored; config/node.yaml lists the known ones)",
+             conv::printable(unknown[k]).c_str());
+  if (unknown.size() > 20) ROS_WARN("loader_dem: %zu more unknown parameters (ignored)", unknown.size() - 20);
   // Tests and tools find the checkpoint folder here.
   pnh_.setParam(n::kParamStateDir, params_.state_dir);
   BuiltSession built = build(params_);
@@ -451,7 +455,9 @@ bool DemNode::on_get_state(loader_dem::GetState::Request&, loader_dem::GetState:
 void DemNode::on_tf(const ros::MessageEvent<const tf2_msgs::TFMessage>& event, bool is_static) {
   guarded("tf", [&] {
     const ros::Time now = ros::Time::now();
-    const std::string authority = event.getPublisherName();
+    // tf2 keeps a frame's last authority with it: cut, as a publisher names
+    // itself at any length.
+    const std::string authority = conv::printable(event.getPublisherName(), 100);
     std::string why;
     uint32_t rejected = 0;
     {
@@ -499,7 +505,7 @@ void DemNode::on_tf(const ros::MessageEvent<const tf2_msgs::TFMessage>& event, b
         }
       }
       why = "'" + conv::printable(t.header.frame_id, 100) + "' -> '" + conv::printable(t.child_frame_id, 100) +
-            "' from " + conv::printable(authority, 100) + ": " + conv::printable(problem, 300);
+            "' from " + authority + ": " + conv::printable(problem, 300);
       rejected = ++tf_rejected_;
       last_tf_rejection_ = why;
     }

@@ -14,6 +14,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 
@@ -23,12 +24,15 @@ class SeqGaps {
  public:
   // How many messages from `publisher` are missing before the one numbered `seq`.
   uint32_t observe(const std::string& publisher, uint32_t seq) {
-    auto it = last_.find(publisher);
+    // Kept by a hash of the name: a publisher names itself in its
+    // connection header, at any length.
+    const std::size_t key = std::hash<std::string>()(publisher);
+    auto it = last_.find(key);
     if (it == last_.end()) {
       // Bounded memory under publishers that come and go: forget them all
       // (their next message only sets a baseline again).
       if (last_.size() >= kMaxPublishers) last_.clear();
-      last_.emplace(publisher, seq);
+      last_.emplace(key, seq);
       return 0;
     }
     const uint32_t step = seq - it->second;  // modulo 2^32: wraps around
@@ -38,9 +42,10 @@ class SeqGaps {
   }
 
   static constexpr std::size_t kMaxPublishers = 256;
+  std::size_t publishers() const { return last_.size(); }
 
  private:
-  std::map<std::string, uint32_t> last_;  // publisher -> last seq seen
+  std::map<std::size_t, uint32_t> last_;  // hash of the publisher's name -> last seq seen
 };
 
 }  // namespace loader_dem

@@ -673,6 +673,14 @@ TEST(Conversions, TfInputsTf2CannotHoldAreRefused) {
   EXPECT_NE(conv::tf_input_problem(t, false, now, future, cache, &ahead), "");
   t.child_frame_id = "";
   EXPECT_NE(conv::tf_input_problem(t, false, now, future, cache, &ahead), "");
+  // a frame id tf2 would keep for good, however long: up to 256 bytes
+  t.child_frame_id = std::string(conv::kTfMaxFrameIdBytes, 'b');
+  EXPECT_EQ(conv::tf_input_problem(t, true, now, future, cache, &ahead), "");
+  t.child_frame_id += "b";
+  EXPECT_NE(conv::tf_input_problem(t, true, now, future, cache, &ahead).find("256 bytes"), std::string::npos);
+  t.child_frame_id = "bucket";
+  t.header.frame_id = std::string(1000000, 'p');
+  EXPECT_NE(conv::tf_input_problem(t, false, now, future, cache, &ahead), "");
 }
 
 }  // namespace

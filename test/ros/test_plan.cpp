@@ -136,8 +136,17 @@ TEST(SeqGaps, CountsMissingNumbersPerPublisher) {
   EXPECT_EQ(g.observe("/w", 0xfffffffeu), 0u);
   EXPECT_EQ(g.observe("/w", 1), 2u);   // wraps around: 0xffffffff and 0 missing
   // Publishers that come and go do not grow it without bound.
-  for (uint32_t k = 0; k < 3 * SeqGaps::kMaxPublishers; ++k)
+  for (uint32_t k = 0; k < 3 * SeqGaps::kMaxPublishers; ++k) {
     EXPECT_EQ(g.observe("/anon_" + std::to_string(k), 1), 0u);
+    EXPECT_LE(g.publishers(), SeqGaps::kMaxPublishers);
+  }
+  // Names of any length (a connection header's callerid) are kept by their
+  // hash, and told apart by their last byte.
+  const std::string a(1000000, 'n'), b = a.substr(1) + "m";
+  EXPECT_EQ(g.observe(a, 1), 0u);
+  EXPECT_EQ(g.observe(b, 10), 0u);
+  EXPECT_EQ(g.observe(a, 3), 1u);
+  EXPECT_EQ(g.observe(b, 11), 0u);
 }
 
 TEST(TfFollower, SamplesLimitsAndHolds) {
