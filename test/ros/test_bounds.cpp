@@ -139,13 +139,13 @@ geometry_msgs::TransformStamped transform(const std::string& parent, const std::
 }
 
 // The node's admission in front of a real tf2 buffer: a publisher of
-// ever new frames, and one flooding a frame with stamps a nanosecond
-// apart, grow it no further than the bounds, and the pile -> bucket chain
-// is still looked up.
+// ever new frames, one flooding a frame with stamps a microsecond apart,
+// and one repeating old stamps, grow it no further than the bounds, and the
+// pile -> bucket chain is still looked up.
 TEST(TfBounds, KeepsATf2BufferWithinItsFramesAndSamples) {
   tf2::BufferCore buffer(ros::Duration(30.0));
   TfBounds b(50, 100.0);
-  std::size_t refused_frames = 0, thinned = 0;
+  std::size_t refused_frames = 0, thinned = 0, not_stored = 0;
   auto offer = [&](const geometry_msgs::TransformStamped& t) {
     std::string why;
     const int64_t ns = int64_t(t.header.stamp.toNSec());
@@ -153,7 +153,9 @@ TEST(TfBounds, KeepsATf2BufferWithinItsFramesAndSamples) {
     if (v == TfBounds::Verdict::kTooManyFrames) ++refused_frames;
     if (v == TfBounds::Verdict::kTooFast) ++thinned;
     if (v != TfBounds::Verdict::kAdmit) return;
-    b.note(t.header.frame_id, t.child_frame_id, ns, false, buffer.setTransform(t, "test", false));
+    const bool stored = buffer.setTransform(t, "test", false);
+    if (!stored) ++not_stored;  // tf2 also prints a warning for each (TF_REPEATED_DATA, TF_OLD_DATA)
+    b.note(t.header.frame_id, t.child_frame_id, ns, false, stored);
   };
   const int64_t t0 = 1000 * kSecond;
   offer(transform("pile", "bucket", t0));
@@ -166,6 +168,10 @@ TEST(TfBounds, KeepsATf2BufferWithinItsFramesAndSamples) {
   // 1e5 samples of one frame 1 us apart over 0.1 s: 100 Hz lets every 10000th in.
   for (int k = 1; k <= 100000; ++k) offer(transform("pile", "hostile_0", t0 + int64_t(k) * 1000));
   EXPECT_EQ(thinned, 100000u - 10u);
+  // Repeated and older stamps are thinned before tf2 sees them, so tf2 refuses none.
+  for (int k = 0; k < 1000; ++k) offer(transform("pile", "hostile_1", t0 - int64_t(k % 3) * kSecond));
+  EXPECT_EQ(thinned, 100000u - 10u + 1000u);  // hostile_1 already holds t0
+  EXPECT_EQ(not_stored, 0u);
   offer(transform("pile", "bucket", t0 + kSecond / 2));
   const auto got = buffer.lookupTransform("pile", "bucket", ros::Time().fromNSec(uint64_t(t0 + kSecond / 4)));
   EXPECT_DOUBLE_EQ(got.transform.rotation.w, 1.0);
