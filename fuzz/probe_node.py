@@ -575,18 +575,23 @@ def group_tf(node, clock):
     stop(n.proc)
 
 
+TF_DIAG = {}
+
+
 def tf_diagnostics():
-    """The /diagnostics values of the node following tf, or None."""
+    """The last /diagnostics values of the node following tf, or None (a
+    subscriber of its own: every node publishes /diagnostics, and a wait for
+    one message could always get another node's)."""
     from diagnostic_msgs.msg import DiagnosticArray
-    try:
-        msg = rospy.wait_for_message('/diagnostics', DiagnosticArray, timeout=5)
-    except rospy.ROSException:
-        return None
-    for st in msg.status:
-        d = {kv.key: kv.value for kv in st.values}
-        if d.get('pose_source') == 'tf':
-            return d
-    return None
+
+    def cb(msg):
+        for st in msg.status:
+            d = {kv.key: kv.value for kv in st.values}
+            if d.get('pose_source') == 'tf':
+                TF_DIAG['last'] = d
+    if 'sub' not in TF_DIAG:
+        TF_DIAG['sub'] = rospy.Subscriber('/diagnostics', DiagnosticArray, cb, queue_size=10)
+    return TF_DIAG.get('last')
 
 
 def group_bounds(node, clock):

@@ -24,15 +24,23 @@ from dem_testing import NODE, get_state, scene_plan, trajectory, wait_for
 TF_NODE = '/tfb/loader_dem'
 
 
+LATEST = {}  # pose_source -> the last /diagnostics values of that node
+
+
+def on_diagnostics(msg):
+    for st in msg.status:
+        d = {kv.key: kv.value for kv in st.values}
+        if st.name.startswith('loader_dem'):
+            LATEST[d.get('pose_source')] = d
+
+
 def diagnostics(pose_source, pred=lambda d: True, timeout=15):
-    """The values of the node whose pose_source is `pose_source`, once pred holds."""
+    """The values of the node whose pose_source is `pose_source`, once pred
+    holds (a subscriber of its own: both nodes publish /diagnostics, and a
+    wait for one message could always get the other one's)."""
     def one():
-        msg = rospy.wait_for_message('/diagnostics', DiagnosticArray, timeout=10)
-        for st in msg.status:
-            d = {kv.key: kv.value for kv in st.values}
-            if st.name.startswith('loader_dem') and d.get('pose_source') == pose_source and pred(d):
-                return d
-        return None
+        d = LATEST.get(pose_source)
+        return d if d is not None and pred(d) else None
     return wait_for(one, timeout, 'diagnostics of the %s node' % pose_source)
 
 
@@ -44,6 +52,7 @@ class BoundsTest(unittest.TestCase):
         cls.state_dir = rospy.get_param(NODE + '/state_dir')
         cls.log = []
         rospy.Subscriber('/rosout', Log, cls.log.append, queue_size=1000)
+        rospy.Subscriber('/diagnostics', DiagnosticArray, on_diagnostics, queue_size=10)
 
     def test_save_state_keeps_state_dir_within_its_limits(self):
         d = self.state_dir
