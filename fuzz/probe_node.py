@@ -551,6 +551,28 @@ def group_tf(node, clock):
             if s is None:
                 break
         if n.alive():
+            # malformed: a count its bytes cannot hold (the stock deserializer allocated for it), a frame id
+            # longer than the message
+            import struct
+
+            class RawTf(TFMessage):
+                __slots__ = ['_raw']
+
+                def __init__(self, raw):
+                    TFMessage.__init__(self)
+                    self._raw = raw
+
+                def serialize(self, buff):
+                    buff.write(self._raw)
+            for name, raw in (('count 2e7 in 4 bytes', struct.pack('<I', 20000000)),
+                              ('count 4e9 in 4 bytes', struct.pack('<I', 0xffffffff)),
+                              ('frame id of 2^30 bytes announced', struct.pack('<IIIII', 1, 0, 0, 0, 1 << 30) + b'p' * 100)):
+                rss = vm_kb(n, 'VmHWM')
+                pub.publish(RawTf(raw))
+                time.sleep(0.5)
+                grown = vm_kb(n, 'VmHWM') - rss if n.alive() else None
+                record('tf malformed: %s' % name, grown is not None and grown < 50000,
+                       'node dead' if grown is None else 'VmHWM +%d kB' % grown)
             # 1000 new frame names in one message, then 20000 samples of one frame 1 us apart
             now = clock.now
             pub.publish(TFMessage(transforms=[tf(now, parent='tpile', child='h%d' % k).transforms[0] for k in range(1000)]))
@@ -573,6 +595,15 @@ def group_tf(node, clock):
         stop_flag.set()
         th.join()
     stop(n.proc)
+
+
+def vm_kb(node, field):
+    """A /proc/PID/status field of a Node we started [kB]."""
+    with open('/proc/%d/status' % node.proc.pid) as f:
+        for line in f:
+            if line.startswith(field + ':'):
+                return int(line.split()[1])
+    return 0
 
 
 TF_DIAG = {}
@@ -698,10 +729,12 @@ def scan_bag(path):
     wait_for(lambda: os.path.exists(path) and not os.path.exists(path + '.active'), 20)
     try:
         with rosbag.Bag(path) as bag:
-            for topic, msg, _, header in bag.read_messages(return_connection_header=True):
+            # raw: the probe's own hostile /tf includes malformed messages, which do not deserialize
+            for topic, raw, _, header in bag.read_messages(raw=True, return_connection_header=True):
                 caller = header.get('callerid', b'')
                 if (caller.decode() if isinstance(caller, bytes) else caller) == rospy.get_name():
                     continue  # the probe's own hostile /tf
+                msg = raw[4]().deserialize(raw[1])
                 n += 1
                 for b in non_finite(msg):
                     bad.append(topic + b)

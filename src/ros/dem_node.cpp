@@ -99,15 +99,16 @@ DemNode::DemNode(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
       std::lock_guard<std::mutex> lock(mutex_);
       tf_follower_.restart(session_.time(), session_.state().bucket);
     }
-    tf_sub_ = nh_.subscribe<tf2_msgs::TFMessage>(
+    // ReceivedTf: a count its bytes cannot hold is not allocated for (received_tf.h).
+    tf_sub_ = nh_.subscribe<ReceivedTf>(
         n::kTfTopic, 100,
-        boost::function<void(const ros::MessageEvent<const tf2_msgs::TFMessage>&)>(
-            [this](const ros::MessageEvent<const tf2_msgs::TFMessage>& e) { on_tf(e, false); }),
+        boost::function<void(const ros::MessageEvent<const ReceivedTf>&)>(
+            [this](const ros::MessageEvent<const ReceivedTf>& e) { on_tf(e, false); }),
         ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
-    tf_static_sub_ = nh_.subscribe<tf2_msgs::TFMessage>(
+    tf_static_sub_ = nh_.subscribe<ReceivedTf>(
         n::kTfStaticTopic, 100,
-        boost::function<void(const ros::MessageEvent<const tf2_msgs::TFMessage>&)>(
-            [this](const ros::MessageEvent<const tf2_msgs::TFMessage>& e) { on_tf(e, true); }),
+        boost::function<void(const ros::MessageEvent<const ReceivedTf>&)>(
+            [this](const ros::MessageEvent<const ReceivedTf>& e) { on_tf(e, true); }),
         ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
     ROS_INFO("loader_dem: following tf %s -> %s", params_.pile_frame.c_str(),
              params_.bucket_frame.c_str());
@@ -452,7 +453,7 @@ bool DemNode::on_get_state(loader_dem::GetState::Request&, loader_dem::GetState:
   return guarded("get_state", [&] { get_state_body(res); }).empty();
 }
 
-void DemNode::on_tf(const ros::MessageEvent<const tf2_msgs::TFMessage>& event, bool is_static) {
+void DemNode::on_tf(const ros::MessageEvent<const ReceivedTf>& event, bool is_static) {
   guarded("tf", [&] {
     const ros::Time now = ros::Time::now();
     // tf2 keeps a frame's last authority with it: cut, as a publisher names
@@ -471,7 +472,19 @@ void DemNode::on_tf(const ros::MessageEvent<const tf2_msgs::TFMessage>& event, b
       }
       tf_last_update_ = now;
     }
-    for (const geometry_msgs::TransformStamped& t : event.getConstMessage()->transforms) {
+    const ReceivedTf& in = *event.getConstMessage();
+    if (in.truncated) {
+      why = "a malformed message from " + authority + ": " + std::to_string(in.count) +
+            " transforms announced, more than its bytes hold; ignored whole";
+      {
+        std::lock_guard<std::mutex> lock(tf_mutex_);
+        rejected = ++tf_rejected_;
+        last_tf_rejection_ = why;
+      }
+      ROS_WARN_THROTTLE(params_.warn_period, "loader_dem: transform ignored (%u so far): %s", rejected, why.c_str());
+      return;
+    }
+    for (const geometry_msgs::TransformStamped& t : in.msg.transforms) {
       bool future = false;
       std::string problem = conv::tf_input_problem(t, is_static, now, params_.tf_max_future,
                                                    tf_buffer_.getCacheLength().toSec(), &future);

@@ -49,6 +49,7 @@
 #include "loader_dem/SaveState.h"
 #include "conversions.h"
 #include "params.h"
+#include "received_tf.h"
 #include "received_trajectory.h"
 #include "seq_gaps.h"
 #include "intake.h"
@@ -103,7 +104,7 @@ class DemNode {
   // /tf and /tf_static (pose_source tf): each transform checked by
   // conv::tf_input_problem before it enters tf_buffer_, as
   // tf2_ros::TransformListener would add it otherwise.
-  void on_tf(const ros::MessageEvent<const tf2_msgs::TFMessage>& event, bool is_static);
+  void on_tf(const ros::MessageEvent<const ReceivedTf>& event, bool is_static);
   void on_markers(const ros::WallTimerEvent&);
   void on_diagnostics(const ros::WallTimerEvent&);
 

@@ -3,12 +3,17 @@
 (limits/max_saved_states, limits/max_state_dir_bytes), log lines of services
 called in a loop (throttled to one per warn_period), and, on a node following
 tf, the frames (tf_max_frames) and samples (tf_max_rate) a /tf publisher adds
-to the tf buffer, while the configured pile -> bucket chain is still followed."""
+to the tf buffer and what a malformed /tf message makes it allocate, while the
+configured pile -> bucket chain is still followed."""
 import os
+import struct
 import threading
 import time
 import unittest
+from xmlrpc.client import ServerProxy
 
+import rosgraph
+import rosnode
 import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticArray
@@ -22,6 +27,29 @@ from loader_dem.srv import Predict, SaveState
 from dem_testing import NODE, get_state, scene_plan, trajectory, wait_for
 
 TF_NODE = '/tfb/loader_dem'
+
+
+class RawTf(TFMessage):
+    """Publishes prebuilt bytes as a tf2_msgs/TFMessage."""
+    __slots__ = ['_raw']
+
+    def __init__(self, raw):
+        TFMessage.__init__(self)
+        self._raw = raw
+
+    def serialize(self, buff):
+        buff.write(self._raw)
+
+
+def vm_hwm_kb(node):
+    uri = rosnode.get_api_uri(rosgraph.Master(rospy.get_name()), node, skip_cache=True)
+    code, msg, pid = ServerProxy(uri).getPid(rospy.get_name())
+    assert code == 1, msg
+    with open('/proc/%d/status' % pid) as f:
+        for line in f:
+            if line.startswith('VmHWM:'):
+                return int(line.split()[1])
+    raise AssertionError('no VmHWM for pid %d' % pid)
 
 
 LATEST = {}  # pose_source -> the last /diagnostics values of that node
@@ -149,6 +177,15 @@ class BoundsTest(unittest.TestCase):
             self.assertIn('tf_max_frames', d['last_tf_rejection'])
             # 10000 samples over 10 ms at tf_max_rate 200 Hz: at most 3 kept
             d = diagnostics('tf', lambda d: int(d['tf_thinned']) >= 9997)
+            # A count its bytes cannot hold: 4 bytes saying 1e7 transforms made the node
+            # allocate them (about 800 MB); and a frame id longer than the bytes left.
+            hwm = vm_hwm_kb(TF_NODE)
+            rejected = int(diagnostics('tf')['tf_rejected'])
+            pub.publish(RawTf(struct.pack('<I', 10000000)))
+            pub.publish(RawTf(struct.pack('<IIII', 1, 0, 0, 0) + struct.pack('<I', 1 << 30) + b'p' * 100))
+            d = diagnostics('tf', lambda d: int(d['tf_rejected']) >= rejected + 2)
+            self.assertIn('malformed', d['last_tf_rejection'])
+            self.assertLess(vm_hwm_kb(TF_NODE) - hwm, 50000)
             # The chain is still followed: the bucket moves on to a new x.
             x[0] = 0.0
             wait_for(lambda: forces and abs(forces[-1].bucket_x - x[0]) < 1e-6, 60, 'the bucket to follow tf again')
