@@ -648,6 +648,34 @@ def group_bounds(node, clock):
     for name in ('..', '', 'a' * 300):
         r = save(path=name)
         record('save_state %r near the limit' % name[:20], not r.success, r.message[:120])
+    # malformed requests: array counts larger than the bytes sent (the stock deserializer allocated for them)
+    import struct
+    from loader_dem.srv import PredictBatchRequest, PredictRequest
+
+    def raw_request(base, raw):
+        class Raw(base):
+            __slots__ = []
+
+            def serialize(self, buff):
+                buff.write(raw)
+        return Raw()
+    batch = n.srv('predict_batch', PredictBatch)
+    for name, proxy, req in (
+            ('predict_batch 2e7 trajectories in 4 bytes', batch, raw_request(PredictBatchRequest, struct.pack('<I', 20000000))),
+            ('predict_batch 4e9 trajectories', batch, raw_request(PredictBatchRequest, struct.pack('<I', 0xffffffff))),
+            ('predict_batch 5e7 waypoints', batch, raw_request(PredictBatchRequest, struct.pack('<IIIIII', 1, 0, 0, 0, 0, 50000000))),
+            ('predict_batch 2e7 ids', batch, raw_request(PredictBatchRequest, struct.pack('<II', 0, 20000000))),
+            ('predict 5e7 waypoints', n.srv('predict', Predict), raw_request(PredictRequest, struct.pack('<IIIII', 0, 0, 0, 0, 50000000))),
+            ('predict frame id of 2^30 bytes', n.srv('predict', Predict), raw_request(PredictRequest, struct.pack('<IIII', 0, 0, 0, 1 << 30) + b'p' * 100))):
+        hwm = vm_kb(n, 'VmHWM')
+        try:
+            r = proxy(req)
+            answer = (r.success, r.message)
+        except Exception as e:
+            answer = (None, str(e))
+        grown = vm_kb(n, 'VmHWM') - hwm if n.alive() else None
+        record('malformed %s' % name, answer[0] is False and 'malformed' in answer[1] and grown is not None and
+               grown < 50000, '%s; VmHWM +%s kB' % (answer[1][:100], grown))
     # a loop of ~predict: one log line per warn_period
     from rosgraph_msgs.msg import Log
     lines = []

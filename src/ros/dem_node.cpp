@@ -87,9 +87,25 @@ DemNode::DemNode(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
   reset_srv_ = pnh_.advertiseService(n::kResetService, &DemNode::on_reset, this);
   save_srv_ = pnh_.advertiseService(n::kSaveStateService, &DemNode::on_save, this);
   load_srv_ = pnh_.advertiseService(n::kLoadStateService, &DemNode::on_load, this);
-  predict_srv_ = pnh_.advertiseService(n::kPredictService, &DemNode::on_predict, this);
+  // Read as Received*Request: an array count its bytes cannot hold is not
+  // allocated for (received_requests.h).
+  {
+    ros::AdvertiseServiceOptions ops;
+    ops.init<ReceivedPredictRequest, loader_dem::Predict::Response>(
+        n::kPredictService, [this](ReceivedPredictRequest& q, loader_dem::Predict::Response& r) {
+          return on_predict(q, r);
+        });
+    predict_srv_ = pnh_.advertiseService(ops);
+  }
   state_srv_ = pnh_.advertiseService(n::kGetStateService, &DemNode::on_get_state, this);
-  predict_batch_srv_ = pnh_.advertiseService(n::kPredictBatchService, &DemNode::on_predict_batch, this);
+  {
+    ros::AdvertiseServiceOptions ops;
+    ops.init<ReceivedPredictBatchRequest, loader_dem::PredictBatch::Response>(
+        n::kPredictBatchService, [this](ReceivedPredictBatchRequest& q, loader_dem::PredictBatch::Response& r) {
+          return on_predict_batch(q, r);
+        });
+    predict_batch_srv_ = pnh_.advertiseService(ops);
+  }
 
   if (params_.pose_source == PoseSource::kTf) {
     tf_follower_ = TfFollower(params_.pile_frame, params_.bucket_frame, params_.tf_rate,
@@ -440,12 +456,25 @@ bool DemNode::on_load(loader_dem::LoadState::Request& req, loader_dem::LoadState
   return slow_service("load_state", res, [&] { load_body(req, res); });
 }
 
-bool DemNode::on_predict(loader_dem::Predict::Request& req, loader_dem::Predict::Response& res) {
-  return slow_service("predict", res, [&] { predict_body(req, res); });
+namespace {
+
+template <class Res>
+bool malformed(const std::string& why, Res& res) {
+  res.success = false;
+  res.message = "refused: a malformed request (" + why + ")";
+  return true;
 }
 
-bool DemNode::on_predict_batch(loader_dem::PredictBatch::Request& req, loader_dem::PredictBatch::Response& res) {
-  return slow_service("predict_batch", res, [&] { predict_batch_body(req, res); });
+}  // namespace
+
+bool DemNode::on_predict(ReceivedPredictRequest& req, loader_dem::Predict::Response& res) {
+  if (!req.malformed.empty()) return malformed(req.malformed, res);
+  return slow_service("predict", res, [&] { predict_body(req.req, res); });
+}
+
+bool DemNode::on_predict_batch(ReceivedPredictBatchRequest& req, loader_dem::PredictBatch::Response& res) {
+  if (!req.malformed.empty()) return malformed(req.malformed, res);
+  return slow_service("predict_batch", res, [&] { predict_batch_body(req.req, res); });
 }
 
 bool DemNode::on_get_state(loader_dem::GetState::Request&, loader_dem::GetState::Response& res) {

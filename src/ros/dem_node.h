@@ -49,6 +49,7 @@
 #include "loader_dem/SaveState.h"
 #include "conversions.h"
 #include "params.h"
+#include "received_requests.h"
 #include "received_tf.h"
 #include "received_trajectory.h"
 #include "seq_gaps.h"
@@ -98,8 +99,8 @@ class DemNode {
   bool on_reset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response&);
   bool on_save(loader_dem::SaveState::Request&, loader_dem::SaveState::Response&);
   bool on_load(loader_dem::LoadState::Request&, loader_dem::LoadState::Response&);
-  bool on_predict(loader_dem::Predict::Request&, loader_dem::Predict::Response&);
-  bool on_predict_batch(loader_dem::PredictBatch::Request&, loader_dem::PredictBatch::Response&);
+  bool on_predict(ReceivedPredictRequest&, loader_dem::Predict::Response&);
+  bool on_predict_batch(ReceivedPredictBatchRequest&, loader_dem::PredictBatch::Response&);
   bool on_get_state(loader_dem::GetState::Request&, loader_dem::GetState::Response&);
   // /tf and /tf_static (pose_source tf): each transform checked by
   // conv::tf_input_problem before it enters tf_buffer_, as
