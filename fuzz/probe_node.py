@@ -13,7 +13,9 @@ with hostile names and scene files; startup parameters of the wrong type,
 NaN (YAML .nan) and absurd values; pose_source tf with NaN, zero and
 non-unit quaternions, a frame loop, stale and future samples and a slow
 tf_rate; what a client can make the node keep (checkpoints in state_dir, tf
-frames and samples, log lines); commands and services at once. At the end the recorded bag is
+frames and samples, log lines) or allocate (malformed /tf messages and
+~predict / ~predict_batch requests whose array counts exceed their bytes);
+commands and services at once. At the end the recorded bag is
 scanned for a non-finite number on any topic. Prints one line per probe and
 exits 1 when any probe fails.
 
