@@ -12,7 +12,10 @@ forth, near 2^32 s and with an unnormalised nsec; ~load_state and ~reset
 with hostile names and scene files; startup parameters of the wrong type,
 NaN (YAML .nan) and absurd values; pose_source tf with NaN, zero and
 non-unit quaternions, a frame loop, stale and future samples and a slow
-tf_rate; commands and services at once. At the end the recorded bag is
+tf_rate; what a client can make the node keep (checkpoints in state_dir, tf
+frames and samples, log lines) or allocate (malformed /tf messages and
+~predict / ~predict_batch requests whose array counts exceed their bytes);
+commands and services at once. At the end the recorded bag is
 scanned for a non-finite number on any topic. Prints one line per probe and
 exits 1 when any probe fails.
 
@@ -444,6 +447,9 @@ def group_params(node, clock):
         ('pile_frame', "''"), ('bucket_frame', 'pile'), ('pose_source', 'TF'), ('state_dir', '/dev/null'),
         ('scene_overrides', "['time.dt=.nan']", 'time.dt'), ('scene', '/dev/zero'),
         ('marker_force_scale', '1.0e+308'), ('tf_max_future', '.inf'), ('pile_frame', "'/pile'"),
+        ('tf_max_frames', '1'), ('tf_max_frames', '1.0e+10'), ('tf_max_rate', '.nan'), ('tf_max_rate', '0'),
+        ('limits/max_saved_states', '0'), ('limits/max_saved_states', "'many'"),
+        ('limits/max_state_dir_bytes', '-1.0'), ('limits/max_state_dir_bytes', '1.0e+300'),
     ]
     for k, case in enumerate(cases):
         key, yaml_value, word = (case + (case[0].split('/')[-1],))[:3]
@@ -532,7 +538,9 @@ def group_tf(node, clock):
                            ('pile = bucket', [tf(clock.now, parent='tpile', child='tpile')]),
                            ('stale', [tf(rospy.Time(1))]), ('far future', [tf(rospy.Time(4000000000))]),
                            ('future 2^32-1', [tf(rospy.Time(4294967295))]),
-                           ('within 30 s of 2^32', [tf(rospy.Time(4294967280))])):
+                           ('within 30 s of 2^32', [tf(rospy.Time(4294967280))]),
+                           ('child frame id 1 MB', [tf(clock.now, child='b' * 1000000)]),
+                           ('publisher-sized parent 257 bytes', [tf(clock.now, parent='p' * 257)])):
             # at 1 Hz the node catches up a period at a time: wait until it stands
             wait_for(lambda: (lambda a: time.sleep(0.3) or n.state().state_hash == a)(n.state().state_hash), 10)
             h0 = n.state().state_hash
@@ -545,6 +553,41 @@ def group_tf(node, clock):
             if s is None:
                 break
         if n.alive():
+            # malformed: a count its bytes cannot hold (the stock deserializer allocated for it), a frame id
+            # longer than the message
+            import struct
+
+            class RawTf(TFMessage):
+                __slots__ = ['_raw']
+
+                def __init__(self, raw):
+                    TFMessage.__init__(self)
+                    self._raw = raw
+
+                def serialize(self, buff):
+                    buff.write(self._raw)
+            for name, raw in (('count 2e7 in 4 bytes', struct.pack('<I', 20000000)),
+                              ('count 4e9 in 4 bytes', struct.pack('<I', 0xffffffff)),
+                              ('frame id of 2^30 bytes announced', struct.pack('<IIIII', 1, 0, 0, 0, 1 << 30) + b'p' * 100)):
+                rss = vm_kb(n, 'VmHWM')
+                pub.publish(RawTf(raw))
+                time.sleep(0.5)
+                grown = vm_kb(n, 'VmHWM') - rss if n.alive() else None
+                record('tf malformed: %s' % name, grown is not None and grown < 50000,
+                       'node dead' if grown is None else 'VmHWM +%d kB' % grown)
+            # 1000 new frame names in one message, then 20000 samples of one frame 1 us apart
+            now = clock.now
+            pub.publish(TFMessage(transforms=[tf(now, parent='tpile', child='h%d' % k).transforms[0] for k in range(1000)]))
+            pub.publish(TFMessage(transforms=[tf(now + rospy.Duration(0, 1000 * (k + 1)), parent='tpile',
+                                                 child='h0').transforms[0] for k in range(20000)]))
+            d = wait_for(lambda: (lambda d: d if d and int(d.get('tf_thinned', 0)) >= 19000 else None)(
+                tf_diagnostics()), 20)
+            record('tf 1000 new frames: at most tf_max_frames (256) held', d is not None and
+                   int(d['tf_frames']) <= 256 and int(d['tf_frames_refused']) >= 1000 - 256,
+                   'tf_frames %s, refused %s' % (d['tf_frames'], d['tf_frames_refused']) if d else 'no diagnostics')
+            record('tf 20000 samples 1 us apart: thinned to tf_max_rate', d is not None and node.alive() and n.alive(),
+                   'tf_thinned %s' % d['tf_thinned'] if d else 'no diagnostics')
+        if n.alive():
             t1 = n.state().sim_time
             clock.run(2.0, step=0.01)
             s = wait_for(lambda: (lambda s: s if s.sim_time > t1 + 1.0 else None)(n.state()), 10)
@@ -553,6 +596,101 @@ def group_tf(node, clock):
     finally:
         stop_flag.set()
         th.join()
+    stop(n.proc)
+
+
+def vm_kb(node, field):
+    """A /proc/PID/status field of a Node we started [kB]."""
+    with open('/proc/%d/status' % node.proc.pid) as f:
+        for line in f:
+            if line.startswith(field + ':'):
+                return int(line.split()[1])
+    return 0
+
+
+TF_DIAG = {}
+
+
+def tf_diagnostics():
+    """The last /diagnostics values of the node following tf, or None (a
+    subscriber of its own: every node publishes /diagnostics, and a wait for
+    one message could always get another node's)."""
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    def cb(msg):
+        for st in msg.status:
+            d = {kv.key: kv.value for kv in st.values}
+            if d.get('pose_source') == 'tf':
+                TF_DIAG['last'] = d
+    if 'sub' not in TF_DIAG:
+        TF_DIAG['sub'] = rospy.Subscriber('/diagnostics', DiagnosticArray, cb, queue_size=10)
+    return TF_DIAG.get('last')
+
+
+def group_bounds(node, clock):
+    """What a client can make the node keep: checkpoints in state_dir, and
+    log lines of services called in a loop."""
+    state_dir = os.path.join(WORK, 'bounded_states')
+    n = Node('bounded', '/bd', {'state_dir': state_dir, 'limits/max_saved_states': 5,
+                                'limits/max_state_dir_bytes': 3000000})
+    if not n.ready():
+        return record('bounded node starts', False, log_of(n.log)[-300:])
+    save = n.srv('save_state', SaveState)
+    results = [save(path='s%d.ckp' % k) for k in range(12)]
+    refused = [r for r in results if not r.success]
+    files = os.listdir(state_dir)
+    size = sum(os.path.getsize(os.path.join(state_dir, f)) for f in files)
+    record('save_state x12 with limits/max_saved_states 5', len(files) <= 5 and refused and
+           all('limits/max_' in r.message for r in refused), '%d files, %d bytes; %s' %
+           (len(files), size, refused[0].message[:120] if refused else 'none refused'))
+    record('save_state: state_dir within limits/max_state_dir_bytes', size <= 3000000, '%d bytes' % size)
+    r = save(path=sorted(files)[0]) if files else None
+    record('save_state: overwriting a checkpoint by its name is not refused', r is not None and r.success,
+           r.message[:120] if r else 'no file')
+    for name in ('..', '', 'a' * 300):
+        r = save(path=name)
+        record('save_state %r near the limit' % name[:20], not r.success, r.message[:120])
+    # malformed requests: array counts larger than the bytes sent (the stock deserializer allocated for them)
+    import struct
+    from loader_dem.srv import PredictBatchRequest, PredictRequest
+
+    def raw_request(base, raw):
+        class Raw(base):
+            __slots__ = []
+
+            def serialize(self, buff):
+                buff.write(raw)
+        return Raw()
+    batch = n.srv('predict_batch', PredictBatch)
+    for name, proxy, req in (
+            ('predict_batch 2e7 trajectories in 4 bytes', batch, raw_request(PredictBatchRequest, struct.pack('<I', 20000000))),
+            ('predict_batch 4e9 trajectories', batch, raw_request(PredictBatchRequest, struct.pack('<I', 0xffffffff))),
+            ('predict_batch 5e7 waypoints', batch, raw_request(PredictBatchRequest, struct.pack('<IIIIII', 1, 0, 0, 0, 0, 50000000))),
+            ('predict_batch 2e7 ids', batch, raw_request(PredictBatchRequest, struct.pack('<II', 0, 20000000))),
+            ('predict 5e7 waypoints', n.srv('predict', Predict), raw_request(PredictRequest, struct.pack('<IIIII', 0, 0, 0, 0, 50000000))),
+            ('predict frame id of 2^30 bytes', n.srv('predict', Predict), raw_request(PredictRequest, struct.pack('<IIII', 0, 0, 0, 1 << 30) + b'p' * 100))):
+        hwm = vm_kb(n, 'VmHWM')
+        try:
+            r = proxy(req)
+            answer = (r.success, r.message)
+        except Exception as e:
+            answer = (None, str(e))
+        grown = vm_kb(n, 'VmHWM') - hwm if n.alive() else None
+        record('malformed %s' % name, answer[0] is False and 'malformed' in answer[1] and grown is not None and
+               grown < 50000, '%s; VmHWM +%s kB' % (answer[1][:100], grown))
+    # a loop of ~predict: one log line per warn_period
+    from rosgraph_msgs.msg import Log
+    lines = []
+    sub = rospy.Subscriber('/rosout', Log, lambda m: lines.append(m) if m.name == n.full and 'predicted' in m.msg else None)
+    p0 = rospy.wait_for_message(n.full + '/scene_trajectory', BucketTrajectory, timeout=30).waypoints[0]
+    pred = n.srv('predict', Predict)
+    t0 = time.time()
+    for _ in range(30):
+        pred(trajectory=trajectory([(0.02, p0.x + 0.001, p0.z, p0.pitch)]), extra_time=0.0, sample_rate=0)
+    time.sleep(1.0)
+    sub.unregister()
+    record('predict x30: log lines throttled', 1 <= len(lines) <= 1 + int((time.time() - t0) / 5.0),
+           '%d lines' % len(lines))
     stop(n.proc)
 
 
@@ -585,7 +723,8 @@ def group_plan(node, clock):
 
 
 GROUPS = [('trajectory', group_trajectory), ('plan', group_plan), ('predict', group_predict), ('files', group_files),
-          ('clock', group_clock), ('markers', group_markers), ('tf', group_tf), ('params', group_params)]
+          ('clock', group_clock), ('markers', group_markers), ('tf', group_tf), ('bounds', group_bounds),
+          ('params', group_params)]
 
 
 OUT = {'n': 0, 'bad': []}
@@ -620,10 +759,12 @@ def scan_bag(path):
     wait_for(lambda: os.path.exists(path) and not os.path.exists(path + '.active'), 20)
     try:
         with rosbag.Bag(path) as bag:
-            for topic, msg, _, header in bag.read_messages(return_connection_header=True):
+            # raw: the probe's own hostile /tf includes malformed messages, which do not deserialize
+            for topic, raw, _, header in bag.read_messages(raw=True, return_connection_header=True):
                 caller = header.get('callerid', b'')
                 if (caller.decode() if isinstance(caller, bytes) else caller) == rospy.get_name():
                     continue  # the probe's own hostile /tf
+                msg = raw[4]().deserialize(raw[1])
                 n += 1
                 for b in non_finite(msg):
                     bad.append(topic + b)

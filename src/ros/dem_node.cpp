@@ -60,8 +60,12 @@ const char* const kBusy =
 DemNode::DemNode(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
     : nh_(nh), pnh_(pnh), params_(read_params(pnh)), tf_buffer_(ros::Duration(30.0)) {
   namespace n = names;
-  for (const std::string& name : unknown_params(pnh_))
-    ROS_WARN("loader_dem: unknown parameter %s (ignored; config/node.yaml lists the known ones)", name.c_str());
+  // Named one by one up to a few; anyone may set parameters in our namespace.
+  const std::vector<std::string> unknown = unknown_params(pnh_);
+  for (std::size_t k = 0; k < unknown.size() && k < 20; ++k)
+    ROS_WARN("loader_dem: unknown parameter %s (ignored; config/node.yaml lists the known ones)",
+             conv::printable(unknown[k]).c_str());
+  if (unknown.size() > 20) ROS_WARN("loader_dem: %zu more unknown parameters (ignored)", unknown.size() - 20);
   // Tests and tools find the checkpoint folder here.
   pnh_.setParam(n::kParamStateDir, params_.state_dir);
   BuiltSession built = build(params_);
@@ -83,26 +87,44 @@ DemNode::DemNode(const ros::NodeHandle& nh, const ros::NodeHandle& pnh)
   reset_srv_ = pnh_.advertiseService(n::kResetService, &DemNode::on_reset, this);
   save_srv_ = pnh_.advertiseService(n::kSaveStateService, &DemNode::on_save, this);
   load_srv_ = pnh_.advertiseService(n::kLoadStateService, &DemNode::on_load, this);
-  predict_srv_ = pnh_.advertiseService(n::kPredictService, &DemNode::on_predict, this);
+  // Read as Received*Request: an array count its bytes cannot hold is not
+  // allocated for (received_requests.h).
+  {
+    ros::AdvertiseServiceOptions ops;
+    ops.init<ReceivedPredictRequest, loader_dem::Predict::Response>(
+        n::kPredictService, [this](ReceivedPredictRequest& q, loader_dem::Predict::Response& r) {
+          return on_predict(q, r);
+        });
+    predict_srv_ = pnh_.advertiseService(ops);
+  }
   state_srv_ = pnh_.advertiseService(n::kGetStateService, &DemNode::on_get_state, this);
-  predict_batch_srv_ = pnh_.advertiseService(n::kPredictBatchService, &DemNode::on_predict_batch, this);
+  {
+    ros::AdvertiseServiceOptions ops;
+    ops.init<ReceivedPredictBatchRequest, loader_dem::PredictBatch::Response>(
+        n::kPredictBatchService, [this](ReceivedPredictBatchRequest& q, loader_dem::PredictBatch::Response& r) {
+          return on_predict_batch(q, r);
+        });
+    predict_batch_srv_ = pnh_.advertiseService(ops);
+  }
 
   if (params_.pose_source == PoseSource::kTf) {
     tf_follower_ = TfFollower(params_.pile_frame, params_.bucket_frame, params_.tf_rate,
                               params_.tf_timeout, params_.limits);
+    tf_bounds_ = TfBounds(std::size_t(params_.tf_max_frames), params_.tf_max_rate);
     {
       std::lock_guard<std::mutex> lock(mutex_);
       tf_follower_.restart(session_.time(), session_.state().bucket);
     }
-    tf_sub_ = nh_.subscribe<tf2_msgs::TFMessage>(
+    // ReceivedTf: a count its bytes cannot hold is not allocated for (received_tf.h).
+    tf_sub_ = nh_.subscribe<ReceivedTf>(
         n::kTfTopic, 100,
-        boost::function<void(const ros::MessageEvent<const tf2_msgs::TFMessage>&)>(
-            [this](const ros::MessageEvent<const tf2_msgs::TFMessage>& e) { on_tf(e, false); }),
+        boost::function<void(const ros::MessageEvent<const ReceivedTf>&)>(
+            [this](const ros::MessageEvent<const ReceivedTf>& e) { on_tf(e, false); }),
         ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
-    tf_static_sub_ = nh_.subscribe<tf2_msgs::TFMessage>(
+    tf_static_sub_ = nh_.subscribe<ReceivedTf>(
         n::kTfStaticTopic, 100,
-        boost::function<void(const ros::MessageEvent<const tf2_msgs::TFMessage>&)>(
-            [this](const ros::MessageEvent<const tf2_msgs::TFMessage>& e) { on_tf(e, true); }),
+        boost::function<void(const ros::MessageEvent<const ReceivedTf>&)>(
+            [this](const ros::MessageEvent<const ReceivedTf>& e) { on_tf(e, true); }),
         ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
     ROS_INFO("loader_dem: following tf %s -> %s", params_.pile_frame.c_str(),
              params_.bucket_frame.c_str());
@@ -143,7 +165,7 @@ DemNode::~DemNode() {
 BuiltSession DemNode::build(const NodeParams& scene_params) const {
   BuiltSession b = build_session(scene_params.scene_path, scene_params.scene_overrides, params_.force_rate,
                                  names::kParamForceRate, params_.filter_cutoff);
-  if (!b.dt_warning.empty()) ROS_WARN("loader_dem: %s", b.dt_warning.c_str());
+  if (!b.dt_warning.empty()) ROS_WARN_THROTTLE(params_.warn_period, "loader_dem: %s", b.dt_warning.c_str());
   return b;
 }
 
@@ -195,7 +217,7 @@ void DemNode::note_callback_error(const std::string& why) {
   {
     std::lock_guard<std::mutex> lock(error_mutex_);
     count = ++callback_errors_;
-    last_callback_error_ = why;
+    last_callback_error_ = conv::printable(why, 1000);
   }
   ROS_ERROR_THROTTLE(params_.warn_period, "loader_dem: %s (%u callback errors so far)", why.c_str(), count);
 }
@@ -225,7 +247,11 @@ void DemNode::check_tf_future(const ros::Time& now) {
   }
   const double ahead = conv::seconds_between(now, latest);
   if (!(ahead > params_.tf_max_future)) return;
-  tf_buffer_.clear();
+  {
+    std::lock_guard<std::mutex> lock(tf_mutex_);
+    tf_buffer_.clear();
+    tf_bounds_.clear_samples();
+  }
   ++tf_future_;
   tf_future_ahead_ = ahead;
   ROS_WARN_THROTTLE(params_.warn_period,
@@ -430,12 +456,25 @@ bool DemNode::on_load(loader_dem::LoadState::Request& req, loader_dem::LoadState
   return slow_service("load_state", res, [&] { load_body(req, res); });
 }
 
-bool DemNode::on_predict(loader_dem::Predict::Request& req, loader_dem::Predict::Response& res) {
-  return slow_service("predict", res, [&] { predict_body(req, res); });
+namespace {
+
+template <class Res>
+bool malformed(const std::string& why, Res& res) {
+  res.success = false;
+  res.message = "refused: a malformed request (" + why + ")";
+  return true;
 }
 
-bool DemNode::on_predict_batch(loader_dem::PredictBatch::Request& req, loader_dem::PredictBatch::Response& res) {
-  return slow_service("predict_batch", res, [&] { predict_batch_body(req, res); });
+}  // namespace
+
+bool DemNode::on_predict(ReceivedPredictRequest& req, loader_dem::Predict::Response& res) {
+  if (!req.malformed.empty()) return malformed(req.malformed, res);
+  return slow_service("predict", res, [&] { predict_body(req.req, res); });
+}
+
+bool DemNode::on_predict_batch(ReceivedPredictBatchRequest& req, loader_dem::PredictBatch::Response& res) {
+  if (!req.malformed.empty()) return malformed(req.malformed, res);
+  return slow_service("predict_batch", res, [&] { predict_batch_body(req.req, res); });
 }
 
 bool DemNode::on_get_state(loader_dem::GetState::Request&, loader_dem::GetState::Response& res) {
@@ -443,10 +482,12 @@ bool DemNode::on_get_state(loader_dem::GetState::Request&, loader_dem::GetState:
   return guarded("get_state", [&] { get_state_body(res); }).empty();
 }
 
-void DemNode::on_tf(const ros::MessageEvent<const tf2_msgs::TFMessage>& event, bool is_static) {
+void DemNode::on_tf(const ros::MessageEvent<const ReceivedTf>& event, bool is_static) {
   guarded("tf", [&] {
     const ros::Time now = ros::Time::now();
-    const std::string authority = event.getPublisherName();
+    // tf2 keeps a frame's last authority with it: cut, as a publisher names
+    // itself at any length.
+    const std::string authority = conv::printable(event.getPublisherName(), 100);
     std::string why;
     uint32_t rejected = 0;
     {
@@ -456,10 +497,23 @@ void DemNode::on_tf(const ros::MessageEvent<const tf2_msgs::TFMessage>& event, b
       if (now < tf_last_update_) {
         ROS_WARN_THROTTLE(params_.warn_period, "loader_dem: ROS time went back; tf buffer cleared");
         tf_buffer_.clear();
+        tf_bounds_.clear_samples();
       }
       tf_last_update_ = now;
     }
-    for (const geometry_msgs::TransformStamped& t : event.getConstMessage()->transforms) {
+    const ReceivedTf& in = *event.getConstMessage();
+    if (in.truncated) {
+      why = "a malformed message from " + authority + ": " + std::to_string(in.count) +
+            " transforms announced, more than its bytes hold; ignored whole";
+      {
+        std::lock_guard<std::mutex> lock(tf_mutex_);
+        rejected = ++tf_rejected_;
+        last_tf_rejection_ = why;
+      }
+      ROS_WARN_THROTTLE(params_.warn_period, "loader_dem: transform ignored (%u so far): %s", rejected, why.c_str());
+      return;
+    }
+    for (const geometry_msgs::TransformStamped& t : in.msg.transforms) {
       bool future = false;
       std::string problem = conv::tf_input_problem(t, is_static, now, params_.tf_max_future,
                                                    tf_buffer_.getCacheLength().toSec(), &future);
@@ -467,20 +521,33 @@ void DemNode::on_tf(const ros::MessageEvent<const tf2_msgs::TFMessage>& event, b
         ++tf_future_;
         tf_future_ahead_ = conv::seconds_between(now, t.header.stamp);
       }
+      const int64_t stamp = conv::nanoseconds(t.header.stamp);
+      // Per transform: the bounds' view of the buffer and the buffer change
+      // together (/tf and /tf_static run on different threads), and a long
+      // message holds the lock only a transform at a time.
+      std::lock_guard<std::mutex> lock(tf_mutex_);
+      if (problem.empty()) {
+        const TfBounds::Verdict v = tf_bounds_.check(t.header.frame_id, t.child_frame_id, stamp, is_static, &problem);
+        if (v == TfBounds::Verdict::kTooFast) {
+          // A publisher faster than tf_max_rate: thinned, counted, not warned about.
+          ++tf_thinned_;
+          continue;
+        }
+        if (v == TfBounds::Verdict::kTooManyFrames) ++tf_frames_refused_;
+      }
       if (problem.empty()) {
         try {
           // false: old or repeated data, which tf2 logs itself; counted only
-          if (tf_buffer_.setTransform(t, authority, is_static)) continue;
-          std::lock_guard<std::mutex> lock(tf_mutex_);
-          ++tf_rejected_;
+          const bool stored = tf_buffer_.setTransform(t, authority, is_static);
+          tf_bounds_.note(t.header.frame_id, t.child_frame_id, stamp, is_static, stored);
+          if (!stored) ++tf_rejected_;
           continue;
         } catch (const std::exception& e) {
           problem = std::string("tf2: ") + e.what();
         }
       }
       why = "'" + conv::printable(t.header.frame_id, 100) + "' -> '" + conv::printable(t.child_frame_id, 100) +
-            "' from " + conv::printable(authority, 100) + ": " + problem;
-      std::lock_guard<std::mutex> lock(tf_mutex_);
+            "' from " + authority + ": " + conv::printable(problem, 300);
       rejected = ++tf_rejected_;
       last_tf_rejection_ = why;
     }
@@ -532,11 +599,11 @@ void DemNode::reset_body(std_srvs::Trigger::Response& res) {
     scene_plan_pub_.publish(conv::msg_from_plan(plan, ros::Time(0), params_.pile_frame));
     res.success = true;
     res.message = "new pile of " + std::to_string(n) + " particles";
-    ROS_INFO("loader_dem: reset: %s", res.message.c_str());
+    ROS_INFO_THROTTLE(params_.warn_period, "loader_dem: reset: %s", res.message.c_str());
   } catch (const std::exception& e) {
     res.success = false;
     res.message = std::string("reset failed, simulation unchanged: ") + e.what();
-    ROS_ERROR("loader_dem: %s", res.message.c_str());
+    ROS_ERROR_THROTTLE(params_.warn_period, "loader_dem: %s", res.message.c_str());
   }
 }
 
@@ -558,6 +625,15 @@ void DemNode::save_body(loader_dem::SaveState::Request& req, loader_dem::SaveSta
   res.sim_time = state.time;
   res.state_hash = state.hash();
   try {
+    // Its size first: the folder's budget counts the new file at that size.
+    std::ostringstream bytes;
+    write_checkpoint(bytes, model, state);
+    const std::string over = check_state_budget(params_.state_dir, req.path, uint64_t(bytes.tellp()),
+                                                std::size_t(params_.max_saved_states), params_.max_state_dir_bytes);
+    if (!over.empty()) {
+      res.message = "refused: checkpoint '" + conv::printable(req.path) + "' not saved: " + over;
+      return;
+    }
     save_checkpoint(path, model, state);  // AtomicFile: no links, no special files, all or nothing
   } catch (const std::exception& e) {
     res.message = "save failed: checkpoint '" + conv::printable(req.path) + "' in state_dir: " + e.what();
@@ -708,6 +784,9 @@ void DemNode::diagnostics_body() {
       std::lock_guard<std::mutex> tf_lock(tf_mutex_);
       st.values.push_back(kv("tf_rejected", tf_rejected_));
       st.values.push_back(kv("last_tf_rejection", last_tf_rejection_));
+      st.values.push_back(kv("tf_frames", tf_bounds_.frames()));
+      st.values.push_back(kv("tf_frames_refused", tf_frames_refused_));
+      st.values.push_back(kv("tf_thinned", tf_thinned_));
     }
     st.values.push_back(kv("plan_end_time_s", session_.plan().end_time()));
   }

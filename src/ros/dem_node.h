@@ -49,11 +49,14 @@
 #include "loader_dem/SaveState.h"
 #include "conversions.h"
 #include "params.h"
+#include "received_requests.h"
+#include "received_tf.h"
 #include "received_trajectory.h"
 #include "seq_gaps.h"
 #include "intake.h"
 #include "loader_dem/session.h"
 #include "tf_follow.h"
+#include "bounds.h"
 
 namespace loader_dem {
 
@@ -96,13 +99,13 @@ class DemNode {
   bool on_reset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response&);
   bool on_save(loader_dem::SaveState::Request&, loader_dem::SaveState::Response&);
   bool on_load(loader_dem::LoadState::Request&, loader_dem::LoadState::Response&);
-  bool on_predict(loader_dem::Predict::Request&, loader_dem::Predict::Response&);
-  bool on_predict_batch(loader_dem::PredictBatch::Request&, loader_dem::PredictBatch::Response&);
+  bool on_predict(ReceivedPredictRequest&, loader_dem::Predict::Response&);
+  bool on_predict_batch(ReceivedPredictBatchRequest&, loader_dem::PredictBatch::Response&);
   bool on_get_state(loader_dem::GetState::Request&, loader_dem::GetState::Response&);
   // /tf and /tf_static (pose_source tf): each transform checked by
   // conv::tf_input_problem before it enters tf_buffer_, as
   // tf2_ros::TransformListener would add it otherwise.
-  void on_tf(const ros::MessageEvent<const tf2_msgs::TFMessage>& event, bool is_static);
+  void on_tf(const ros::MessageEvent<const ReceivedTf>& event, bool is_static);
   void on_markers(const ros::WallTimerEvent&);
   void on_diagnostics(const ros::WallTimerEvent&);
 
@@ -163,9 +166,12 @@ class DemNode {
   // tf samples stamped more than tf_max_future ahead of now (dropped, or the buffer cleared)
   std::atomic<uint32_t> tf_future_{0};
   std::atomic<double> tf_future_ahead_{0};  // how far ahead the last one was [s]
-  std::mutex tf_mutex_;  // guards the three below
+  std::mutex tf_mutex_;  // guards the ones below, and tf_buffer_'s contents changing with tf_bounds_
   uint32_t tf_rejected_ = 0;     // transforms kept out of tf_buffer_ [-]
+  uint32_t tf_frames_refused_ = 0;  // of those, refused for naming a frame beyond tf_max_frames [-]
+  uint32_t tf_thinned_ = 0;      // samples dropped for coming faster than tf_max_rate [-]
   std::string last_tf_rejection_;
+  TfBounds tf_bounds_;
   ros::Time tf_last_update_;     // ROS time of the last /tf message, to see the clock go back
   ros::WallTime last_tf_check_;
   // Master: reachable, and still knows this node (a restarted one does not).
