@@ -10,7 +10,7 @@
 //   --profile 1                      also prints the stage clocks (one more, untimed run)
 //   --bucket-reuse M --wake-scan-travel F --sleep-check N --integrate-all-awake F
 //   --inner-skin M (the slots' inner skin at the scene's dt) or --inner-skin-speed M/S, --verlet-bound 0|1
-//   --pack-awake-below F
+//   --pack-awake-below F --scalar-pass-below N --travel-list-below F
 //
 //   step_probe --targets             lists the instruction sets of --target, best first
 //   step_probe [--scene FILE] [--at SECONDS] [--steps N] [--repeats N] [--set KEY=VALUE ...] [OPTIONS]
@@ -69,6 +69,8 @@ int main(int argc, char** argv) {
     else if (a == "--inner-skin-speed") tune.inner_skin_speed = std::atof(v.c_str());
     else if (a == "--verlet-bound") tune.verlet_bound = v == "1";
     else if (a == "--pack-awake-below") tune.pack_awake_below = std::atof(v.c_str());
+    else if (a == "--scalar-pass-below") tune.scalar_pass_below = std::atoll(v.c_str());
+    else if (a == "--travel-list-below") tune.travel_list_below = std::atof(v.c_str());
     else if (a == "--sleep-check") tune.sleep_check = std::max(1, std::atoi(v.c_str()));
     else if (a == "--at") at = std::atof(v.c_str());
     else if (a == "--steps") steps = std::atoi(v.c_str());

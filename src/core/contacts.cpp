@@ -165,10 +165,10 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
   const Tuning& tune = sc.tuning;
   const bool vector = model.material.rolling_friction <= 0.0 &&
                       (tune.pair_pass == PairPass::kVector ||
-                       (tune.pair_pass == PairPass::kRule && pair_kernel_pays()));
+                       (tune.pair_pass == PairPass::kRule && n_pairs >= tune.scalar_pass_below && pair_kernel_pays()));
   if (!vector) {
-    // Rolling resistance, or no vector unit that pays: the scalar pass,
-    // which skips the law for non-touching pairs.
+    // Rolling resistance, no vector unit that pays, or too few slots: the
+    // scalar pass, which skips the law for non-touching pairs.
     sc.pair_force.resize(n_pairs);
     sc.pair_chunks = for_chunks(model, sc, n_pairs, [&](int c, int64_t b, int64_t e) {
       pair_pass(model, s, sc, sc.pair_force.data(), c, b, e);

@@ -7,8 +7,8 @@
 // by a select (contiguous, no indexing) and skips vectors of sleepers
 // (the awake discs lie in runs of indices, around the bucket). The second
 // runs when at least Tuning::integrate_all_awake of the discs are awake
-// (bench/results/profile.md), and ticks the rest clocks on the sleep
-// stage's behalf between its checks.
+// (bench/results/profile.md). Either ticks the rest clocks on the sleep
+// stage's behalf between its checks, from the new velocities it holds.
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "integrate.cpp"
 #include "hwy/foreach_target.h"  // IWYU pragma: keep
@@ -96,9 +96,11 @@ HWY_EXPORT(IntegrateLanes);
 
 namespace {
 
-// Awake discs a[b..e) through the awake list; whether one is outside the domain.
+// Awake discs a[b..e) through the awake list; whether one is outside the
+// domain. With `clocks`, also their rest clocks, as the sleep stage ticks
+// them (too_fast_to_rest with v2 [m^2/s^2], + dt_rest [s] in float).
 bool integrate_listed(const Model& model, State& s, Scratch& sc, const int32_t* __restrict awake, int64_t b,
-                      int64_t e) {
+                      int64_t e, bool clocks, double v2, float dt_rest) {
   const double dt = model.dt;
   double* __restrict x = s.x.data();
   double* __restrict y = s.y.data();
@@ -111,6 +113,8 @@ bool integrate_listed(const Model& model, State& s, Scratch& sc, const int32_t* 
   const double* __restrict fx = sc.fx.data();
   const double* __restrict fy = sc.fy.data();
   const double* __restrict tq = sc.torque.data();
+  const double* __restrict rad = s.radius.data();
+  float* __restrict rest = s.rest_time.data();
   const Domain& dom = model.domain;
   const double x0 = dom.x_min, x1 = dom.x_max, y0 = dom.y_min, y1 = dom.y_max;
   bool outside = false;
@@ -127,6 +131,7 @@ bool integrate_listed(const Model& model, State& s, Scratch& sc, const int32_t* 
     y[i] = yi;
     ang[i] += omi * dt;
     outside |= !((xi >= x0) & (xi <= x1) & (yi >= y0) & (yi <= y1));  // NaN: outside
+    if (clocks) rest[i] = too_fast_to_rest(vxi, vyi, omi, rad[i], v2) ? 0.0f : rest[i] + dt_rest;
   }
   return outside;
 }
@@ -136,18 +141,18 @@ bool integrate_listed(const Model& model, State& s, Scratch& sc, const int32_t* 
 void stage_integrate(const Model& model, State& s, Scratch& sc) {
   const int64_t n = s.size(), n_awake = int64_t(sc.awake.size());
   const bool all = n > 0 && double(n_awake) >= sc.tuning.integrate_all_awake * double(n);
-  // The loop over every disc also ticks the rest clocks where the sleep
-  // stage would tick them over every disc (no check step, this step's
-  // flags): one pass over the discs instead of two. Nothing between here
-  // and the sleep stage reads or writes a clock, and the sleepers it wakes
-  // (flag 0) keep theirs here as there.
+  // Either loop also ticks the awake discs' rest clocks where the sleep
+  // stage would tick them all (no check step, this step's lists): one pass
+  // over the discs instead of two. Nothing between here and the sleep
+  // stage reads or writes a clock, and the sleepers it wakes (not on this
+  // step's awake list, flag 0) keep theirs here as there.
   const SleepParams& sp = model.sleep;
-  const bool clocks = all && sp.enabled && s.step % sc.tuning.sleep_check != 0 && int64_t(sc.awake_flag.size()) == n;
+  const bool clocks = sp.enabled && s.step % sc.tuning.sleep_check != 0 && int64_t(sc.awake_flag.size()) == n;
   const double v2 = sp.speed * sp.speed;
   const float dt_rest = float(model.dt);
   const int chunks = for_chunks(model, sc, all ? n : n_awake, [&](int c, int64_t b, int64_t e) {
     if (!all) {
-      sc.chunk_outside[c] = integrate_listed(model, s, sc, sc.awake.data(), b, e);
+      sc.chunk_outside[c] = integrate_listed(model, s, sc, sc.awake.data(), b, e, clocks, v2, dt_rest);
       return;
     }
     // Whole vectors from b, the rest through the list of the awake discs there.
@@ -157,10 +162,7 @@ void stage_integrate(const Model& model, State& s, Scratch& sc) {
     for (int64_t i = v_end; i < e; ++i) {
       const int32_t k = int32_t(i);
       if (s.asleep[k]) continue;
-      out |= integrate_listed(model, s, sc, &k, 0, 1);
-      if (clocks && sc.awake_flag[k] != 0.0)
-        s.rest_time[k] = too_fast_to_rest(s.vx[k], s.vy[k], s.omega[k], s.radius[k], v2) ? 0.0f
-                                                                                          : s.rest_time[k] + dt_rest;
+      out |= integrate_listed(model, s, sc, &k, 0, 1, clocks && sc.awake_flag[k] != 0.0, v2, dt_rest);
     }
     sc.chunk_outside[c] = out;
   });

@@ -329,11 +329,15 @@ void stage_neighbours(const Model& model, State& s, Scratch& sc) {
   double travel2 = NAN;
   // Sleepers have not moved since the slot build (falling asleep or waking
   // rebuilds the lists, and so the slots), so only vectors with an awake
-  // disc are measured.
+  // disc are measured, or with few awake only the awake discs.
   if (every <= 0 && inner && sc.lists_valid && sc.tuning.verlet_bound && int(sc.slot_x.size()) == s.size() &&
-      int(sc.awake_flag.size()) == s.size())
-    travel2 = max_moved_sq_awake(s.x.data(), s.y.data(), sc.slot_x.data(), sc.slot_y.data(), sc.awake_flag.data(),
-                                 s.size());
+      int(sc.awake_flag.size()) == s.size()) {
+    if (double(sc.awake.size()) < sc.tuning.travel_list_below * double(s.size()))
+      travel2 = max_moved_sq_listed(s.x.data(), s.y.data(), sc.slot_x.data(), sc.slot_y.data(), sc.awake);
+    else
+      travel2 = max_moved_sq_awake(s.x.data(), s.y.data(), sc.slot_x.data(), sc.slot_y.data(), sc.awake_flag.data(),
+                                   s.size());
+  }
   bool rebuild;
   if (every > 0)
     rebuild = int(s.anchor_x.size()) != s.size() || s.step % every == 0;

@@ -366,6 +366,18 @@ double max_moved_sq_awake(const double* x, const double* y, const double* x0, co
   return out;
 }
 
+double max_moved_sq_listed(const double* x, const double* y, const double* x0, const double* y0,
+                           const std::vector<int32_t>& list) {
+  double out = 0.0;
+  bool any_nan = false;
+  for (const int32_t k : list) {
+    const double dx = x[k] - x0[k], dy = y[k] - y0[k], d2 = dx * dx + dy * dy;
+    out = d2 > out ? d2 : out;
+    any_nan |= std::isnan(d2);
+  }
+  return any_nan ? NAN : out;
+}
+
 namespace {
 
 // Compiled and supported with no target forced. hwy::SupportedTargets

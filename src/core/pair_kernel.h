@@ -60,6 +60,11 @@ double max_moved_sq(const double* x, const double* y, const double* x0, const do
 double max_moved_sq_awake(const double* x, const double* y, const double* x0, const double* y0, const double* flag,
                           int64_t n);
 
+// max_moved_sq over the listed discs only (Scratch::awake), one by one:
+// where the discs left out have not moved, the same answer.
+double max_moved_sq_listed(const double* x, const double* y, const double* x0, const double* y0,
+                           const std::vector<int32_t>& list);
+
 // Highway's name of the instruction set pair_kernel runs on now.
 const char* pair_kernel_target();
 

@@ -51,6 +51,13 @@ enum class PairPass { kRule, kScalar, kVector };
 // wake_scan_travel (it pads the margin the scan wakes within).
 struct Tuning {
   PairPass pair_pass = PairPass::kRule;
+  // Pair slots below which the rule runs the scalar pass even where the
+  // vector pass pays: fewer slots than fill an AVX-512 vector leave the
+  // vector's latency-bound chain as the whole cost, while the scalar
+  // pass's slots overlap and skip the law where they do not touch
+  // (bench/results/profile.md, "The step when few discs are awake"). 0:
+  // the vector pass for any count.
+  int64_t scalar_pass_below = 8;
   // Bucket travel before its contact candidates are gathered again [m];
   // 0 gathers every step.
   double bucket_reuse = 1e-3;
@@ -87,6 +94,11 @@ struct Tuning {
   // list is rebuilt at the same steps either way (bench/results/profile.md,
   // "The neighbour stage"). false: the test every step.
   bool verlet_bound = true;
+  // Awake fraction below which the slots' travel (the neighbour stage's
+  // Verlet rule) is measured through the awake list instead of over the
+  // vectors of discs that hold an awake one [-]; 0: always the vectors
+  // (bench/results/profile.md, "The step when few discs are awake").
+  double travel_list_below = 0.05;
 };
 
 // The energy budget's view of the step before its laws ran (Model::energy.track):

@@ -330,6 +330,50 @@ TEST(Contacts, KeptRowsEqualPackingEveryRow) {
   EXPECT_EQ(full_every, kSteps);
 }
 
+// The rule runs the scalar pass below Tuning::scalar_pass_below slots and
+// the vector pass from there (where it pays), switching as the slot count
+// crosses the threshold, and the run has the bits of either pass alone: a
+// small pile whose discs fall asleep and wake (so the slot count changes),
+// the threshold at the median slot count of the run.
+TEST(Contacts, RuleSwitchesPassesByTheSlotCountAndKeepsTheBits) {
+  const PreparedScene p = prepare_scene(load_scene_file(std::string(LOADER_DEM_SOURCE_DIR) + "/config/paper.yaml",
+      {"pile.count=60", "pile.settle_time=0.05", "sleep.time=0.001", "sleep.wake_force=0.05"}));
+  constexpr int kSteps = 4000;
+  auto run = [&](PairPass pass, int64_t below, std::vector<int64_t>* slots, int* vector_steps) {
+    State s = p.state;
+    Scratch sc;
+    sc.tuning.pair_pass = pass;
+    sc.tuning.scalar_pass_below = below;
+    *vector_steps = 0;
+    for (int k = 0; k < kSteps; ++k) {
+      step(p.model, s, sc, p.trajectory.pose_at(s.time + p.model.dt));
+      const bool by_vector = sc.rows_step == s.step - 1;  // the vector pass packs the rows
+      *vector_steps += by_vector;
+      if (pass == PairPass::kRule)
+        EXPECT_EQ(by_vector, int64_t(sc.slot_pairs.size()) >= below && pair_kernel_pays()) << k;
+      if (slots) slots->push_back(int64_t(sc.slot_pairs.size()));
+    }
+    return s.hash();
+  };
+  std::vector<int64_t> slots;
+  int by_vector = 0, by_scalar = 0, by_rule = 0;
+  const uint64_t h_vector = run(PairPass::kVector, 0, &slots, &by_vector);
+  const uint64_t h_scalar = run(PairPass::kScalar, 0, nullptr, &by_scalar);
+  std::vector<int64_t> sorted = slots;
+  std::sort(sorted.begin(), sorted.end());
+  const int64_t median = sorted[sorted.size() / 2];
+  ASSERT_LT(sorted.front(), median);  // the slot count changed over the run
+  const uint64_t h_rule = run(PairPass::kRule, median, nullptr, &by_rule);
+  EXPECT_EQ(h_rule, h_vector);
+  EXPECT_EQ(h_scalar, h_vector);
+  EXPECT_EQ(by_vector, kSteps);
+  EXPECT_EQ(by_scalar, 0);
+  if (pair_kernel_pays()) {
+    EXPECT_GT(by_rule, kSteps / 10);
+    EXPECT_LT(by_rule, kSteps - kSteps / 10);
+  }
+}
+
 // A state with no discs (a checkpoint may hold none) steps on every
 // target: nothing is packed or read, and time advances by dt.
 TEST(Contacts, NoDiscsStepOnEveryTarget) {

@@ -106,13 +106,13 @@ TEST(Integrate, VectorLoopEqualsAwakeListBitForBit) {
   ASSERT_TRUE(force_pair_kernel_target(""));
 }
 
-// Integrate's loop over every disc ticks the rest clocks between the sleep
-// stage's checks: after integrate and the sleep stage each awake disc's
-// clock is float(dt) later in float arithmetic (bit for bit) or +0 where
-// its new velocity is at least sleep.speed (centre or rim), a sleeper's is
-// unchanged, and the state is the one the awake-list loop and the sleep
-// stage's own clocks give. On a check step integrate leaves the clocks to
-// the sleep stage. 203 discs as above, every target.
+// Integrate's loops (over every disc, and over the awake list) tick the
+// rest clocks between the sleep stage's checks: after integrate and the
+// sleep stage each awake disc's clock is float(dt) later in float
+// arithmetic (bit for bit) or +0 where its new velocity is at least
+// sleep.speed (centre or rim), a sleeper's is unchanged, and both loops
+// give the same state. On a check step integrate leaves the clocks to the
+// sleep stage. 203 discs as above, every target.
 TEST(Integrate, VectorLoopTicksTheRestClocks) {
   Model model = no_bucket_model();
   model.sleep.enabled = true;
@@ -156,7 +156,7 @@ TEST(Integrate, VectorLoopTicksTheRestClocks) {
       int64_t by_all = 0, by_list = 0;
       const State all = run(at, 0.0, &by_all), list = run(at, 2.0, &by_list);
       EXPECT_EQ(by_all, at == 1 ? 1 : -1);
-      EXPECT_EQ(by_list, -1);
+      EXPECT_EQ(by_list, at == 1 ? 1 : -1);
       EXPECT_EQ(all.hash(), list.hash());
       int fast = 0, resting = 0;
       for (int k = 0; k < s0.size(); ++k) {

@@ -514,6 +514,46 @@ TEST(Neighbours, SlotTravelOverAwakeVectorsIsTheFullScans) {
     EXPECT_EQ(max_moved_sq_awake(x.data(), y.data(), x0.data(), y0.data(), flag.data(), 0), 0.0);
   }
   ASSERT_TRUE(force_pair_kernel_target(""));
+  // Through the awake list (few awake): the same bits, NaN from any listed
+  // disc, 0 for an empty list.
+  std::vector<int32_t> list;
+  for (int k = 0; k < n; ++k)
+    if (flag[k] != 0.0) list.push_back(k);
+  EXPECT_EQ(max_moved_sq_listed(x.data(), y.data(), x0.data(), y0.data(), list), awake_max);
+  for (const int k : {3, 45, n - 1}) {
+    std::vector<double> yn = y;
+    yn[k] = NAN;
+    EXPECT_TRUE(std::isnan(max_moved_sq_listed(x.data(), yn.data(), x0.data(), y0.data(), list))) << k;
+  }
+  EXPECT_EQ(max_moved_sq_listed(x.data(), y.data(), x0.data(), y0.data(), {}), 0.0);
+}
+
+// The slots' travel through the awake list (Tuning::travel_list_below)
+// rebuilds the Verlet list and the slots at the same rounds, with the same
+// slots and state, as the scan over the awake vectors, under random
+// motion and random sleep.
+TEST(Neighbours, SlotTravelThroughTheAwakeListRebuildsAtTheSameRounds) {
+  const Model model = box_model();
+  State a = random_discs(model, 3, 0.0), b = a;
+  Scratch sa, sb;
+  sa.tuning.inner_skin_speed = sb.tuning.inner_skin_speed = 5e-4 / model.dt;
+  sa.tuning.travel_list_below = 2.0;  // always the list
+  sb.tuning.travel_list_below = 0.0;  // always the vectors
+  std::vector<int64_t> rounds_a, rounds_b;
+  walk_with_sleep(model, a, sa, 600, [&](int) {
+    rounds_a.push_back(sa.rebuilds);
+    rounds_a.push_back(sa.slot_builds);
+  });
+  walk_with_sleep(model, b, sb, 600, [&](int) {
+    rounds_b.push_back(sb.rebuilds);
+    rounds_b.push_back(sb.slot_builds);
+  });
+  EXPECT_EQ(rounds_a, rounds_b);
+  EXPECT_EQ(a.hash(), b.hash());
+  EXPECT_EQ(sa.slot_pairs, sb.slot_pairs);
+  EXPECT_EQ(sa.skin_tests, sb.skin_tests);
+  EXPECT_GT(sa.rebuilds, 15);
+  EXPECT_GT(sa.slot_builds, 100);
 }
 
 TEST(Neighbours, InnerListRunEqualsFullListRun) { check_inner_list_equals_full_list(false); }

@@ -7,7 +7,6 @@
 #include <cstring>
 #include <string>
 
-#include "pair_kernel.h"
 #include "stages.h"
 
 namespace loader_dem {
@@ -129,12 +128,12 @@ TEST(Sleep, DisabledNeverSleeps) {
   EXPECT_EQ(r.awake, 1);
 }
 
-// Between checks each awake disc's rest clock gains float(dt) in float
+// Between checks, where integrate has not ticked them, the sleep stage
+// ticks the rest clocks: each awake disc's clock gains float(dt) in float
 // arithmetic (bit for bit) or restarts at +0 when the disc moves at least
-// sleep.speed by its centre or its rim; a sleeper's clock is untouched.
-// 51 discs on every instruction set this CPU has: not a multiple of any
-// vector width, so the scalar tail runs too, and a run of 32 sleepers from
-// disc 13 (whole vectors that the loop skips; some with a speed).
+// sleep.speed by its centre or its rim; a sleeper's clock is untouched
+// (even with a speed). 51 discs, a run of 32 sleepers from disc 13.
+// Integrate's own ticking is tested in test_integrate.cpp.
 TEST(Sleep, RestClocksBetweenChecks) {
   Model model = sleepy_model();
   model.bucket.outline.points.clear();
@@ -153,28 +152,23 @@ TEST(Sleep, RestClocksBetweenChecks) {
   for (int k = 13; k < 45; ++k) s0.asleep[k] = 1;
   s0.vx[20] = s0.omega[30] = 5.0 * v;
   s0.step = 1;  // not a check step
-  for (const std::string& t : pair_kernel_targets()) {  // Highway's dispatch, shared
-    SCOPED_TRACE(t);
-    ASSERT_TRUE(force_pair_kernel_target(t));
-    State s = s0;
-    Scratch sc;
-    sc.awake_flag.assign(n, 0.0);
-    for (int k = 0; k < n; ++k)
-      if (!s.asleep[k]) {
-        sc.awake.push_back(k);
-        sc.awake_flag[k] = 1.0;
-      }
-    stage_sleep(model, s, sc);
-    for (int k = 0; k < n; ++k) {
-      const bool moving = k == 1 || k == 2 || k == 3 || k == 50;
-      const float want = s.asleep[k] ? s0.rest_time[k] : moving ? 0.0f : s0.rest_time[k] + float(model.dt);
-      uint32_t got_bits, want_bits;
-      std::memcpy(&got_bits, &s.rest_time[k], 4);
-      std::memcpy(&want_bits, &want, 4);
-      EXPECT_EQ(got_bits, want_bits) << "disc " << k;
+  State s = s0;
+  Scratch sc;
+  sc.awake_flag.assign(n, 0.0);
+  for (int k = 0; k < n; ++k)
+    if (!s.asleep[k]) {
+      sc.awake.push_back(k);
+      sc.awake_flag[k] = 1.0;
     }
+  stage_sleep(model, s, sc);
+  for (int k = 0; k < n; ++k) {
+    const bool moving = k == 1 || k == 2 || k == 3 || k == 50;
+    const float want = s.asleep[k] ? s0.rest_time[k] : moving ? 0.0f : s0.rest_time[k] + float(model.dt);
+    uint32_t got_bits, want_bits;
+    std::memcpy(&got_bits, &s.rest_time[k], 4);
+    std::memcpy(&want_bits, &want, 4);
+    EXPECT_EQ(got_bits, want_bits) << "disc " << k;
   }
-  ASSERT_TRUE(force_pair_kernel_target(""));
 }
 
 }  // namespace
