@@ -9,13 +9,16 @@
 
 namespace loader_dem {
 
-Box bounding_box(const std::vector<Vec2>& pts) {
-  Box b{pts[0].x(), pts[0].x(), pts[0].y(), pts[0].y()};
+void bounding_box(const std::vector<Vec2>& pts, Box& out) {
+  double x0 = pts[0].x(), x1 = x0, y0 = pts[0].y(), y1 = y0;
   for (const Vec2& p : pts) {
-    b.x0 = std::min(b.x0, p.x()); b.x1 = std::max(b.x1, p.x());
-    b.y0 = std::min(b.y0, p.y()); b.y1 = std::max(b.y1, p.y());
+    x0 = std::min(x0, p.x()); x1 = std::max(x1, p.x());
+    y0 = std::min(y0, p.y()); y1 = std::max(y1, p.y());
   }
-  return b;
+  out.x0 = x0;
+  out.x1 = x1;
+  out.y0 = y0;
+  out.y1 = y1;
 }
 
 namespace {
@@ -53,7 +56,7 @@ void update_bucket_step(const Model& model, const State& s, BucketStep& b) {
   }
   cos_sin(s.bucket.angle, b.angle_trig);
   place_outline(model.bucket, s.bucket, b.angle_trig.c, b.angle_trig.s, b.outline);
-  b.box = bounding_box(b.outline);
+  bounding_box(b.outline, b.box);
   b.turn = s.bucket.angle - s.bucket_prev.angle;
   cos_sin(-b.turn, b.back_trig);
   b.tip_x = s.bucket.x;

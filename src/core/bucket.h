@@ -13,7 +13,10 @@ namespace loader_dem {
 
 // Bounding box [x0, x1] x [y0, y1] of a polyline's vertices [m].
 struct Box { double x0, x1, y0, y1; };
-Box bounding_box(const std::vector<Vec2>& pts);
+// Written into `out` field by field: a Box returned by value is stored in
+// 8-byte pieces and copied on in 16-byte ones, which the CPU cannot
+// forward from those stores, so the copy waits for them to retire.
+void bounding_box(const std::vector<Vec2>& pts, Box& out);
 
 // The bucket over one step, from State::bucket_prev to State::bucket.
 struct BucketStep {

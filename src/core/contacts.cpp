@@ -215,7 +215,7 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
       c.spring_t = c.rolling_m = 0.0;
       continue;
     }
-    sc.touch_walls.push_back({k, dx, dy, r, p.x(), p.y()});
+    sc.touch_walls.emplace_back(k, dx, dy, r, p.x(), p.y());
   }
   to_contact_frames(sc.touch_walls);
 
@@ -257,7 +257,7 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
           c.spring_t = old[o].spring_t;
           c.rolling_m = old[o].rolling_m;
         }
-        sc.touch_bucket.push_back({int32_t(sc.next_bucket.size()), dx, dy, r, p.x(), p.y()});
+        sc.touch_bucket.emplace_back(int32_t(sc.next_bucket.size()), dx, dy, r, p.x(), p.y());
         sc.next_bucket.push_back(c);
         if (s.asleep[i]) sc.wake.push_back(i);
       }

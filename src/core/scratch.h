@@ -33,6 +33,11 @@ struct Touch {
   double nx, ny;     // unit normal, from j (or the wall) towards i
   double overlap;    // [m]
   double px, py;     // contact point on the wall (wall contacts only) [m]
+  // Built in place by emplace_back: a braced Touch is built on the stack
+  // and copied in 16-byte pieces, the first spanning the 4-byte store of
+  // k, which the CPU cannot forward (the copy waits for the stores).
+  Touch(int32_t k_, double nx_, double ny_, double overlap_, double px_, double py_)
+      : k(k_), nx(nx_), ny(ny_), overlap(overlap_), px(px_), py(py_) {}
 };
 
 // One disc's position [m] and velocity [m/s], packed so that the vector

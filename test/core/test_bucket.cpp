@@ -32,7 +32,8 @@ TEST(Bucket, OutlineAndBoxAtAPose) {
   EXPECT_NEAR((w[0] - Vec2(0.3, 0.1)).norm(), 0.0, 1e-15);
   EXPECT_NEAR((w[1] - Vec2(0.3, 0.0)).norm(), 0.0, 1e-15);
   EXPECT_NEAR((w[2] - Vec2(0.22, 0.0)).norm(), 0.0, 1e-15);
-  const Box b = bounding_box(w);
+  Box b{9, 9, 9, 9};  // every field written
+  bounding_box(w, b);
   EXPECT_EQ(b.x0, std::min({w[0].x(), w[1].x(), w[2].x()}));
   EXPECT_EQ(b.x1, std::max({w[0].x(), w[1].x(), w[2].x()}));
   EXPECT_EQ(b.y0, std::min({w[0].y(), w[1].y(), w[2].y()}));
@@ -52,7 +53,12 @@ TEST(Bucket, StageFillsTheStepOnce) {
   EXPECT_EQ(s.bucket.x, next.x);
   ASSERT_TRUE(sc.bucket.present);
   EXPECT_EQ(sc.bucket.outline, bucket_world(m.bucket, next));
-  EXPECT_EQ(sc.bucket.box.x1, bounding_box(sc.bucket.outline).x1);
+  Box box{9, 9, 9, 9};
+  bounding_box(sc.bucket.outline, box);
+  EXPECT_EQ(sc.bucket.box.x0, box.x0);
+  EXPECT_EQ(sc.bucket.box.x1, box.x1);
+  EXPECT_EQ(sc.bucket.box.y0, box.y0);
+  EXPECT_EQ(sc.bucket.box.y1, box.y1);
   EXPECT_EQ(sc.bucket.turn, 0.03);
   m.has_bucket = false;
   stage_bucket(m, s, sc, next);
