@@ -103,7 +103,7 @@ struct Tuning {
   // Verlet rule) is measured through the awake list instead of over the
   // vectors of discs that hold an awake one [-]; 0: always the vectors
   // (bench/results/profile.md, "The step when few discs are awake").
-  double travel_list_below = 0.05;
+  double travel_list_below = 0.15;
 };
 
 // The energy budget's view of the step before its laws ran (Model::energy.track):
