@@ -23,11 +23,15 @@ void bounding_box(const std::vector<Vec2>& pts, Box& out) {
 
 namespace {
 
-// The outline at `pose`, given cos and sin of its angle.
+// The outline at `pose`, given cos and sin of its angle: written in place
+// over the vector's old points (no capacity test per point).
 void place_outline(const BucketShape& shape, const BucketPose& pose, double c, double s, std::vector<Vec2>& out) {
-  out.clear();
-  for (const Vec2& q : shape.outline.points)
-    out.emplace_back(pose.x + c * q.x() - s * q.y(), pose.y + s * q.x() + c * q.y());
+  const std::vector<Vec2>& pts = shape.outline.points;
+  out.resize(pts.size());
+  for (size_t k = 0; k < pts.size(); ++k) {
+    const Vec2& q = pts[k];
+    out[k] = Vec2(pose.x + c * q.x() - s * q.y(), pose.y + s * q.x() + c * q.y());
+  }
 }
 
 // t for angle a: taken again unless it holds a's bits already.
