@@ -226,14 +226,20 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
     const int n_seg = int(bw.size()) - 1;
     const Box& box = sc.bucket.box;
     const double bx0 = box.x0, bx1 = box.x1, by0 = box.y0, by1 = box.y1;
-    std::vector<SegmentBound>& bounds = sc.bucket_bounds;
-    bounds.resize(n_seg);
-    for (int k = 0; k < n_seg; ++k) bounds[k] = segment_bound(bw[k], bw[k + 1]);
-    if (sc.candidates_grid != sc.grid_builds || !(max_vertex_shift(sc.bucket_at_candidates, bw) < tune.bucket_reuse)) {
+    const bool gather = sc.candidates_grid != sc.grid_builds ||
+                        !(max_vertex_shift(sc.bucket_at_candidates, bw) < tune.bucket_reuse);
+    if (gather) {
       particles_near(model, s, sc, bx0, bx1, by0, by1, tune.bucket_reuse, sc.bucket_candidates);
       sc.bucket_at_candidates = bw;
       sc.candidates_grid = sc.grid_builds;
-      if (model.neighbour.rebuild_every <= 0)  // the Verlet rule (stage_neighbours)
+    }
+    // The segments' reach (a root and a division each) only for candidates:
+    // with the bucket away from every disc, none.
+    std::vector<SegmentBound>& bounds = sc.bucket_bounds;
+    if (!sc.bucket_candidates.empty()) {
+      bounds.resize(n_seg);
+      for (int k = 0; k < n_seg; ++k) bounds[k] = segment_bound(bw[k], bw[k + 1]);
+      if (gather && model.neighbour.rebuild_every <= 0)  // the Verlet rule (stage_neighbours)
         keep_reachable(s, bounds, model.neighbour.skin + tune.bucket_reuse, sc.bucket_candidates);
     }
     const SegmentBound* __restrict bnd = bounds.data();
