@@ -165,10 +165,10 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
   const Tuning& tune = sc.tuning;
   const bool vector = model.material.rolling_friction <= 0.0 &&
                       (tune.pair_pass == PairPass::kVector ||
-                       (tune.pair_pass == PairPass::kRule && pair_kernel_pays()));
+                       (tune.pair_pass == PairPass::kRule && n_pairs >= tune.scalar_pass_below && pair_kernel_pays()));
   if (!vector) {
-    // Rolling resistance, or no vector unit that pays: the scalar pass,
-    // which skips the law for non-touching pairs.
+    // Rolling resistance, no vector unit that pays, or too few slots: the
+    // scalar pass, which skips the law for non-touching pairs.
     sc.pair_force.resize(n_pairs);
     sc.pair_chunks = for_chunks(model, sc, n_pairs, [&](int c, int64_t b, int64_t e) {
       pair_pass(model, s, sc, sc.pair_force.data(), c, b, e);
@@ -215,7 +215,7 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
       c.spring_t = c.rolling_m = 0.0;
       continue;
     }
-    sc.touch_walls.push_back({k, dx, dy, r, p.x(), p.y()});
+    sc.touch_walls.emplace_back(k, dx, dy, r, p.x(), p.y());
   }
   to_contact_frames(sc.touch_walls);
 
@@ -226,14 +226,20 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
     const int n_seg = int(bw.size()) - 1;
     const Box& box = sc.bucket.box;
     const double bx0 = box.x0, bx1 = box.x1, by0 = box.y0, by1 = box.y1;
-    std::vector<SegmentBound>& bounds = sc.bucket_bounds;
-    bounds.resize(n_seg);
-    for (int k = 0; k < n_seg; ++k) bounds[k] = segment_bound(bw[k], bw[k + 1]);
-    if (sc.candidates_grid != sc.grid_builds || !(max_vertex_shift(sc.bucket_at_candidates, bw) < tune.bucket_reuse)) {
+    const bool gather = sc.candidates_grid != sc.grid_builds ||
+                        !(max_vertex_shift(sc.bucket_at_candidates, bw) < tune.bucket_reuse);
+    if (gather) {
       particles_near(model, s, sc, bx0, bx1, by0, by1, tune.bucket_reuse, sc.bucket_candidates);
       sc.bucket_at_candidates = bw;
       sc.candidates_grid = sc.grid_builds;
-      if (model.neighbour.rebuild_every <= 0)  // the Verlet rule (stage_neighbours)
+    }
+    // The segments' reach (a root and a division each) only for candidates:
+    // with the bucket away from every disc, none.
+    std::vector<SegmentBound>& bounds = sc.bucket_bounds;
+    if (!sc.bucket_candidates.empty()) {
+      bounds.resize(n_seg);
+      for (int k = 0; k < n_seg; ++k) bounds[k] = segment_bound(bw[k], bw[k + 1]);
+      if (gather && model.neighbour.rebuild_every <= 0)  // the Verlet rule (stage_neighbours)
         keep_reachable(s, bounds, model.neighbour.skin + tune.bucket_reuse, sc.bucket_candidates);
     }
     const SegmentBound* __restrict bnd = bounds.data();
@@ -257,7 +263,7 @@ void stage_contacts(const Model& model, State& s, Scratch& sc) {
           c.spring_t = old[o].spring_t;
           c.rolling_m = old[o].rolling_m;
         }
-        sc.touch_bucket.push_back({int32_t(sc.next_bucket.size()), dx, dy, r, p.x(), p.y()});
+        sc.touch_bucket.emplace_back(int32_t(sc.next_bucket.size()), dx, dy, r, p.x(), p.y());
         sc.next_bucket.push_back(c);
         if (s.asleep[i]) sc.wake.push_back(i);
       }

@@ -33,6 +33,11 @@ struct Touch {
   double nx, ny;     // unit normal, from j (or the wall) towards i
   double overlap;    // [m]
   double px, py;     // contact point on the wall (wall contacts only) [m]
+  // Built in place by emplace_back: a braced Touch is built on the stack
+  // and copied in 16-byte pieces, the first spanning the 4-byte store of
+  // k, which the CPU cannot forward (the copy waits for the stores).
+  Touch(int32_t k_, double nx_, double ny_, double overlap_, double px_, double py_)
+      : k(k_), nx(nx_), ny(ny_), overlap(overlap_), px(px_), py(py_) {}
 };
 
 // One disc's position [m] and velocity [m/s], packed so that the vector
@@ -51,6 +56,13 @@ enum class PairPass { kRule, kScalar, kVector };
 // wake_scan_travel (it pads the margin the scan wakes within).
 struct Tuning {
   PairPass pair_pass = PairPass::kRule;
+  // Pair slots below which the rule runs the scalar pass even where the
+  // vector pass pays: fewer slots than fill an AVX-512 vector leave the
+  // vector's latency-bound chain as the whole cost, while the scalar
+  // pass's slots overlap and skip the law where they do not touch
+  // (bench/results/profile.md, "The step when few discs are awake"). 0:
+  // the vector pass for any count.
+  int64_t scalar_pass_below = 8;
   // Bucket travel before its contact candidates are gathered again [m];
   // 0 gathers every step.
   double bucket_reuse = 1e-3;
@@ -87,6 +99,11 @@ struct Tuning {
   // list is rebuilt at the same steps either way (bench/results/profile.md,
   // "The neighbour stage"). false: the test every step.
   bool verlet_bound = true;
+  // Awake fraction below which the slots' travel (the neighbour stage's
+  // Verlet rule) is measured through the awake list instead of over the
+  // vectors of discs that hold an awake one [-]; 0: always the vectors
+  // (bench/results/profile.md, "The step when few discs are awake").
+  double travel_list_below = 0.15;
 };
 
 // The energy budget's view of the step before its laws ran (Model::energy.track):
