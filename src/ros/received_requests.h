@@ -11,12 +11,11 @@
 #include <cstdint>
 #include <string>
 
-#include <ros/message_traits.h>
-#include <ros/serialization.h>
 #include <ros/service_traits.h>
 
 #include "loader_dem/Predict.h"
 #include "loader_dem/PredictBatch.h"
+#include "received_wire.h"
 
 namespace loader_dem {
 
@@ -36,17 +35,6 @@ constexpr std::size_t kWaypointBytes = 8 + 3 * 8;        // duration, x, z, pitc
 constexpr std::size_t kTrajectoryMinBytes = 4 + 8 + 4 + 4;  // seq, stamp, frame_id length, count
 constexpr std::size_t kStringMinBytes = 4;               // its length
 
-// A uint32 count of items taking at least `min_bytes` each on the wire;
-// throws StreamOverrunException when the bytes left cannot hold them.
-template <class Stream>
-uint32_t checked_count(Stream& s, std::size_t min_bytes) {
-  uint32_t n = 0;
-  s.next(n);
-  if (std::size_t(s.getLength()) / min_bytes < n)
-    throw ros::serialization::StreamOverrunException("an array count larger than the request");
-  return n;
-}
-
 template <class Stream>
 void read_trajectory(Stream& s, loader_dem::BucketTrajectory& t) {
   s.next(t.header);
@@ -60,26 +48,8 @@ void read_trajectory(Stream& s, loader_dem::BucketTrajectory& t) {
 namespace ros {
 namespace message_traits {
 
-#define LOADER_DEM_RECEIVED_TRAITS(Received, Stock)                                                 \
-  template <>                                                                                     \
-  struct MD5Sum<Received> {                                                                       \
-    static const char* value() { return MD5Sum<Stock>::value(); }                                 \
-    static const char* value(const Received&) { return value(); }                                 \
-  };                                                                                              \
-  template <>                                                                                     \
-  struct DataType<Received> {                                                                     \
-    static const char* value() { return DataType<Stock>::value(); }                               \
-    static const char* value(const Received&) { return value(); }                                 \
-  };                                                                                              \
-  template <>                                                                                     \
-  struct Definition<Received> {                                                                   \
-    static const char* value() { return Definition<Stock>::value(); }                             \
-    static const char* value(const Received&) { return value(); }                                 \
-  };
-
 LOADER_DEM_RECEIVED_TRAITS(loader_dem::ReceivedPredictRequest, loader_dem::PredictRequest)
 LOADER_DEM_RECEIVED_TRAITS(loader_dem::ReceivedPredictBatchRequest, loader_dem::PredictBatchRequest)
-#undef LOADER_DEM_RECEIVED_TRAITS
 
 }  // namespace message_traits
 

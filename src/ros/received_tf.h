@@ -12,9 +12,10 @@
 #include <cstddef>
 #include <cstdint>
 
-#include <ros/message_traits.h>
 #include <ros/serialization.h>
 #include <tf2_msgs/TFMessage.h>
+
+#include "received_wire.h"
 
 namespace loader_dem {
 
@@ -31,21 +32,7 @@ struct ReceivedTf {
 namespace ros {
 namespace message_traits {
 
-template <>
-struct MD5Sum<loader_dem::ReceivedTf> {
-  static const char* value() { return MD5Sum<tf2_msgs::TFMessage>::value(); }
-  static const char* value(const loader_dem::ReceivedTf&) { return value(); }
-};
-template <>
-struct DataType<loader_dem::ReceivedTf> {
-  static const char* value() { return DataType<tf2_msgs::TFMessage>::value(); }
-  static const char* value(const loader_dem::ReceivedTf&) { return value(); }
-};
-template <>
-struct Definition<loader_dem::ReceivedTf> {
-  static const char* value() { return Definition<tf2_msgs::TFMessage>::value(); }
-  static const char* value(const loader_dem::ReceivedTf&) { return value(); }
-};
+LOADER_DEM_RECEIVED_TRAITS(loader_dem::ReceivedTf, tf2_msgs::TFMessage)
 
 }  // namespace message_traits
 

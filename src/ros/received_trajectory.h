@@ -13,10 +13,10 @@
 #include <cstdint>
 #include <limits>
 
-#include <ros/message_traits.h>
 #include <ros/serialization.h>
 
 #include "loader_dem/BucketTrajectory.h"
+#include "received_wire.h"
 
 namespace loader_dem {
 
@@ -33,21 +33,7 @@ struct ReceivedTrajectory {
 namespace ros {
 namespace message_traits {
 
-template <>
-struct MD5Sum<loader_dem::ReceivedTrajectory> {
-  static const char* value() { return MD5Sum<loader_dem::BucketTrajectory>::value(); }
-  static const char* value(const loader_dem::ReceivedTrajectory&) { return value(); }
-};
-template <>
-struct DataType<loader_dem::ReceivedTrajectory> {
-  static const char* value() { return DataType<loader_dem::BucketTrajectory>::value(); }
-  static const char* value(const loader_dem::ReceivedTrajectory&) { return value(); }
-};
-template <>
-struct Definition<loader_dem::ReceivedTrajectory> {
-  static const char* value() { return Definition<loader_dem::BucketTrajectory>::value(); }
-  static const char* value(const loader_dem::ReceivedTrajectory&) { return value(); }
-};
+LOADER_DEM_RECEIVED_TRAITS(loader_dem::ReceivedTrajectory, loader_dem::BucketTrajectory)
 
 }  // namespace message_traits
 
